@@ -1,0 +1,151 @@
+//! The environment trait every soccerlab system implements.
+//!
+//! One shape for Grid Soccer, Pen Football and the pitch, so hosts, fixtures and the Python
+//! package wrap all of them the same way (the OpenSpiel habit of generic conformance checks):
+//!
+//! - [`Env::reset`] starts a new episode from a seed;
+//! - [`Env::step`] takes one action index per controlled agent, simultaneously, and writes
+//!   one reward per agent into a caller slice;
+//! - [`Env::observe`] writes an agent's observation into a caller slice;
+//! - [`Env::digest`] hashes the whole state (including the RNG) for fixtures.
+//!
+//! Actions are plain indices (`u32`): every environment's action space is discrete. Each
+//! environment also has a typed API (`grid::Action`, ...) that this trait decodes into.
+//! Errors are small `Copy` values; nothing here panics on caller input.
+
+use core::fmt;
+
+/// How an episode stands after a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Status {
+    /// The episode reached a terminal state of the rules (a goal, for instance).
+    pub terminated: bool,
+    /// The episode was cut by a time limit (not a terminal state of the rules).
+    pub truncated: bool,
+}
+
+impl Status {
+    /// True when the episode is over for either reason.
+    pub const fn done(self) -> bool {
+        self.terminated || self.truncated
+    }
+}
+
+/// Why a step was refused. The state is unchanged when a step returns an error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepError {
+    /// The action slice does not hold one action per agent.
+    WrongActionCount {
+        /// Actions the environment expects.
+        expected: u32,
+        /// Actions given.
+        got: u32,
+    },
+    /// An action index is outside the agent's action space.
+    ActionOutOfRange {
+        /// The agent.
+        agent: u32,
+        /// The action given.
+        action: u32,
+        /// The number of actions the agent has.
+        count: u32,
+    },
+    /// The reward slice is shorter than the number of agents.
+    RewardBufferTooSmall {
+        /// Rewards the environment writes.
+        needed: u32,
+        /// Length of the slice given.
+        got: u32,
+    },
+    /// The episode is over; call `reset` first.
+    EpisodeOver,
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            StepError::WrongActionCount { expected, got } => {
+                write!(f, "expected {expected} actions (one per agent), got {got}")
+            }
+            StepError::ActionOutOfRange { agent, action, count } => write!(
+                f,
+                "action {action} of agent {agent} is out of range (the agent has {count} actions: 0..{count})"
+            ),
+            StepError::RewardBufferTooSmall { needed, got } => {
+                write!(f, "reward buffer holds {got} values, {needed} needed")
+            }
+            StepError::EpisodeOver => write!(f, "the episode is over: reset before stepping"),
+        }
+    }
+}
+
+/// Why an observation could not be written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObserveError {
+    /// No such agent.
+    NoSuchAgent {
+        /// The agent asked for.
+        agent: u32,
+        /// The number of agents.
+        agents: u32,
+    },
+    /// The output slice is too short.
+    BufferTooSmall {
+        /// Values the observation needs.
+        needed: u32,
+        /// Length of the slice given.
+        got: u32,
+    },
+}
+
+impl fmt::Display for ObserveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            ObserveError::NoSuchAgent { agent, agents } => {
+                write!(f, "no agent {agent}: the environment has {agents} agents")
+            }
+            ObserveError::BufferTooSmall { needed, got } => {
+                write!(f, "observation buffer holds {got} values, {needed} needed")
+            }
+        }
+    }
+}
+
+/// A multi-agent environment with simultaneous discrete actions.
+pub trait Env {
+    /// Number of controlled agents (the length of every action slice).
+    fn agents(&self) -> usize;
+
+    /// Number of actions of `agent` (valid indices are `0..count`).
+    fn action_count(&self, agent: usize) -> u32;
+
+    /// Length of every agent's observation vector.
+    fn observation_len(&self) -> usize;
+
+    /// Starts a new episode; all randomness of the episode derives from `seed`.
+    fn reset(&mut self, seed: u64);
+
+    /// Applies one action per agent simultaneously and writes each agent's reward.
+    fn step(&mut self, actions: &[u32], rewards: &mut [f32]) -> Result<Status, StepError>;
+
+    /// Writes `agent`'s observation (in its own frame) into `out[..observation_len()]`.
+    fn observe(&self, agent: usize, out: &mut [f32]) -> Result<(), ObserveError>;
+
+    /// FNV-1a digest of the complete state, RNG included (see [`crate::trace`]).
+    fn digest(&self) -> u64;
+}
+
+/// Checks an action slice against an environment's action spaces.
+pub fn check_actions<E: Env + ?Sized>(env: &E, actions: &[u32]) -> Result<(), StepError> {
+    let agents = env.agents();
+    if actions.len() != agents {
+        return Err(StepError::WrongActionCount { expected: agents as u32, got: actions.len() as u32 });
+    }
+    for (agent, &action) in actions.iter().enumerate() {
+        let count = env.action_count(agent);
+        if action >= count {
+            return Err(StepError::ActionOutOfRange { agent: agent as u32, action, count });
+        }
+    }
+    Ok(())
+}

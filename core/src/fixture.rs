@@ -1,0 +1,354 @@
+//! The named golden-trajectory scenarios: how each is generated and how a stored one is
+//! checked.
+//!
+//! A scenario fixes an environment configuration, a seed and the agents that choose the
+//! actions. Generation plays it and emits [`StepRecord`]s; checking plays it again and
+//! compares every record (actions, reward bits, status, state digest) with the stored file,
+//! so a replay checks the rules, the agents and the RNG at once. `soccerlab fixtures bless`
+//! writes the files; `soccerlab fixtures check` and the conformance crate (`tests/`) compare
+//! them on every CI target.
+//!
+//! Training scenarios (`*-train-*`) store one record per game instead of per step:
+//! `actions = [result (0 win, 1 loss, 2 draw), steps]`, `rewards = [epsilon bits, summed
+//! reward bits]`, `digest` = FNV-1a of the Q-table after the game.
+
+use crate::env::Env;
+use crate::grid::{self, Agent, Config, Game, Ownership, Preset};
+use crate::rng::{Purpose, Rng};
+use crate::trace::{self, DecodeError, FIXTURE_MAGIC, FIXTURE_VERSION, Header, StepRecord};
+
+/// A golden scenario.
+#[derive(Clone, Copy, Debug)]
+pub struct Scenario {
+    /// File stem under `fixtures/<env>/`.
+    pub name: &'static str,
+    /// The environment family (`grid`).
+    pub env: &'static str,
+    /// What it covers.
+    pub about: &'static str,
+    /// Seed.
+    pub seed: u64,
+    /// Steps (or games, for training scenarios).
+    pub length: u32,
+    kind: Kind,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Kind {
+    /// Step a game with two kinds of agent (left team, right team).
+    Play { cfg: Config, left: Actor, right: Actor, every: u32 },
+    /// Train a Q-learner against the hand-coded agent.
+    TrainVsHandCoded { cfg: Config },
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Actor {
+    Random,
+    HandCoded,
+    /// The hand-coded agent with one action in five replaced by a random one, so that
+    /// deterministic match-ups do not repeat the same game.
+    NoisyHandCoded,
+}
+
+const fn gss_teams(n: u8) -> Config {
+    let mut c = Config::preset(Preset::Gss);
+    c.team_size = n;
+    c.rows = 10;
+    c.cols = 18;
+    c.moves = grid::MoveSet::Kings;
+    c
+}
+
+const fn gss_2v2() -> Config {
+    let mut c = Config::preset(Preset::Gss);
+    c.team_size = 2;
+    c
+}
+
+const fn paper(p: f32) -> Config {
+    let mut c = Config::preset(Preset::Paper);
+    c.ownership = Ownership::Tackle { p_steal: p };
+    c
+}
+
+/// Every scenario, in a fixed order.
+pub const SCENARIOS: &[Scenario] = &[
+    Scenario {
+        name: "grid-gss-1v1-random",
+        env: "grid",
+        about: "gss rules, 1 v 1, both players uniformly random (lotteries, bumps, wall pushes)",
+        seed: 1,
+        length: 600,
+        kind: Kind::Play { cfg: Config::preset(Preset::Gss), left: Actor::Random, right: Actor::Random, every: 25 },
+    },
+    Scenario {
+        name: "grid-gss-1v1-hc-vs-random",
+        env: "grid",
+        about: "gss rules, 1 v 1, hand-coded left against random right",
+        seed: 2,
+        length: 400,
+        kind: Kind::Play { cfg: Config::preset(Preset::Gss), left: Actor::HandCoded, right: Actor::Random, every: 25 },
+    },
+    Scenario {
+        name: "grid-gss-3v3-kings-hc-vs-random",
+        env: "grid",
+        about: "gss rules, 3 v 3 on 10 x 18 with diagonals and passes, noisy hand-coded against random",
+        seed: 3,
+        length: 600,
+        kind: Kind::Play { cfg: gss_teams(3), left: Actor::NoisyHandCoded, right: Actor::Random, every: 25 },
+    },
+    Scenario {
+        name: "grid-gss-2v2-hc-vs-hc",
+        env: "grid",
+        about: "gss rules, 2 v 2 on 6 x 8, noisy hand-coded on both sides (passes, interceptions)",
+        seed: 4,
+        length: 600,
+        kind: Kind::Play { cfg: gss_2v2(), left: Actor::NoisyHandCoded, right: Actor::NoisyHandCoded, every: 25 },
+    },
+    Scenario {
+        name: "grid-paper-p05-random-vs-hc",
+        env: "grid",
+        about: "paper rules, tackle_p 0.5, random against hand-coded, reward strategy 3",
+        seed: 5,
+        length: 500,
+        kind: Kind::Play { cfg: paper(0.5), left: Actor::Random, right: Actor::HandCoded, every: 25 },
+    },
+    Scenario {
+        name: "grid-paper-p08-hc-vs-hc",
+        env: "grid",
+        about: "paper rules, tackle_p 0.8, noisy hand-coded on both sides",
+        seed: 6,
+        length: 500,
+        kind: Kind::Play { cfg: paper(0.8), left: Actor::NoisyHandCoded, right: Actor::NoisyHandCoded, every: 25 },
+    },
+    Scenario {
+        name: "grid-paper-train-vs-hc",
+        env: "grid",
+        about: "paper rules, Q-learning (relative states, strategy 3) against hand-coded, 300 games",
+        seed: 7,
+        length: 300,
+        kind: Kind::TrainVsHandCoded { cfg: paper(0.5) },
+    },
+];
+
+/// Looks a scenario up by name.
+pub fn find(name: &str) -> Option<&'static Scenario> {
+    SCENARIOS.iter().find(|s| s.name == name)
+}
+
+/// Largest Q-table a scenario needs, in values.
+pub const MAX_TABLE: usize = 2_000 * 4;
+
+impl Scenario {
+    /// How often (in steps) the text form shows a render; 0 for never.
+    pub fn render_every(&self) -> u32 {
+        match self.kind {
+            Kind::Play { every, .. } => every,
+            Kind::TrainVsHandCoded { .. } => 0,
+        }
+    }
+
+    /// The scenario's environment, freshly reset (for play scenarios).
+    pub fn game(&self) -> Option<Game> {
+        match self.kind {
+            Kind::Play { cfg, .. } => {
+                let mut g = Game::new(cfg).ok()?;
+                g.reset(self.seed);
+                Some(g)
+            }
+            Kind::TrainVsHandCoded { .. } => None,
+        }
+    }
+
+    /// Plays the scenario, handing the header and then every record to `sink`, and every
+    /// `render_every` steps the game to `on_render` (before the step's record). `table` is
+    /// scratch storage for training scenarios (at least [`MAX_TABLE`] values).
+    pub fn generate(
+        &self,
+        table: &mut [f32],
+        mut sink: impl FnMut(Record<'_>),
+        mut on_render: impl FnMut(u32, &Game),
+    ) {
+        match self.kind {
+            Kind::Play { cfg, left, right, every } => {
+                let Ok(mut game) = Game::new(cfg) else { return };
+                game.reset(self.seed);
+                sink(Record::Header(self.header(game.digest())));
+                let mut rng = Rng::stream(self.seed, 0, Purpose::SCRIPT);
+                let n = game.agents();
+                let half = n / 2;
+                let mut actions = [0u32; grid::rules::MAX_PLAYERS];
+                let mut rewards = [0.0f32; grid::rules::MAX_PLAYERS];
+                let mut episode = 0u64;
+                for t in 0..self.length {
+                    if every > 0 && t % every == 0 {
+                        on_render(t, &game);
+                    }
+                    for (i, a) in actions[..n].iter_mut().enumerate() {
+                        let actor = if i < half { left } else { right };
+                        *a = match actor {
+                            Actor::Random => Agent::Random.act(&game, i, &mut rng),
+                            Actor::HandCoded => Agent::HandCoded.act(&game, i, &mut rng),
+                            Actor::NoisyHandCoded => {
+                                if rng.below(5) == 0 {
+                                    Agent::Random.act(&game, i, &mut rng)
+                                } else {
+                                    Agent::HandCoded.act(&game, i, &mut rng)
+                                }
+                            }
+                        };
+                    }
+                    let status = game.step(&actions[..n], &mut rewards[..n]).unwrap_or_default();
+                    let mut rec = StepRecord {
+                        t,
+                        actions: actions[..n].iter().map(|&a| a as u16).collect(),
+                        rewards: rewards[..n].iter().map(|r| r.to_bits()).collect(),
+                        status: status.terminated as u8 | (status.truncated as u8) << 1,
+                        digest: game.digest(),
+                        reset_seed: 0,
+                    };
+                    if status.done() {
+                        episode += 1;
+                        rec.reset_seed = Rng::derive_seed(self.seed, episode);
+                        game.reset(rec.reset_seed);
+                    }
+                    sink(Record::Step(&rec));
+                }
+            }
+            Kind::TrainVsHandCoded { cfg } => {
+                use grid::experiment::{GameResult, Learner, Opponent, Trainer};
+                let learner = Learner::PAPER;
+                let (s, a) = learner.table_shape(&cfg);
+                let Some(values) = table.get_mut(..(s * a) as usize) else { return };
+                values.fill(0.0);
+                let Ok(mut trainer) = Trainer::new(cfg, learner, Opponent::Fixed(Agent::HandCoded), values, self.seed)
+                else {
+                    return;
+                };
+                sink(Record::Header(self.header(trace::digest_f32s(trainer.table().values()))));
+                for t in 0..self.length {
+                    let g = trainer.play_game();
+                    let code = match g.result {
+                        GameResult::Win => 0,
+                        GameResult::Loss => 1,
+                        GameResult::Draw => 2,
+                    };
+                    let rec = StepRecord {
+                        t,
+                        actions: [code, g.steps.min(u16::MAX as u32) as u16].into_iter().collect(),
+                        rewards: [g.epsilon.to_bits(), g.reward.to_bits()].into_iter().collect(),
+                        status: 0,
+                        digest: trace::digest_f32s(trainer.table().values()),
+                        reset_seed: 0,
+                    };
+                    sink(Record::Step(&rec));
+                }
+            }
+        }
+    }
+
+    fn header(&self, initial_digest: u64) -> Header {
+        let mut name = heapless::String::new();
+        let _ = name.push_str(self.name);
+        Header { magic: FIXTURE_MAGIC, version: FIXTURE_VERSION, scenario: name, seed: self.seed, steps: self.length, initial_digest }
+    }
+
+    /// Plays the scenario again and compares it with a stored fixture file.
+    pub fn check(&self, bytes: &[u8], table: &mut [f32]) -> Result<(), Mismatch> {
+        let (header, mut rest) = trace::read_header(bytes).map_err(Mismatch::Decode)?;
+        let mut result = Ok(());
+        let mut index = 0u32;
+        let mut expected_header: Option<Header> = None;
+        self.generate(
+            table,
+            |rec| {
+                if result.is_err() {
+                    return;
+                }
+                match rec {
+                    Record::Header(h) => expected_header = Some(h),
+                    Record::Step(want) => match trace::read_step(rest, index) {
+                        Err(e) => result = Err(Mismatch::Decode(e)),
+                        Ok((got, tail)) => {
+                            rest = tail;
+                            if let Some(field) = first_difference(&got, want) {
+                                result = Err(Mismatch::Step { t: want.t, field });
+                            }
+                            index += 1;
+                        }
+                    },
+                }
+            },
+            |_, _| {},
+        );
+        result?;
+        match expected_header {
+            Some(h) if h == header => {}
+            Some(h) if h.scenario != header.scenario || h.seed != header.seed || h.steps != header.steps => {
+                return Err(Mismatch::Header);
+            }
+            Some(_) => return Err(Mismatch::InitialDigest),
+            None => return Err(Mismatch::Header),
+        }
+        if !rest.is_empty() {
+            return Err(Mismatch::Decode(DecodeError::TrailingBytes));
+        }
+        Ok(())
+    }
+}
+
+/// One item produced by [`Scenario::generate`].
+#[derive(Debug)]
+pub enum Record<'r> {
+    /// The header (first).
+    Header(Header),
+    /// A step.
+    Step(&'r StepRecord),
+}
+
+/// How a stored fixture disagrees with the replay.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mismatch {
+    /// The file is unreadable.
+    Decode(DecodeError),
+    /// The header names another scenario, seed or length.
+    Header,
+    /// The state after the first reset differs.
+    InitialDigest,
+    /// Step `t` differs first in `field`.
+    Step {
+        /// Step index.
+        t: u32,
+        /// `actions`, `rewards`, `status`, `digest` or `reset_seed`.
+        field: &'static str,
+    },
+}
+
+impl core::fmt::Display for Mismatch {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            Mismatch::Decode(e) => e.fmt(f),
+            Mismatch::Header => f.write_str("header names another scenario, seed or length"),
+            Mismatch::InitialDigest => f.write_str("state after the first reset differs"),
+            Mismatch::Step { t, field } => write!(f, "step {t}: {field} differ"),
+        }
+    }
+}
+
+fn first_difference(got: &StepRecord, want: &StepRecord) -> Option<&'static str> {
+    if got.t != want.t {
+        Some("step indices")
+    } else if got.actions != want.actions {
+        Some("actions")
+    } else if got.rewards != want.rewards {
+        Some("rewards")
+    } else if got.status != want.status {
+        Some("status")
+    } else if got.digest != want.digest {
+        Some("digests")
+    } else if got.reset_seed != want.reset_seed {
+        Some("reset seeds")
+    } else {
+        None
+    }
+}

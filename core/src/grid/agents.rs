@@ -1,0 +1,151 @@
+//! Built-in Grid Soccer agents. Each acts for one player, in that player's own frame
+//! (attacking east), from the full board (GSS's default `VisibleRadius` 0 shows everything).
+//!
+//! - [`random`]: uniform over the rule set's actions (GSS `RandomClient`, `-rnd`).
+//! - [`hand_coded`]: GSS `HandCodedClient` in its default aggressive mode (`-off`).
+//! - [`Agent::Dp`]: a policy from [`super::dp`], looked up by the 1-v-1 state.
+//! - [`Agent::Greedy`]: the greedy policy of a learned Q-table.
+
+use super::game::Game;
+use super::rules::{Action, Cell, Dir, Side};
+use super::state::Encoding;
+use crate::rng::Rng;
+
+/// GSS `GetMovementDirection`: vertical when `|dr| >= |dc|`, else horizontal; Hold when there.
+pub fn toward(from: Cell, to: Cell) -> Action {
+    let dr = to.row - from.row;
+    let dc = to.col - from.col;
+    if dr == 0 && dc == 0 {
+        Action::Hold
+    } else if dr.abs() >= dc.abs() {
+        Action::Move(if dr > 0 { Dir::S } else { Dir::N })
+    } else {
+        Action::Move(if dc > 0 { Dir::E } else { Dir::W })
+    }
+}
+
+/// A uniformly random action index of the rule set.
+#[inline]
+pub fn random(game: &Game, rng: &mut Rng) -> u32 {
+    rng.below(game.config().action_count())
+}
+
+/// The hand-coded agent (GSS `HandCodedClient.cs`, aggressive mode):
+///
+/// 1. owning the ball: on the last column inside the goal rows, step east (score); else pass
+///    to the teammate within pass distance nearest the goal centre if it is nearer than me;
+///    else dribble toward the goal centre;
+/// 2. a teammate owns it: move toward the opponent nearest the ball (screening);
+/// 3. otherwise: if a teammate is nearer the ball, run toward the opponent goal centre; else
+///    chase the ball (exactly one chaser per team).
+pub fn hand_coded(game: &Game, agent: usize) -> Action {
+    let rules = game.rules();
+    let cfg = game.config();
+    let board = game.board();
+    let n = board.team_size as usize;
+    let side = board.side(agent);
+    let me = game.cell_seen_by(agent, agent);
+    let (team, opponents) = if side == Side::Left { (0..n, n..2 * n) } else { (n..2 * n, 0..n) };
+    // Goal rows in this player's frame (rotated for the right team).
+    let (lo, hi) = match side {
+        Side::Left => (rules.goal_lo, rules.goal_hi),
+        Side::Right => (cfg.rows as i16 - rules.goal_hi + 1, cfg.rows as i16 - rules.goal_lo + 1),
+    };
+    let goal = Cell::new((lo + hi) / 2, cfg.cols as i16);
+    let owner = board.owner as usize;
+    let ball = game.cell_seen_by(agent, owner);
+
+    if owner == agent {
+        if me.col == cfg.cols as i16 && lo <= me.row && me.row <= hi {
+            return Action::Move(Dir::E);
+        }
+        if cfg.pass_count() > 0 {
+            let mut best: Option<(usize, i32)> = None;
+            let mut k = 0u8;
+            for t in team.clone() {
+                if t == agent {
+                    continue;
+                }
+                let c = game.cell_seen_by(agent, t);
+                if c.chebyshev(me) <= rules.pass_distance {
+                    let d = c.dist2(goal);
+                    if best.is_none_or(|(_, bd)| d < bd) {
+                        best = Some((k as usize, d));
+                    }
+                }
+                k += 1;
+            }
+            if let Some((slot, d)) = best {
+                if d < me.dist2(goal) {
+                    return Action::Pass(slot as u8);
+                }
+            }
+        }
+        return toward(me, goal);
+    }
+    if board.side(owner) == side {
+        let mut target: Option<(Cell, i32)> = None;
+        for o in opponents {
+            let c = game.cell_seen_by(agent, o);
+            let d = c.dist2(ball);
+            if target.is_none_or(|(_, bd)| d < bd) {
+                target = Some((c, d));
+            }
+        }
+        return match target {
+            Some((c, _)) => toward(me, c),
+            None => Action::Hold,
+        };
+    }
+    let my_d = me.dist2(ball);
+    let teammate_nearer = team.filter(|&t| t != agent).any(|t| game.cell_seen_by(agent, t).dist2(ball) < my_d);
+    if teammate_nearer { toward(me, goal) } else { toward(me, ball) }
+}
+
+/// An agent that can act for any player.
+#[derive(Clone, Copy, Debug)]
+pub enum Agent<'a> {
+    /// Uniform over all actions of the rule set.
+    Random,
+    /// GSS's hand-coded agent.
+    HandCoded,
+    /// A 1-v-1 dynamic-programming policy (one action per state of [`super::dp`]).
+    Dp(&'a [u8]),
+    /// The greedy policy of a Q-table (`values`, row-major) under an encoding, acting with
+    /// the env action indices `actions`.
+    Greedy {
+        /// Q-values, `states x actions.len()`.
+        values: &'a [f32],
+        /// The state encoding the table was learned with.
+        encoding: Encoding,
+        /// Env action index of each table column.
+        actions: &'a [u32],
+    },
+}
+
+impl Agent<'_> {
+    /// The agent's action index for player `agent` (own frame).
+    pub fn act(&self, game: &Game, agent: usize, rng: &mut Rng) -> u32 {
+        let cfg = game.config();
+        match *self {
+            Agent::Random => random(game, rng),
+            Agent::HandCoded => hand_coded(game, agent).index(cfg),
+            Agent::Dp(policy) => {
+                let s = super::dp::state_index(game, agent);
+                policy.get(s as usize).copied().unwrap_or(0) as u32
+            }
+            Agent::Greedy { values, encoding, actions } => {
+                let s = encoding.encode(game, agent) as usize;
+                let a = actions.len();
+                let row = &values[s * a..(s + 1) * a];
+                let mut best = 0;
+                for (i, &v) in row.iter().enumerate() {
+                    if v > row[best] {
+                        best = i;
+                    }
+                }
+                actions[best]
+            }
+        }
+    }
+}

@@ -1,0 +1,369 @@
+//! Grid Soccer configuration: field, teams, actions, ownership rules, rewards, presets.
+
+use core::fmt;
+
+/// Largest field side, in cells.
+pub const MAX_SIDE: u8 = 100;
+/// Most players per team (GSS `MaxPlayers`).
+pub const MAX_TEAM: u8 = 11;
+
+/// Which moves exist besides Hold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MoveSet {
+    /// Hold, E, S, W, N: what every shipped GSS agent plays (`MoveKings = false`).
+    Compass,
+    /// Hold and all eight king moves (GSS's full set).
+    Kings,
+}
+
+impl MoveSet {
+    /// Number of move actions including Hold (5 or 9).
+    pub const fn count(self) -> u32 {
+        match self {
+            MoveSet::Compass => 5,
+            MoveSet::Kings => 9,
+        }
+    }
+}
+
+/// How ball ownership changes hands in a contest.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Ownership {
+    /// The simulator's lottery (`SoccerSimulator.cs`): the owner weighs `owner_weight`, each
+    /// challenger `challenger_weight`; a mover bumping into a staying player hands it the ball.
+    Lottery {
+        /// GSS: 4.
+        owner_weight: u8,
+        /// GSS: 1.
+        challenger_weight: u8,
+        /// GSS: false. When true, an owner whose move is clamped to its own cell by the
+        /// touch-line counts as holding, so it can be tackled; in GSS it cannot (a quirk).
+        wall_push_is_hold: bool,
+    },
+    /// Desai (2015): every contest for the ball (a challenger into a holding owner, a bump,
+    /// both stepping into one cell) changes possession with probability `p_steal`. The
+    /// touch-line push counts as holding (the learner has no Hold action, so otherwise it
+    /// could never be tackled against a wall).
+    Tackle {
+        /// 0.5 in the paper's main runs, 0.8 in its second experiment.
+        p_steal: f32,
+    },
+}
+
+/// Per-event rewards, one value per term of the paper's Table 1 (Desai 2015).
+///
+/// Terms apply to each agent separately. "While owning" terms use ownership at the start of
+/// the step; the chase terms apply while an opponent owns the ball.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rewards {
+    /// The agent's team scored.
+    pub goal: f32,
+    /// The other team scored (not in the paper's table; 0 in its strategies).
+    pub concede: f32,
+    /// While owning: the move tried to leave the field (clamped by the touch-line).
+    pub out_of_field: f32,
+    /// While owning: any other action.
+    pub inside_field: f32,
+    /// Every step the agent did not own the ball at the start.
+    pub not_owning: f32,
+    /// While an opponent owns: the Manhattan distance to it shrank.
+    pub closer: f32,
+    /// While an opponent owns: the distance did not shrink.
+    pub away: f32,
+    /// Won the ball from an opponent coming from its front, top or bottom.
+    pub tackle_front: f32,
+    /// Won the ball from an opponent coming from behind it.
+    pub tackle_behind: f32,
+    /// Won the ball from an opponent (any direction).
+    pub steal: f32,
+    /// Lost the ball to an opponent.
+    pub lose: f32,
+}
+
+impl Rewards {
+    /// All terms zero.
+    pub const ZERO: Rewards = Rewards {
+        goal: 0.0,
+        concede: 0.0,
+        out_of_field: 0.0,
+        inside_field: 0.0,
+        not_owning: 0.0,
+        closer: 0.0,
+        away: 0.0,
+        tackle_front: 0.0,
+        tackle_behind: 0.0,
+        steal: 0.0,
+        lose: 0.0,
+    };
+    /// +1 for a goal, -1 for conceding: the plain zero-sum game.
+    pub const SPARSE: Rewards = Rewards { goal: 1.0, concede: -1.0, ..Rewards::ZERO };
+    /// Reward strategy 1 of the paper.
+    pub const STRATEGY_1: Rewards = Rewards {
+        goal: 100.0,
+        out_of_field: -1.0,
+        not_owning: -1.0,
+        closer: 0.1,
+        tackle_front: 0.2,
+        tackle_behind: -1.0,
+        steal: 0.2,
+        lose: -2.0,
+        ..Rewards::ZERO
+    };
+    /// Reward strategy 2 of the paper.
+    pub const STRATEGY_2: Rewards = Rewards {
+        goal: 5.0,
+        out_of_field: -0.01,
+        inside_field: -0.01,
+        closer: 0.005,
+        away: -0.01,
+        lose: -0.02,
+        ..Rewards::ZERO
+    };
+    /// Reward strategy 3 of the paper, its final choice.
+    pub const STRATEGY_3: Rewards = Rewards {
+        goal: 100.0,
+        out_of_field: -1.0,
+        closer: 0.1,
+        away: -1.0,
+        lose: -1.0,
+        ..Rewards::ZERO
+    };
+
+    /// The paper's strategy `n` (1, 2 or 3).
+    pub const fn strategy(n: u8) -> Option<Rewards> {
+        match n {
+            1 => Some(Rewards::STRATEGY_1),
+            2 => Some(Rewards::STRATEGY_2),
+            3 => Some(Rewards::STRATEGY_3),
+            _ => None,
+        }
+    }
+}
+
+/// A complete Grid Soccer rule set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Config {
+    /// Field rows (GSS `NumRows`, default 6).
+    pub rows: u8,
+    /// Field columns (GSS `NumCols`, default 8).
+    pub cols: u8,
+    /// Goal width in rows (GSS `GoalWidth`, default 2).
+    pub goal_width: u8,
+    /// Players per team.
+    pub team_size: u8,
+    /// Available moves.
+    pub moves: MoveSet,
+    /// Whether passes exist (only meaningful with two or more players per team).
+    pub passes: bool,
+    /// Chebyshev pass distance (GSS `PassableDistance`, default 5; 0 = unlimited).
+    pub pass_distance: u8,
+    /// Ownership rule.
+    pub ownership: Ownership,
+    /// Steps after which a game is cut as a draw (truncation).
+    pub step_cap: u32,
+    /// Reward terms.
+    pub rewards: Rewards,
+}
+
+/// The named presets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Preset {
+    /// The Grid Soccer Simulator's exact rules.
+    Gss,
+    /// Desai (2015), 1 v 1, tackle probability 0.5.
+    Paper,
+}
+
+impl Preset {
+    /// Every preset's name, for help texts and errors.
+    pub const NAMES: [&'static str; 2] = ["gss", "paper"];
+
+    /// Looks a preset up by name.
+    pub fn from_name(name: &str) -> Result<Preset, ConfigError> {
+        match name {
+            "gss" => Ok(Preset::Gss),
+            "paper" => Ok(Preset::Paper),
+            _ => Err(ConfigError::UnknownPreset),
+        }
+    }
+
+    /// The preset's name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Preset::Gss => "gss",
+            Preset::Paper => "paper",
+        }
+    }
+}
+
+/// The default step cap: 1,000 steps. GSS has no per-game limit (its trainer's patience is
+/// 70 cycles); the paper names none. 1,000 is far above any game a competent agent plays on
+/// 6 x 8 (tens of steps) and bounds the games of two passive players.
+pub const DEFAULT_STEP_CAP: u32 = 1_000;
+
+impl Config {
+    /// The configuration of a preset.
+    ///
+    /// ```
+    /// use soccerlab_core::grid::{Config, Preset};
+    /// let c = Config::preset(Preset::Paper);
+    /// assert_eq!((c.rows, c.cols, c.goal_width, c.team_size), (6, 8, 2, 1));
+    /// assert!(c.validate().is_ok());
+    /// ```
+    pub const fn preset(p: Preset) -> Config {
+        match p {
+            Preset::Gss => Config {
+                rows: 6,
+                cols: 8,
+                goal_width: 2,
+                team_size: 1,
+                moves: MoveSet::Compass,
+                passes: true,
+                pass_distance: 5,
+                ownership: Ownership::Lottery { owner_weight: 4, challenger_weight: 1, wall_push_is_hold: false },
+                step_cap: DEFAULT_STEP_CAP,
+                rewards: Rewards::SPARSE,
+            },
+            Preset::Paper => Config {
+                rows: 6,
+                cols: 8,
+                goal_width: 2,
+                team_size: 1,
+                moves: MoveSet::Compass,
+                passes: false,
+                pass_distance: 0,
+                ownership: Ownership::Tackle { p_steal: 0.5 },
+                step_cap: DEFAULT_STEP_CAP,
+                rewards: Rewards::STRATEGY_3,
+            },
+        }
+    }
+
+    /// Looks a preset up by name.
+    pub fn from_preset_name(name: &str) -> Result<Config, ConfigError> {
+        Preset::from_name(name).map(Config::preset)
+    }
+
+    /// Checks that the rules describe a playable field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.rows < 2 || self.rows > MAX_SIDE || self.cols < 2 || self.cols > MAX_SIDE {
+            return Err(ConfigError::FieldSize { rows: self.rows, cols: self.cols });
+        }
+        if self.goal_width == 0 || self.goal_width > self.rows {
+            return Err(ConfigError::GoalWidth { goal_width: self.goal_width, rows: self.rows });
+        }
+        if self.team_size == 0 || self.team_size > MAX_TEAM {
+            return Err(ConfigError::TeamSize { team_size: self.team_size });
+        }
+        // Home cells fill the columns of each half from the goal line (see `home_cell`).
+        let half = (self.cols as u32) / 2;
+        if (self.team_size as u32) > half * self.rows as u32 {
+            return Err(ConfigError::TooManyPlayers { team_size: self.team_size, rows: self.rows, cols: self.cols });
+        }
+        if self.step_cap == 0 {
+            return Err(ConfigError::StepCap);
+        }
+        match self.ownership {
+            Ownership::Tackle { p_steal } if !(0.0..=1.0).contains(&p_steal) => {
+                return Err(ConfigError::Probability);
+            }
+            Ownership::Lottery { owner_weight: 0, .. } => return Err(ConfigError::Weights),
+            _ => {}
+        }
+        let r = &self.rewards;
+        let terms = [
+            r.goal, r.concede, r.out_of_field, r.inside_field, r.not_owning, r.closer, r.away,
+            r.tackle_front, r.tackle_behind, r.steal, r.lose,
+        ];
+        if terms.iter().any(|t| !t.is_finite()) {
+            return Err(ConfigError::Reward);
+        }
+        Ok(())
+    }
+
+    /// First and last goal row (1-based), GSS formula: `(rows - width) / 2 + 1 ..`.
+    pub const fn goal_rows(&self) -> (i16, i16) {
+        let lo = ((self.rows - self.goal_width) / 2 + 1) as i16;
+        (lo, lo + self.goal_width as i16 - 1)
+    }
+
+    /// Number of actions of every player: moves, then one pass per teammate.
+    pub const fn action_count(&self) -> u32 {
+        self.moves.count() + self.pass_count()
+    }
+
+    /// Number of pass actions (teammates) of every player.
+    pub const fn pass_count(&self) -> u32 {
+        if self.passes && self.team_size > 1 { self.team_size as u32 - 1 } else { 0 }
+    }
+}
+
+/// Why a configuration was rejected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConfigError {
+    /// No preset of that name.
+    UnknownPreset,
+    /// Rows or columns outside `2..=100`.
+    FieldSize {
+        /// Rows asked for.
+        rows: u8,
+        /// Columns asked for.
+        cols: u8,
+    },
+    /// The goal is zero rows or wider than the field.
+    GoalWidth {
+        /// Width asked for.
+        goal_width: u8,
+        /// Field rows.
+        rows: u8,
+    },
+    /// Zero players or more than eleven per team.
+    TeamSize {
+        /// Players asked for.
+        team_size: u8,
+    },
+    /// The team does not fit in its half of the field.
+    TooManyPlayers {
+        /// Players asked for.
+        team_size: u8,
+        /// Field rows.
+        rows: u8,
+        /// Field columns.
+        cols: u8,
+    },
+    /// A step cap of zero.
+    StepCap,
+    /// A probability outside `[0, 1]`.
+    Probability,
+    /// An owner weight of zero.
+    Weights,
+    /// A reward term that is not finite.
+    Reward,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            ConfigError::UnknownPreset => {
+                f.write_str("unknown grid preset (known: gss, paper)")
+            }
+            ConfigError::FieldSize { rows, cols } => {
+                write!(f, "impossible field {rows} x {cols}: rows and columns must be in 2..={MAX_SIDE}")
+            }
+            ConfigError::GoalWidth { goal_width, rows } => {
+                write!(f, "impossible goal: width {goal_width} on a field of {rows} rows (need 1..={rows})")
+            }
+            ConfigError::TeamSize { team_size } => {
+                write!(f, "impossible team of {team_size} players (need 1..={MAX_TEAM})")
+            }
+            ConfigError::TooManyPlayers { team_size, rows, cols } => write!(
+                f,
+                "{team_size} players do not fit in one half of a {rows} x {cols} field"
+            ),
+            ConfigError::StepCap => write!(f, "the step cap must be at least 1"),
+            ConfigError::Probability => write!(f, "tackle probability must be within [0, 1]"),
+            ConfigError::Weights => write!(f, "the owner's lottery weight must be at least 1"),
+            ConfigError::Reward => write!(f, "reward terms must be finite numbers"),
+        }
+    }
+}

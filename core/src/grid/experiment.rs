@@ -1,0 +1,281 @@
+//! The Q-learning experiment of Desai (2015): a tabular Q-learner (the left player) plays
+//! game after game against an opponent and learns after every step.
+//!
+//! One [`Trainer`] owns the game, borrows the Q-table and holds every random stream
+//! (exploration, opponent) derived from one seed, so a run is reproducible bit for bit, and
+//! it can be stopped between games and resumed from a [`Snapshot`].
+
+use super::agents::Agent;
+use super::config::{Config, ConfigError};
+use super::game::Game;
+use super::rules::Side;
+use super::state::Encoding;
+use crate::env::Env;
+use crate::learn::q;
+use crate::learn::schedule::{Epsilon, Tracker};
+use crate::policy::{QTable, TableError};
+use crate::rng::{Purpose, Rng};
+
+/// Who the learner plays.
+#[derive(Clone, Copy, Debug)]
+pub enum Opponent<'a> {
+    /// Itself: both players act from and update the same table.
+    SelfPlay,
+    /// A fixed agent.
+    Fixed(Agent<'a>),
+}
+
+/// The learner's settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Learner {
+    /// State encoding.
+    pub encoding: Encoding,
+    /// alpha and gamma.
+    pub params: q::Params,
+    /// Exploration schedule.
+    pub epsilon: Epsilon,
+    /// Env action index of each table column (the paper: E, S, W, N).
+    pub actions: [u32; 9],
+    /// How many of `actions` are used.
+    pub action_count: u8,
+}
+
+impl Learner {
+    /// The paper's learner: relative states, alpha 0.05, gamma 0.3, its epsilon schedule,
+    /// actions E, S, W, N.
+    pub const PAPER: Learner = Learner {
+        encoding: Encoding::RELATIVE,
+        params: q::Params::PAPER,
+        epsilon: Epsilon::PAPER,
+        actions: [1, 2, 3, 4, 0, 0, 0, 0, 0],
+        action_count: 4,
+    };
+
+    /// The table's actions.
+    pub fn actions(&self) -> &[u32] {
+        &self.actions[..self.action_count as usize]
+    }
+
+    /// Q-table size for a field: (states, actions).
+    pub fn table_shape(&self, cfg: &Config) -> (u32, u32) {
+        (self.encoding.states(cfg.rows, cfg.cols), self.action_count as u32)
+    }
+}
+
+/// How a game ended for the learner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GameResult {
+    /// The learner scored.
+    Win,
+    /// The opponent scored.
+    Loss,
+    /// The step cap was reached.
+    Draw,
+}
+
+/// One finished game.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GameRecord {
+    /// How it ended.
+    pub result: GameResult,
+    /// Steps played.
+    pub steps: u32,
+    /// Epsilon at the end of the game.
+    pub epsilon: f32,
+    /// Sum of the learner's rewards.
+    pub reward: f32,
+}
+
+/// Why a trainer could not be made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TrainerError {
+    /// The rules are invalid.
+    Config(ConfigError),
+    /// The tabular experiment is 1 v 1.
+    NotOneVersusOne,
+    /// The table storage has the wrong size.
+    Table(TableError),
+    /// A learner action is not an action of the rules.
+    Action(u32),
+    /// The learner has no actions.
+    NoActions,
+}
+
+impl core::fmt::Display for TrainerError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            TrainerError::Config(e) => e.fmt(f),
+            TrainerError::NotOneVersusOne => f.write_str("the tabular Q-learning experiment is 1 v 1 (team size 1)"),
+            TrainerError::Table(e) => e.fmt(f),
+            TrainerError::Action(a) => write!(f, "learner action {a} is not an action of the rules"),
+            TrainerError::NoActions => f.write_str("the learner needs at least one action"),
+        }
+    }
+}
+
+/// Everything besides the Q-table needed to resume a run between games.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Snapshot {
+    /// Games played.
+    pub games: u64,
+    /// Steps played (drives the epsilon schedule).
+    pub steps: u64,
+    /// Exploration RNG state.
+    pub explore: [u64; 4],
+    /// Opponent RNG state.
+    pub opponent: [u64; 4],
+    /// Environment RNG state.
+    pub env: [u64; 4],
+    /// Match score, left and right.
+    pub score: [u16; 2],
+    /// Side to kick off next (0 left, 1 right).
+    pub kickoff: u8,
+}
+
+/// A running experiment.
+#[derive(Debug)]
+pub struct Trainer<'a, 't> {
+    game: Game,
+    table: QTable<'t>,
+    opponent: Opponent<'a>,
+    learner: Learner,
+    eps: Tracker,
+    explore: Rng,
+    opp_rng: Rng,
+    games: u64,
+}
+
+impl<'a, 't> Trainer<'a, 't> {
+    /// A fresh run: `values` must hold `learner.table_shape(cfg)` values (their content is
+    /// the starting table, usually zeros).
+    pub fn new(cfg: Config, learner: Learner, opponent: Opponent<'a>, values: &'t mut [f32], seed: u64) -> Result<Self, TrainerError> {
+        cfg.validate().map_err(TrainerError::Config)?;
+        if cfg.team_size != 1 {
+            return Err(TrainerError::NotOneVersusOne);
+        }
+        if learner.action_count == 0 || learner.action_count as usize > learner.actions.len() {
+            return Err(TrainerError::NoActions);
+        }
+        if let Some(&a) = learner.actions().iter().find(|&&a| a >= cfg.action_count()) {
+            return Err(TrainerError::Action(a));
+        }
+        let (states, actions) = learner.table_shape(&cfg);
+        let table = QTable::new(values, states, actions).map_err(TrainerError::Table)?;
+        let mut game = Game::new(cfg).map_err(TrainerError::Config)?;
+        game.reset(seed);
+        Ok(Trainer {
+            game,
+            table,
+            opponent,
+            learner,
+            eps: Tracker::new(learner.epsilon),
+            explore: Rng::stream(seed, 0, Purpose::EXPLORE),
+            opp_rng: Rng::stream(seed, 0, Purpose::OPPONENT),
+            games: 0,
+        })
+    }
+
+    /// Continues a run from a snapshot (taken from a trainer with the same settings).
+    pub fn resume(&mut self, snap: &Snapshot) -> Result<(), TrainerError> {
+        let bad = TrainerError::Config(ConfigError::Probability);
+        self.games = snap.games;
+        self.eps = Tracker::new(self.learner.epsilon);
+        // Replaying the schedule's ticks is exact and cheap (integer counting plus a few
+        // multiplications), and avoids storing a float that could disagree with it.
+        for _ in 0..snap.steps {
+            self.eps.tick();
+        }
+        self.explore = Rng::from_state(snap.explore).ok_or(bad)?;
+        self.opp_rng = Rng::from_state(snap.opponent).ok_or(bad)?;
+        let env_rng = Rng::from_state(snap.env).ok_or(bad)?;
+        self.game.restore_match(env_rng, snap.score, if snap.kickoff == 0 { Side::Left } else { Side::Right });
+        Ok(())
+    }
+
+    /// The state to save between games.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            games: self.games,
+            steps: self.eps.steps(),
+            explore: self.explore.state(),
+            opponent: self.opp_rng.state(),
+            env: self.game.rng_state(),
+            score: self.game.score(),
+            kickoff: self.game.kickoff().index() as u8,
+        }
+    }
+
+    /// The Q-table.
+    pub fn table(&self) -> &QTable<'t> {
+        &self.table
+    }
+
+    /// Games played so far.
+    pub fn games(&self) -> u64 {
+        self.games
+    }
+
+    /// Current epsilon.
+    pub fn epsilon(&self) -> f32 {
+        self.eps.epsilon()
+    }
+
+    /// The game (for rendering).
+    pub fn game(&self) -> &Game {
+        &self.game
+    }
+
+    /// Plays and learns from one game.
+    pub fn play_game(&mut self) -> GameRecord {
+        self.game.next_game();
+        let enc = self.learner.encoding;
+        let p = self.learner.params;
+        let mut rewards = [0.0f32; 2];
+        let mut total = 0.0f32;
+        let mut s_left = enc.encode(&self.game, 0);
+        let mut s_right = enc.encode(&self.game, 1);
+        let self_play = matches!(self.opponent, Opponent::SelfPlay);
+        loop {
+            let eps = self.eps.epsilon();
+            let a_left = self.table.epsilon_greedy(s_left, eps, &mut self.explore);
+            let (a_right, right_action) = match self.opponent {
+                Opponent::SelfPlay => {
+                    let a = self.table.epsilon_greedy(s_right, eps, &mut self.explore);
+                    (a, self.learner.actions[a as usize])
+                }
+                Opponent::Fixed(agent) => (0, agent.act(&self.game, 1, &mut self.opp_rng)),
+            };
+            let actions = [self.learner.actions[a_left as usize], right_action];
+            // Actions were validated against the rules in `new`, and the game is not over.
+            let status = match self.game.step(&actions, &mut rewards) {
+                Ok(s) => s,
+                Err(_) => break GameRecord { result: GameResult::Draw, steps: self.game.steps(), epsilon: eps, reward: total },
+            };
+            total += rewards[0];
+            let (next_left, next_right) = if status.terminated {
+                (None, None)
+            } else {
+                (Some(enc.encode(&self.game, 0)), Some(enc.encode(&self.game, 1)))
+            };
+            q::update(&mut self.table, p, s_left, a_left, rewards[0], next_left);
+            if self_play {
+                q::update(&mut self.table, p, s_right, a_right, rewards[1], next_right);
+            }
+            self.eps.tick();
+            if status.done() {
+                self.games += 1;
+                let result = if status.truncated {
+                    GameResult::Draw
+                } else if self.game.kickoff() == Side::Right {
+                    // The side that conceded kicks off the next game.
+                    GameResult::Win
+                } else {
+                    GameResult::Loss
+                };
+                break GameRecord { result, steps: self.game.steps(), epsilon: self.eps.epsilon(), reward: total };
+            }
+            s_left = next_left.unwrap_or(0);
+            s_right = next_right.unwrap_or(0);
+        }
+    }
+}

@@ -1,0 +1,34 @@
+//! # soccerlab-core
+//!
+//! Every rule and every learning algorithm of soccerlab, as a `#![no_std]` crate that never
+//! allocates. The caller owns memory: anything sized at run time (a Q-table, a transition
+//! model) is a borrowed slice; anything sized by the rules (players, actions) is an array.
+//!
+//! The determinism contract of `DESIGN.md` holds here: the same seed, configuration and
+//! actions give the same state bytes on every target. Integer rules, one PRNG ([`rng::Rng`]),
+//! transcendental functions only through [`math`], reductions in index order.
+//!
+//! | module | what it holds |
+//! |---|---|
+//! | [`math`] | the fixed-point scalar and the libm wrappers every float formula goes through |
+//! | [`rng`] | the one seeded PRNG, streams derived from (seed, worker, purpose) |
+//! | [`env`] | the environment trait every system implements |
+//! | [`grid`] | Grid Soccer: rules (`gss`, `paper` presets), agents, experiments |
+//! | [`policy`] | tabular policies over caller storage |
+//! | [`learn`] | update rules: Q-learning, exploration schedules, policy iteration |
+//! | [`trace`] | FNV-1a digests and golden-trajectory fixture records |
+//! | [`fixture`] | the named fixture scenarios, their generation and their replay |
+#![no_std]
+#![forbid(unsafe_code)]
+
+pub mod env;
+pub mod fixture;
+pub mod grid;
+pub mod learn;
+pub mod math;
+pub mod policy;
+pub mod rng;
+pub mod trace;
+
+pub use env::{Env, Status, StepError};
+pub use rng::Rng;

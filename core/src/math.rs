@@ -1,0 +1,75 @@
+//! Numbers that are the same on every platform.
+//!
+//! Physics state is fixed-point ([`Fx`], from the `fixed` crate): its arithmetic is integer
+//! arithmetic, so it is bit-identical everywhere. Policy and learning arithmetic is `f32` in a
+//! fixed operation order, and every transcendental function goes through the wrappers here,
+//! which call `libm` by name. The inherent `f32` methods (`x.exp()`, `x.sqrt()`,
+//! `x.mul_add()`) are banned in this crate (`clippy.toml`): in unit tests they resolve to std,
+//! elsewhere to other code, and `mul_add` is fused only in some builds
+//! (`reference/toolchain.md`, pitfalls 1 and 2).
+
+/// The fixed-point scalar of physics state: 32 integer bits, 32 fraction bits.
+pub type Fx = fixed::types::I32F32;
+
+/// e^x through libm.
+#[inline]
+pub fn exp(x: f32) -> f32 {
+    libm::expf(x)
+}
+
+/// Natural logarithm through libm.
+#[inline]
+pub fn ln(x: f32) -> f32 {
+    libm::logf(x)
+}
+
+/// Square root through libm (correctly rounded, as IEEE 754 requires).
+#[inline]
+pub fn sqrt(x: f32) -> f32 {
+    libm::sqrtf(x)
+}
+
+/// x^y through libm.
+#[inline]
+pub fn pow(x: f32, y: f32) -> f32 {
+    libm::powf(x, y)
+}
+
+/// Hyperbolic tangent through libm.
+#[inline]
+pub fn tanh(x: f32) -> f32 {
+    libm::tanhf(x)
+}
+
+/// Absolute value by clearing the sign bit (no std needed, exact).
+#[inline]
+pub fn abs(x: f32) -> f32 {
+    f32::from_bits(x.to_bits() & 0x7fff_ffff)
+}
+
+/// The larger of two floats; `b` when `a` is NaN (as `f32::max`, spelled out for clarity).
+#[inline]
+pub fn max(a: f32, b: f32) -> f32 {
+    if a >= b { a } else { b }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Bit patterns from reference/toolchain.md §7, identical on every target.
+    #[test]
+    fn libm_wrappers_match_the_documented_bits() {
+        assert_eq!(exp(1.0).to_bits(), 0x402d_f854);
+        assert_eq!(tanh(0.5).to_bits(), 0x3eec_9a9e);
+        assert_eq!(pow(2.5, 1.7).to_bits(), 0x4097_ee7b);
+        assert_eq!(sqrt(4.0), 2.0);
+        assert_eq!(abs(-3.5), 3.5);
+    }
+
+    #[test]
+    fn fixed_point_is_exact_integer_arithmetic() {
+        let a = Fx::from_num(1) / Fx::from_num(3);
+        assert_eq!((a * Fx::from_num(3)).to_bits(), 0xFFFF_FFFF);
+    }
+}

@@ -1,0 +1,215 @@
+//! The JSON run configuration of `soccerlab grid train`, resolved against the core's presets.
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use soccerlab_core::grid::experiment::Learner;
+use soccerlab_core::grid::{Config, Encoding, Ownership, Preset, Rewards};
+use soccerlab_core::learn::q;
+use soccerlab_core::learn::schedule::Epsilon;
+
+/// Who the learner trains against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OpponentKind {
+    /// Itself (one shared table).
+    #[serde(rename = "self")]
+    SelfPlay,
+    /// The hand-coded agent.
+    Hc,
+    /// The DP agent, solved for these rules at the start of the run.
+    Dp,
+    /// Uniformly random.
+    Random,
+}
+
+impl OpponentKind {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            OpponentKind::SelfPlay => "self",
+            OpponentKind::Hc => "hc",
+            OpponentKind::Dp => "dp",
+            OpponentKind::Random => "random",
+        }
+    }
+}
+
+/// State encoding names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EncodingKind {
+    /// Relative to the agent (the paper's choice).
+    Relative,
+    /// Absolute cells.
+    Absolute,
+}
+
+/// Everything that defines a training run. Every field has a default (the paper's run
+/// against the hand-coded agent); a JSON file or flags override some.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// Rule preset: `paper` or `gss`.
+    pub preset: String,
+    /// Field rows (preset default when absent).
+    pub rows: Option<u8>,
+    /// Field columns.
+    pub cols: Option<u8>,
+    /// Goal width.
+    pub goal_width: Option<u8>,
+    /// Steps after which a game is a draw.
+    pub step_cap: Option<u32>,
+    /// Tackle probability (paper preset only).
+    pub tackle_p: Option<f32>,
+    /// Reward strategy of the paper's Table 1: 1, 2 or 3.
+    pub reward_strategy: u8,
+    /// Opponent.
+    pub opponent: OpponentKind,
+    /// State encoding.
+    pub encoding: EncodingKind,
+    /// Clip window of the relative encoding.
+    pub window: u8,
+    /// Q-learning step size.
+    pub alpha: f32,
+    /// Discount.
+    pub gamma: f32,
+    /// Steps between linear epsilon decrements (the paper's N1).
+    pub eps_linear_every: u32,
+    /// Steps between multiplicative decays (N2).
+    pub eps_decay_every: u32,
+    /// Games to play.
+    pub games: u64,
+    /// Seed of every random stream of the run.
+    pub seed: u64,
+    /// Games between checkpoints.
+    pub checkpoint_every: u64,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            preset: "paper".into(),
+            rows: None,
+            cols: None,
+            goal_width: None,
+            step_cap: None,
+            tackle_p: None,
+            reward_strategy: 3,
+            opponent: OpponentKind::Hc,
+            encoding: EncodingKind::Relative,
+            window: 2,
+            alpha: q::Params::PAPER.alpha,
+            gamma: q::Params::PAPER.gamma,
+            eps_linear_every: Epsilon::PAPER.linear_every,
+            eps_decay_every: Epsilon::PAPER.decay_every,
+            games: 100_000,
+            seed: 1,
+            checkpoint_every: 10_000,
+        }
+    }
+}
+
+impl RunConfig {
+    /// Reads a JSON file; unknown keys and wrong types are errors naming the file.
+    pub fn from_file(path: &std::path::Path) -> Result<RunConfig> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{} is not a valid grid run configuration", path.display()))
+    }
+
+    /// The core rules this configuration means.
+    pub fn rules(&self) -> Result<Config> {
+        let preset = Preset::from_name(&self.preset).map_err(|e| anyhow::anyhow!("preset {:?}: {e}", self.preset))?;
+        let mut cfg = Config::preset(preset);
+        if let Some(r) = self.rows {
+            cfg.rows = r;
+        }
+        if let Some(c) = self.cols {
+            cfg.cols = c;
+        }
+        if let Some(w) = self.goal_width {
+            cfg.goal_width = w;
+        }
+        if let Some(s) = self.step_cap {
+            cfg.step_cap = s;
+        }
+        if let Some(p) = self.tackle_p {
+            match cfg.ownership {
+                Ownership::Tackle { .. } => cfg.ownership = Ownership::Tackle { p_steal: p },
+                Ownership::Lottery { .. } => {
+                    bail!("tackle_p applies to the paper preset; the gss preset uses the simulator's 4 : 1 lottery")
+                }
+            }
+        }
+        cfg.rewards = Rewards::strategy(self.reward_strategy)
+            .with_context(|| format!("reward strategy {} does not exist (the paper has 1, 2 and 3)", self.reward_strategy))?;
+        cfg.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+        Ok(cfg)
+    }
+
+    /// The learner this configuration means.
+    pub fn learner(&self) -> Result<Learner> {
+        if !(self.alpha > 0.0 && self.alpha <= 1.0) {
+            bail!("alpha must be in (0, 1], got {}", self.alpha);
+        }
+        if !(0.0..=1.0).contains(&self.gamma) {
+            bail!("gamma must be in [0, 1], got {}", self.gamma);
+        }
+        if self.eps_linear_every == 0 || self.eps_decay_every == 0 {
+            bail!("epsilon schedule intervals must be at least 1 step");
+        }
+        if self.window == 0 || self.window > 20 {
+            bail!("the relative window must be in 1..=20, got {}", self.window);
+        }
+        let mut l = Learner::PAPER;
+        l.encoding = match self.encoding {
+            EncodingKind::Relative => Encoding::Relative { window: self.window },
+            EncodingKind::Absolute => Encoding::Absolute,
+        };
+        l.params = q::Params { alpha: self.alpha, gamma: self.gamma };
+        l.epsilon = Epsilon { linear_every: self.eps_linear_every, decay_every: self.eps_decay_every, ..Epsilon::PAPER };
+        Ok(l)
+    }
+
+    /// Checks everything, before any file is touched.
+    pub fn validate(&self) -> Result<(Config, Learner)> {
+        let cfg = self.rules()?;
+        if cfg.team_size != 1 {
+            bail!("the Q-learning experiment is 1 v 1");
+        }
+        if self.games == 0 {
+            bail!("--games must be at least 1");
+        }
+        if self.checkpoint_every == 0 {
+            bail!("checkpoint_every must be at least 1 game");
+        }
+        Ok((cfg, self.learner()?))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_run_against_the_hand_coded_agent() {
+        let c = RunConfig::default();
+        let (cfg, l) = c.validate().unwrap();
+        assert_eq!((cfg.rows, cfg.cols), (6, 8));
+        assert_eq!(l.params, q::Params { alpha: 0.05, gamma: 0.3 });
+        assert_eq!(c.opponent, OpponentKind::Hc);
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_are_named() {
+        let e = serde_json::from_str::<RunConfig>(r#"{"gamm": 0.3}"#).unwrap_err().to_string();
+        assert!(e.contains("gamm"), "{e}");
+        let e = serde_json::from_str::<RunConfig>(r#"{"opponent": "alien"}"#).unwrap_err().to_string();
+        assert!(e.contains("alien"), "{e}");
+        let c = RunConfig { preset: "littman".into(), ..RunConfig::default() };
+        assert!(c.validate().unwrap_err().to_string().contains("unknown grid preset"));
+        let c = RunConfig { goal_width: Some(9), ..RunConfig::default() };
+        assert!(c.validate().unwrap_err().to_string().contains("impossible goal"));
+        let c = RunConfig { reward_strategy: 4, ..RunConfig::default() };
+        assert!(c.validate().unwrap_err().to_string().contains("strategy 4"));
+    }
+}

@@ -1,0 +1,63 @@
+//! `soccerlab grid solve`: the dynamic-programming agent for a rule set.
+
+use anyhow::{Result, anyhow};
+use serde::{Deserialize, Serialize};
+use soccerlab_core::grid::{Config, dp};
+use soccerlab_core::learn::policy_iteration::{Report, Settings};
+use std::time::{Duration, Instant};
+
+/// Kind tag of DP policy checkpoints.
+pub const KIND: [u8; 4] = *b"DPPO";
+
+/// A solved DP policy, as stored on disk.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct DpFile {
+    /// Rows, columns and goal width the policy was solved for.
+    pub field: (u8, u8, u8),
+    /// Rule preset name.
+    pub preset: String,
+    /// Tackle probability, when the preset has one.
+    pub tackle_p: Option<f32>,
+    /// One action (0 Hold, 1 E, 2 S, 3 W, 4 N) per state.
+    pub policy: Vec<u8>,
+    /// State values.
+    pub values: Vec<f32>,
+}
+
+/// A solved policy with timings.
+pub struct Solved {
+    /// Actions per state.
+    pub policy: Vec<u8>,
+    /// Values per state.
+    pub values: Vec<f32>,
+    /// Solver report.
+    pub report: Report,
+    /// Transitions stored.
+    pub transitions: usize,
+    /// Time to build the model.
+    pub build_time: Duration,
+    /// Time to solve it.
+    pub solve_time: Duration,
+}
+
+/// Builds the model of `cfg` and solves it (GSS DP client settings: gamma 0.9, theta 1e-4).
+pub fn solve(cfg: &Config) -> Result<Solved> {
+    let states = dp::states(cfg) as usize;
+    let sa = states * dp::ACTIONS as usize;
+    let cap = dp::max_transitions(cfg);
+    let mut offsets = vec![0u32; sa + 1];
+    let mut next = vec![0u32; cap];
+    let mut prob = vec![0f32; cap];
+    let mut reward = vec![0f32; sa];
+    let mut storage = dp::ModelStorage { offsets: &mut offsets, next: &mut next, prob: &mut prob, reward: &mut reward };
+    let t0 = Instant::now();
+    let transitions = dp::build_model(cfg, &mut storage).map_err(|e| anyhow!("{e}"))?;
+    let build_time = t0.elapsed();
+    let mut values = vec![0f32; states];
+    let mut policy = vec![0u8; states];
+    let t1 = Instant::now();
+    let report = dp::solve(cfg, &mut storage, Settings::GSS, &mut values, &mut policy).map_err(|e| anyhow!("{e}"))?;
+    // `dp::solve` rebuilt the model; count the solve proper from the second clock.
+    let solve_time = t1.elapsed().saturating_sub(build_time);
+    Ok(Solved { policy, values, report, transitions, build_time, solve_time })
+}

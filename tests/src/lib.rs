@@ -1,0 +1,7 @@
+//! soccerlab's conformance crate: replays every golden fixture against the core.
+//!
+//! It depends on the core alone, so it builds for every CI target (x86_64, i686, aarch64
+//! under qemu-user, wasm32-wasip1 under Node's WASI); see `tests/replay.rs`.
+
+/// Every stored fixture: (scenario name, file bytes), embedded at build time.
+pub const FIXTURES: &[(&str, &[u8])] = include!(concat!(env!("OUT_DIR"), "/fixtures.rs"));

@@ -1,0 +1,69 @@
+//! Portability test: the determinism contract of DESIGN.md, checked on every target.
+//!
+//! Contract: the same seed, configuration and actions give the same state bytes, bit for
+//! bit, on x86_64, i686, aarch64, wasm32 and thumbv7em; the same seed and configuration give
+//! the same trained Q-table. Each fixture was written once by `soccerlab fixtures bless`;
+//! here every scenario is played again from its seed and every record (actions, reward
+//! bits, status, FNV-1a digest of the full state including the RNG) must match.
+//!
+//! What it is there to catch: float maths that resolves differently per target (std vs
+//! libm, fused multiply-add), `usize` in hashed state, iteration-order accidents, RNG
+//! drift, and any unintended rule change. A deliberate rule change regenerates the
+//! fixtures in the same commit (`soccerlab fixtures bless`) and says why.
+
+use soccerlab_conformance::FIXTURES;
+use soccerlab_core::fixture::{self, SCENARIOS};
+
+fn table() -> Vec<f32> {
+    vec![0.0; fixture::MAX_TABLE]
+}
+
+#[test]
+fn every_scenario_has_a_stored_fixture() {
+    for s in SCENARIOS {
+        assert!(
+            FIXTURES.iter().any(|(name, _)| *name == s.name),
+            "scenario {} has no fixture in fixtures/{}/; run `soccerlab fixtures bless`",
+            s.name,
+            s.env
+        );
+    }
+}
+
+#[test]
+fn every_stored_fixture_belongs_to_a_scenario() {
+    for (name, _) in FIXTURES {
+        assert!(fixture::find(name).is_some(), "fixture {name} names no scenario (stale file?)");
+    }
+}
+
+#[test]
+fn every_fixture_replays_bit_for_bit() {
+    let mut scratch = table();
+    let mut failures = Vec::new();
+    for (name, bytes) in FIXTURES {
+        let Some(s) = fixture::find(name) else { continue };
+        if let Err(e) = s.check(bytes, &mut scratch) {
+            failures.push(format!("{name}: {e}"));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "fixtures differ on this target:\n  {}\n(if the rules changed on purpose, run `soccerlab fixtures bless` and commit the files with the reason)",
+        failures.join("\n  ")
+    );
+}
+
+#[test]
+fn a_corrupted_fixture_is_detected() {
+    let (name, bytes) = FIXTURES.first().expect("at least one fixture");
+    let s = fixture::find(name).unwrap();
+    let mut scratch = table();
+    // Flip one bit near the end (inside the last record's digest or seed).
+    let mut bad = bytes.to_vec();
+    let i = bad.len() - 3;
+    bad[i] ^= 0x10;
+    assert!(s.check(&bad, &mut scratch).is_err());
+    // Truncation is a decode error, not a panic.
+    assert!(s.check(&bytes[..bytes.len() / 2], &mut scratch).is_err());
+}
