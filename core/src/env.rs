@@ -67,7 +67,11 @@ impl fmt::Display for StepError {
             StepError::WrongActionCount { expected, got } => {
                 write!(f, "expected {expected} actions (one per agent), got {got}")
             }
-            StepError::ActionOutOfRange { agent, action, count } => write!(
+            StepError::ActionOutOfRange {
+                agent,
+                action,
+                count,
+            } => write!(
                 f,
                 "action {action} of agent {agent} is out of range (the agent has {count} actions: 0..{count})"
             ),
@@ -139,12 +143,19 @@ pub trait Env {
 pub fn check_actions<E: Env + ?Sized>(env: &E, actions: &[u32]) -> Result<(), StepError> {
     let agents = env.agents();
     if actions.len() != agents {
-        return Err(StepError::WrongActionCount { expected: agents as u32, got: actions.len() as u32 });
+        return Err(StepError::WrongActionCount {
+            expected: agents as u32,
+            got: actions.len() as u32,
+        });
     }
     for (agent, &action) in actions.iter().enumerate() {
         let count = env.action_count(agent);
         if action >= count {
-            return Err(StepError::ActionOutOfRange { agent: agent as u32, action, count });
+            return Err(StepError::ActionOutOfRange {
+                agent: agent as u32,
+                action,
+                count,
+            });
         }
     }
     Ok(())

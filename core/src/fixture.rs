@@ -36,7 +36,12 @@ pub struct Scenario {
 #[derive(Clone, Copy, Debug)]
 enum Kind {
     /// Step a game with two kinds of agent (left team, right team).
-    Play { cfg: Config, left: Actor, right: Actor, every: u32 },
+    Play {
+        cfg: Config,
+        left: Actor,
+        right: Actor,
+        every: u32,
+    },
     /// Train a Q-learner against the hand-coded agent.
     TrainVsHandCoded { cfg: Config },
 }
@@ -79,7 +84,12 @@ pub const SCENARIOS: &[Scenario] = &[
         about: "gss rules, 1 v 1, both players uniformly random (lotteries, bumps, wall pushes)",
         seed: 1,
         length: 600,
-        kind: Kind::Play { cfg: Config::preset(Preset::Gss), left: Actor::Random, right: Actor::Random, every: 25 },
+        kind: Kind::Play {
+            cfg: Config::preset(Preset::Gss),
+            left: Actor::Random,
+            right: Actor::Random,
+            every: 25,
+        },
     },
     Scenario {
         name: "grid-gss-1v1-hc-vs-random",
@@ -87,7 +97,12 @@ pub const SCENARIOS: &[Scenario] = &[
         about: "gss rules, 1 v 1, hand-coded left against random right",
         seed: 2,
         length: 400,
-        kind: Kind::Play { cfg: Config::preset(Preset::Gss), left: Actor::HandCoded, right: Actor::Random, every: 25 },
+        kind: Kind::Play {
+            cfg: Config::preset(Preset::Gss),
+            left: Actor::HandCoded,
+            right: Actor::Random,
+            every: 25,
+        },
     },
     Scenario {
         name: "grid-gss-3v3-kings-hc-vs-random",
@@ -95,7 +110,12 @@ pub const SCENARIOS: &[Scenario] = &[
         about: "gss rules, 3 v 3 on 10 x 18 with diagonals and passes, noisy hand-coded against random",
         seed: 3,
         length: 600,
-        kind: Kind::Play { cfg: gss_teams(3), left: Actor::NoisyHandCoded, right: Actor::Random, every: 25 },
+        kind: Kind::Play {
+            cfg: gss_teams(3),
+            left: Actor::NoisyHandCoded,
+            right: Actor::Random,
+            every: 25,
+        },
     },
     Scenario {
         name: "grid-gss-2v2-hc-vs-hc",
@@ -103,7 +123,12 @@ pub const SCENARIOS: &[Scenario] = &[
         about: "gss rules, 2 v 2 on 6 x 8, noisy hand-coded on both sides (passes, interceptions)",
         seed: 4,
         length: 600,
-        kind: Kind::Play { cfg: gss_2v2(), left: Actor::NoisyHandCoded, right: Actor::NoisyHandCoded, every: 25 },
+        kind: Kind::Play {
+            cfg: gss_2v2(),
+            left: Actor::NoisyHandCoded,
+            right: Actor::NoisyHandCoded,
+            every: 25,
+        },
     },
     Scenario {
         name: "grid-paper-p05-random-vs-hc",
@@ -111,7 +136,12 @@ pub const SCENARIOS: &[Scenario] = &[
         about: "paper rules, tackle_p 0.5, random against hand-coded, reward strategy 3",
         seed: 5,
         length: 500,
-        kind: Kind::Play { cfg: paper(0.5), left: Actor::Random, right: Actor::HandCoded, every: 25 },
+        kind: Kind::Play {
+            cfg: paper(0.5),
+            left: Actor::Random,
+            right: Actor::HandCoded,
+            every: 25,
+        },
     },
     Scenario {
         name: "grid-paper-p08-hc-vs-hc",
@@ -119,7 +149,12 @@ pub const SCENARIOS: &[Scenario] = &[
         about: "paper rules, tackle_p 0.8, noisy hand-coded on both sides",
         seed: 6,
         length: 500,
-        kind: Kind::Play { cfg: paper(0.8), left: Actor::NoisyHandCoded, right: Actor::NoisyHandCoded, every: 25 },
+        kind: Kind::Play {
+            cfg: paper(0.8),
+            left: Actor::NoisyHandCoded,
+            right: Actor::NoisyHandCoded,
+            every: 25,
+        },
     },
     Scenario {
         name: "grid-paper-train-vs-hc",
@@ -170,7 +205,12 @@ impl Scenario {
         mut on_render: impl FnMut(u32, &Game),
     ) {
         match self.kind {
-            Kind::Play { cfg, left, right, every } => {
+            Kind::Play {
+                cfg,
+                left,
+                right,
+                every,
+            } => {
                 let Ok(mut game) = Game::new(cfg) else { return };
                 game.reset(self.seed);
                 sink(Record::Header(self.header(game.digest())));
@@ -198,7 +238,9 @@ impl Scenario {
                             }
                         };
                     }
-                    let status = game.step(&actions[..n], &mut rewards[..n]).unwrap_or_default();
+                    let status = game
+                        .step(&actions[..n], &mut rewards[..n])
+                        .unwrap_or_default();
                     let mut rec = StepRecord {
                         t,
                         actions: actions[..n].iter().map(|&a| a as u16).collect(),
@@ -219,13 +261,22 @@ impl Scenario {
                 use grid::experiment::{GameResult, Learner, Opponent, Trainer};
                 let learner = Learner::PAPER;
                 let (s, a) = learner.table_shape(&cfg);
-                let Some(values) = table.get_mut(..(s * a) as usize) else { return };
-                values.fill(0.0);
-                let Ok(mut trainer) = Trainer::new(cfg, learner, Opponent::Fixed(Agent::HandCoded), values, self.seed)
-                else {
+                let Some(values) = table.get_mut(..(s * a) as usize) else {
                     return;
                 };
-                sink(Record::Header(self.header(trace::digest_f32s(trainer.table().values()))));
+                values.fill(0.0);
+                let Ok(mut trainer) = Trainer::new(
+                    cfg,
+                    learner,
+                    Opponent::Fixed(Agent::HandCoded),
+                    values,
+                    self.seed,
+                ) else {
+                    return;
+                };
+                sink(Record::Header(
+                    self.header(trace::digest_f32s(trainer.table().values())),
+                ));
                 for t in 0..self.length {
                     let g = trainer.play_game();
                     let code = match g.result {
@@ -235,8 +286,12 @@ impl Scenario {
                     };
                     let rec = StepRecord {
                         t,
-                        actions: [code, g.steps.min(u16::MAX as u32) as u16].into_iter().collect(),
-                        rewards: [g.epsilon.to_bits(), g.reward.to_bits()].into_iter().collect(),
+                        actions: [code, g.steps.min(u16::MAX as u32) as u16]
+                            .into_iter()
+                            .collect(),
+                        rewards: [g.epsilon.to_bits(), g.reward.to_bits()]
+                            .into_iter()
+                            .collect(),
                         status: 0,
                         digest: trace::digest_f32s(trainer.table().values()),
                         reset_seed: 0,
@@ -250,7 +305,14 @@ impl Scenario {
     fn header(&self, initial_digest: u64) -> Header {
         let mut name = heapless::String::new();
         let _ = name.push_str(self.name);
-        Header { magic: FIXTURE_MAGIC, version: FIXTURE_VERSION, scenario: name, seed: self.seed, steps: self.length, initial_digest }
+        Header {
+            magic: FIXTURE_MAGIC,
+            version: FIXTURE_VERSION,
+            scenario: name,
+            seed: self.seed,
+            steps: self.length,
+            initial_digest,
+        }
     }
 
     /// Plays the scenario again and compares it with a stored fixture file.
@@ -284,7 +346,11 @@ impl Scenario {
         result?;
         match expected_header {
             Some(h) if h == header => {}
-            Some(h) if h.scenario != header.scenario || h.seed != header.seed || h.steps != header.steps => {
+            Some(h)
+                if h.scenario != header.scenario
+                    || h.seed != header.seed
+                    || h.steps != header.steps =>
+            {
                 return Err(Mismatch::Header);
             }
             Some(_) => return Err(Mismatch::InitialDigest),

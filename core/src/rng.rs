@@ -160,7 +160,11 @@ impl Rng {
 
     /// Restores a generator from [`Rng::state`]; `None` for the invalid all-zero state.
     pub const fn from_state(s: [u64; 4]) -> Option<Self> {
-        if s[0] | s[1] | s[2] | s[3] == 0 { None } else { Some(Rng { s }) }
+        if s[0] | s[1] | s[2] | s[3] == 0 {
+            None
+        } else {
+            Some(Rng { s })
+        }
     }
 }
 

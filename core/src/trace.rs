@@ -172,7 +172,10 @@ impl core::fmt::Display for DecodeError {
         match *self {
             DecodeError::BadMagic => write!(f, "not a soccerlab fixture (bad magic number)"),
             DecodeError::Version { found, expected } => {
-                write!(f, "fixture format version {found}, this build reads version {expected}")
+                write!(
+                    f,
+                    "fixture format version {found}, this build reads version {expected}"
+                )
             }
             DecodeError::Truncated { record } => {
                 write!(f, "fixture truncated or corrupt at record {record}")
@@ -190,7 +193,10 @@ pub fn read_header(bytes: &[u8]) -> Result<(Header, &[u8]), DecodeError> {
     let (header, rest): (Header, &[u8]) =
         postcard::take_from_bytes(bytes).map_err(|_| DecodeError::Truncated { record: 0 })?;
     if header.version != FIXTURE_VERSION {
-        return Err(DecodeError::Version { found: header.version, expected: FIXTURE_VERSION });
+        return Err(DecodeError::Version {
+            found: header.version,
+            expected: FIXTURE_VERSION,
+        });
     }
     Ok((header, rest))
 }
@@ -201,7 +207,10 @@ pub fn read_step(bytes: &[u8], index: u32) -> Result<(StepRecord, &[u8]), Decode
 }
 
 /// Encodes a record into `buf`, returning the bytes written.
-pub fn write_record<'b, T: Serialize>(record: &T, buf: &'b mut [u8]) -> Result<&'b mut [u8], postcard::Error> {
+pub fn write_record<'b, T: Serialize>(
+    record: &T,
+    buf: &'b mut [u8],
+) -> Result<&'b mut [u8], postcard::Error> {
     postcard::to_slice(record, buf)
 }
 
@@ -233,6 +242,9 @@ mod tests {
         assert_eq!(back, h);
         assert!(rest.is_empty());
         assert_eq!(read_header(b"PNG.....").unwrap_err(), DecodeError::BadMagic);
-        assert_eq!(read_header(&buf[..n - 1]).unwrap_err(), DecodeError::Truncated { record: 0 });
+        assert_eq!(
+            read_header(&buf[..n - 1]).unwrap_err(),
+            DecodeError::Truncated { record: 0 }
+        );
     }
 }

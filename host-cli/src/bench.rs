@@ -37,7 +37,9 @@ pub fn grid_env_steps(cfg: Config, min_time: Duration) -> Result<(f64, u64)> {
     let t0 = Instant::now();
     loop {
         for chunk in script.chunks_exact(n) {
-            let s = g.step(black_box(chunk), &mut rewards).map_err(|e| anyhow!("{e}"))?;
+            let s = g
+                .step(black_box(chunk), &mut rewards)
+                .map_err(|e| anyhow!("{e}"))?;
             if s.done() {
                 episode += 1;
                 g.reset(episode);
@@ -55,7 +57,10 @@ pub fn grid_env_steps(cfg: Config, min_time: Duration) -> Result<(f64, u64)> {
 /// Runs every benchmark and returns the figures.
 pub fn run_all(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
     let mut out = Vec::new();
-    for (label, cfg) in [("paper 1v1", Config::preset(Preset::Paper)), ("gss 1v1", Config::preset(Preset::Gss))] {
+    for (label, cfg) in [
+        ("paper 1v1", Config::preset(Preset::Paper)),
+        ("gss 1v1", Config::preset(Preset::Gss)),
+    ] {
         let (rate, steps) = grid_env_steps(cfg, min_time)?;
         out.push(Figure {
             name: format!("grid env steps/s ({label})"),
@@ -69,9 +74,18 @@ pub fn run_all(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
     three.rows = 10;
     three.cols = 18;
     let (rate, steps) = grid_env_steps(three, min_time)?;
-    out.push(Figure { name: "grid env steps/s (gss 3v3, 10x18)".into(), value: rate, unit: "steps/s", note: format!("{steps} steps") });
+    out.push(Figure {
+        name: "grid env steps/s (gss 3v3, 10x18)".into(),
+        value: rate,
+        unit: "steps/s",
+        note: format!("{steps} steps"),
+    });
     for op in [OpponentKind::Hc, OpponentKind::SelfPlay, OpponentKind::Dp] {
-        let cfg = RunConfig { opponent: op, games, ..RunConfig::default() };
+        let cfg = RunConfig {
+            opponent: op,
+            games,
+            ..RunConfig::default()
+        };
         let t0 = Instant::now();
         let s = train::train_in_memory(&cfg, &mut train::Silent)?;
         let total = t0.elapsed();
@@ -94,7 +108,10 @@ pub fn run_all(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
         name: "DP agent: build model + policy iteration (paper rules)".into(),
         value: t0.elapsed().as_secs_f64(),
         unit: "s",
-        note: format!("{} transitions, {} rounds, {} sweeps", solved.transitions, solved.report.rounds, solved.report.sweeps),
+        note: format!(
+            "{} transitions, {} rounds, {} sweeps",
+            solved.transitions, solved.report.rounds, solved.report.sweeps
+        ),
     });
     Ok(out)
 }
@@ -102,7 +119,11 @@ pub fn run_all(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
 /// Prints figures as a table.
 pub fn print(figures: &[Figure]) {
     for f in figures {
-        let v = if f.unit == "steps/s" { format!("{:>10.2} M{}", f.value / 1e6, f.unit) } else { format!("{:>10.3} {}", f.value, f.unit) };
+        let v = if f.unit == "steps/s" {
+            format!("{:>10.2} M{}", f.value / 1e6, f.unit)
+        } else {
+            format!("{:>10.3} {}", f.value, f.unit)
+        };
         println!("{:<52} {v}   ({})", f.name, f.note);
     }
 }

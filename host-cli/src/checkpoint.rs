@@ -70,7 +70,10 @@ pub fn decode<T: DeserializeOwned>(bytes: &[u8], kind: [u8; 4], name: &str) -> R
         bail!("{name} is truncated (payload of {len} bytes announced, {have} present)");
     }
     if have > len {
-        bail!("{name} is corrupt ({} unexpected bytes after the payload)", have - len);
+        bail!(
+            "{name} is corrupt ({} unexpected bytes after the payload)",
+            have - len
+        );
     }
     let payload = &bytes[HEAD..HEAD + len as usize];
     let sum = u64::from_le_bytes(bytes[HEAD + len as usize..].try_into().unwrap());

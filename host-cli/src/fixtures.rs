@@ -63,9 +63,20 @@ pub fn generate(s: &Scenario) -> Result<(Vec<u8>, String)> {
         return Err(e);
     }
     let h = header.with_context(|| format!("scenario {} produced no header", s.name))?;
-    writeln!(text, "# soccerlab fixture {} (format {})", s.name, trace::FIXTURE_VERSION).unwrap();
+    writeln!(
+        text,
+        "# soccerlab fixture {} (format {})",
+        s.name,
+        trace::FIXTURE_VERSION
+    )
+    .unwrap();
     writeln!(text, "# {}", s.about).unwrap();
-    writeln!(text, "# seed {}  records {}  initial digest {:016x}", h.seed, h.steps, h.initial_digest).unwrap();
+    writeln!(
+        text,
+        "# seed {}  records {}  initial digest {:016x}",
+        h.seed, h.steps, h.initial_digest
+    )
+    .unwrap();
     writeln!(text, "# regenerate: soccerlab fixtures bless").unwrap();
     let training = s.name.contains("-train-");
     if training {
@@ -95,7 +106,11 @@ pub fn generate(s: &Scenario) -> Result<(Vec<u8>, String)> {
             )
             .unwrap();
         } else {
-            let rewards: Vec<String> = r.rewards.iter().map(|b| format!("{:?}", f32::from_bits(*b))).collect();
+            let rewards: Vec<String> = r
+                .rewards
+                .iter()
+                .map(|b| format!("{:?}", f32::from_bits(*b)))
+                .collect();
             let actions: Vec<String> = r.actions.iter().map(|a| a.to_string()).collect();
             write!(
                 text,
@@ -118,7 +133,10 @@ pub fn generate(s: &Scenario) -> Result<(Vec<u8>, String)> {
 
 fn paths(dir: &Path, s: &Scenario) -> (PathBuf, PathBuf) {
     let d = dir.join(s.env);
-    (d.join(format!("{}.fix", s.name)), d.join(format!("{}.txt", s.name)))
+    (
+        d.join(format!("{}.fix", s.name)),
+        d.join(format!("{}.txt", s.name)),
+    )
 }
 
 /// Writes every scenario's files.
@@ -126,11 +144,17 @@ pub fn bless(dir: &Path) -> Result<Vec<String>> {
     let mut written = Vec::new();
     for s in SCENARIOS {
         let (bin, txt) = paths(dir, s);
-        std::fs::create_dir_all(bin.parent().unwrap()).with_context(|| format!("creating {}", bin.parent().unwrap().display()))?;
+        std::fs::create_dir_all(bin.parent().unwrap())
+            .with_context(|| format!("creating {}", bin.parent().unwrap().display()))?;
         let (bytes, text) = generate(s)?;
         crate::fsutil::write_atomic(&bin, &bytes)?;
         crate::fsutil::write_text(&txt, &text)?;
-        written.push(format!("{} ({} bytes, {} lines)", s.name, bytes.len(), text.lines().count()));
+        written.push(format!(
+            "{} ({} bytes, {} lines)",
+            s.name,
+            bytes.len(),
+            text.lines().count()
+        ));
     }
     Ok(written)
 }
@@ -154,8 +178,16 @@ pub fn check(dir: &Path) -> Result<usize> {
             Err(_) => problems.push(format!("{}: missing {}", s.name, txt.display())),
             Ok(stored) => {
                 if stored != text {
-                    let line = stored.lines().zip(text.lines()).position(|(a, b)| a != b).unwrap_or(stored.lines().count().min(text.lines().count()));
-                    problems.push(format!("{}: text form differs from line {}", s.name, line + 1));
+                    let line = stored
+                        .lines()
+                        .zip(text.lines())
+                        .position(|(a, b)| a != b)
+                        .unwrap_or(stored.lines().count().min(text.lines().count()));
+                    problems.push(format!(
+                        "{}: text form differs from line {}",
+                        s.name,
+                        line + 1
+                    ));
                 }
             }
         }

@@ -139,7 +139,8 @@ struct RulesArgs {
 
 impl RulesArgs {
     fn config(&self) -> Result<Config> {
-        let mut c = Config::from_preset_name(&self.preset).map_err(|e| anyhow::anyhow!("preset {:?}: {e}", self.preset))?;
+        let mut c = Config::from_preset_name(&self.preset)
+            .map_err(|e| anyhow::anyhow!("preset {:?}: {e}", self.preset))?;
         if let Some(p) = self.tackle_p {
             match c.ownership {
                 Ownership::Tackle { .. } => c.ownership = Ownership::Tackle { p_steal: p },
@@ -236,7 +237,9 @@ fn parse_opponent(s: &str) -> Result<OpponentKind, String> {
         "hc" => Ok(OpponentKind::Hc),
         "dp" => Ok(OpponentKind::Dp),
         "random" => Ok(OpponentKind::Random),
-        _ => Err(format!("unknown opponent {s:?} (known: self, hc, dp, random)")),
+        _ => Err(format!(
+            "unknown opponent {s:?} (known: self, hc, dp, random)"
+        )),
     }
 }
 
@@ -244,7 +247,9 @@ fn parse_encoding(s: &str) -> Result<EncodingKind, String> {
     match s {
         "relative" => Ok(EncodingKind::Relative),
         "absolute" => Ok(EncodingKind::Absolute),
-        _ => Err(format!("unknown encoding {s:?} (known: relative, absolute)")),
+        _ => Err(format!(
+            "unknown encoding {s:?} (known: relative, absolute)"
+        )),
     }
 }
 
@@ -257,7 +262,20 @@ impl TrainArgs {
         macro_rules! set {
             ($($f:ident),*) => { $( if let Some(v) = self.$f.clone() { c.$f = v; } )* };
         }
-        set!(opponent, games, preset, reward_strategy, encoding, window, alpha, gamma, eps_linear_every, eps_decay_every, seed, checkpoint_every);
+        set!(
+            opponent,
+            games,
+            preset,
+            reward_strategy,
+            encoding,
+            window,
+            alpha,
+            gamma,
+            eps_linear_every,
+            eps_decay_every,
+            seed,
+            checkpoint_every
+        );
         if self.tackle_p.is_some() {
             c.tackle_p = self.tackle_p;
         }
@@ -286,7 +304,11 @@ enum FixtureCommand {
 }
 
 fn jobs(j: Option<usize>) -> usize {
-    j.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+    j.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    })
 }
 
 fn print_paper(out: &std::path::Path) -> Result<()> {
@@ -299,22 +321,42 @@ fn print_paper(out: &std::path::Path) -> Result<()> {
 fn run(cli: Cli) -> Result<()> {
     let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
     match cli.command {
-        Command::Demo { out, games, jobs: j } => {
+        Command::Demo {
+            out,
+            games,
+            jobs: j,
+        } => {
             grid::paper::run(&out, games, 1, jobs(j), true, progress)?;
             print_paper(&out)
         }
-        Command::Grid(GridCommand::Paper { out, games, seed, jobs: j, force }) => {
+        Command::Grid(GridCommand::Paper {
+            out,
+            games,
+            seed,
+            jobs: j,
+            force,
+        }) => {
             grid::paper::run(&out, games, seed, jobs(j), force, progress)?;
             print_paper(&out)
         }
         Command::Grid(GridCommand::Train(args)) => {
             let cfg = args.run_config()?;
-            let s = grid::train::train_to_folder(&cfg, &args.out, args.resume, args.force, progress && !args.quiet)?;
+            let s = grid::train::train_to_folder(
+                &cfg,
+                &args.out,
+                args.resume,
+                args.force,
+                progress && !args.quiet,
+            )?;
             print!("{}", grid::train::report(&s));
             println!("\nwrote {}", args.out.display());
             Ok(())
         }
-        Command::Grid(GridCommand::Solve { rules, out, eval_games }) => {
+        Command::Grid(GridCommand::Solve {
+            rules,
+            out,
+            eval_games,
+        }) => {
             let cfg = rules.config()?;
             let solved = grid::solve::solve(&cfg)?;
             println!(
@@ -360,7 +402,15 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Grid(GridCommand::Play { rules, left, right, games, seed, delay_ms, quiet }) => {
+        Command::Grid(GridCommand::Play {
+            rules,
+            left,
+            right,
+            games,
+            seed,
+            delay_ms,
+            quiet,
+        }) => {
             let cfg = rules.config()?;
             let t = grid::play::play(cfg, &left, &right, games, seed, !quiet, delay_ms)?;
             println!(
@@ -385,7 +435,11 @@ fn run(cli: Cli) -> Result<()> {
             println!("{n} fixtures match");
             Ok(())
         }
-        Command::Bench { seconds, games, json } => {
+        Command::Bench {
+            seconds,
+            games,
+            json,
+        } => {
             if !(seconds > 0.0 && seconds.is_finite()) {
                 bail!("--seconds must be a positive number");
             }

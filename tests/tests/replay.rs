@@ -33,7 +33,10 @@ fn every_scenario_has_a_stored_fixture() {
 #[test]
 fn every_stored_fixture_belongs_to_a_scenario() {
     for (name, _) in FIXTURES {
-        assert!(fixture::find(name).is_some(), "fixture {name} names no scenario (stale file?)");
+        assert!(
+            fixture::find(name).is_some(),
+            "fixture {name} names no scenario (stale file?)"
+        );
     }
 }
 
@@ -42,7 +45,9 @@ fn every_fixture_replays_bit_for_bit() {
     let mut scratch = table();
     let mut failures = Vec::new();
     for (name, bytes) in FIXTURES {
-        let Some(s) = fixture::find(name) else { continue };
+        let Some(s) = fixture::find(name) else {
+            continue;
+        };
         if let Err(e) = s.check(bytes, &mut scratch) {
             failures.push(format!("{name}: {e}"));
         }

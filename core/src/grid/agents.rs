@@ -45,18 +45,25 @@ pub fn hand_coded(game: &Game, agent: usize) -> Action {
     let n = board.team_size as usize;
     let side = board.side(agent);
     let me = game.cell_seen_by(agent, agent);
-    let (team, opponents) = if side == Side::Left { (0..n, n..2 * n) } else { (n..2 * n, 0..n) };
+    let (team, opponents) = if side == Side::Left {
+        (0..n, n..2 * n)
+    } else {
+        (n..2 * n, 0..n)
+    };
     // Goal rows in this player's frame (rotated for the right team).
     let (lo, hi) = match side {
         Side::Left => (rules.goal_lo, rules.goal_hi),
-        Side::Right => (cfg.rows as i16 - rules.goal_hi + 1, cfg.rows as i16 - rules.goal_lo + 1),
+        Side::Right => (
+            cfg.rows as i8 - rules.goal_hi + 1,
+            cfg.rows as i8 - rules.goal_lo + 1,
+        ),
     };
-    let goal = Cell::new((lo + hi) / 2, cfg.cols as i16);
+    let goal = Cell::new((lo + hi) / 2, cfg.cols as i8);
     let owner = board.owner as usize;
     let ball = game.cell_seen_by(agent, owner);
 
     if owner == agent {
-        if me.col == cfg.cols as i16 && lo <= me.row && me.row <= hi {
+        if me.col == cfg.cols as i8 && lo <= me.row && me.row <= hi {
             return Action::Move(Dir::E);
         }
         if cfg.pass_count() > 0 {
@@ -98,8 +105,14 @@ pub fn hand_coded(game: &Game, agent: usize) -> Action {
         };
     }
     let my_d = me.dist2(ball);
-    let teammate_nearer = team.filter(|&t| t != agent).any(|t| game.cell_seen_by(agent, t).dist2(ball) < my_d);
-    if teammate_nearer { toward(me, goal) } else { toward(me, ball) }
+    let teammate_nearer = team
+        .filter(|&t| t != agent)
+        .any(|t| game.cell_seen_by(agent, t).dist2(ball) < my_d);
+    if teammate_nearer {
+        toward(me, goal)
+    } else {
+        toward(me, ball)
+    }
 }
 
 /// An agent that can act for any player.
@@ -134,7 +147,11 @@ impl Agent<'_> {
                 let s = super::dp::state_index(game, agent);
                 policy.get(s as usize).copied().unwrap_or(0) as u32
             }
-            Agent::Greedy { values, encoding, actions } => {
+            Agent::Greedy {
+                values,
+                encoding,
+                actions,
+            } => {
                 let s = encoding.encode(game, agent) as usize;
                 let a = actions.len();
                 let row = &values[s * a..(s + 1) * a];

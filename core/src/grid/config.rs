@@ -96,7 +96,11 @@ impl Rewards {
         lose: 0.0,
     };
     /// +1 for a goal, -1 for conceding: the plain zero-sum game.
-    pub const SPARSE: Rewards = Rewards { goal: 1.0, concede: -1.0, ..Rewards::ZERO };
+    pub const SPARSE: Rewards = Rewards {
+        goal: 1.0,
+        concede: -1.0,
+        ..Rewards::ZERO
+    };
     /// Reward strategy 1 of the paper.
     pub const STRATEGY_1: Rewards = Rewards {
         goal: 100.0,
@@ -220,7 +224,11 @@ impl Config {
                 moves: MoveSet::Compass,
                 passes: true,
                 pass_distance: 5,
-                ownership: Ownership::Lottery { owner_weight: 4, challenger_weight: 1, wall_push_is_hold: false },
+                ownership: Ownership::Lottery {
+                    owner_weight: 4,
+                    challenger_weight: 1,
+                    wall_push_is_hold: false,
+                },
                 step_cap: DEFAULT_STEP_CAP,
                 rewards: Rewards::SPARSE,
             },
@@ -247,18 +255,30 @@ impl Config {
     /// Checks that the rules describe a playable field.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.rows < 2 || self.rows > MAX_SIDE || self.cols < 2 || self.cols > MAX_SIDE {
-            return Err(ConfigError::FieldSize { rows: self.rows, cols: self.cols });
+            return Err(ConfigError::FieldSize {
+                rows: self.rows,
+                cols: self.cols,
+            });
         }
         if self.goal_width == 0 || self.goal_width > self.rows {
-            return Err(ConfigError::GoalWidth { goal_width: self.goal_width, rows: self.rows });
+            return Err(ConfigError::GoalWidth {
+                goal_width: self.goal_width,
+                rows: self.rows,
+            });
         }
         if self.team_size == 0 || self.team_size > MAX_TEAM {
-            return Err(ConfigError::TeamSize { team_size: self.team_size });
+            return Err(ConfigError::TeamSize {
+                team_size: self.team_size,
+            });
         }
         // Home cells fill the columns of each half from the goal line (see `home_cell`).
         let half = (self.cols as u32) / 2;
         if (self.team_size as u32) > half * self.rows as u32 {
-            return Err(ConfigError::TooManyPlayers { team_size: self.team_size, rows: self.rows, cols: self.cols });
+            return Err(ConfigError::TooManyPlayers {
+                team_size: self.team_size,
+                rows: self.rows,
+                cols: self.cols,
+            });
         }
         if self.step_cap == 0 {
             return Err(ConfigError::StepCap);
@@ -267,13 +287,24 @@ impl Config {
             Ownership::Tackle { p_steal } if !(0.0..=1.0).contains(&p_steal) => {
                 return Err(ConfigError::Probability);
             }
-            Ownership::Lottery { owner_weight: 0, .. } => return Err(ConfigError::Weights),
+            Ownership::Lottery {
+                owner_weight: 0, ..
+            } => return Err(ConfigError::Weights),
             _ => {}
         }
         let r = &self.rewards;
         let terms = [
-            r.goal, r.concede, r.out_of_field, r.inside_field, r.not_owning, r.closer, r.away,
-            r.tackle_front, r.tackle_behind, r.steal, r.lose,
+            r.goal,
+            r.concede,
+            r.out_of_field,
+            r.inside_field,
+            r.not_owning,
+            r.closer,
+            r.away,
+            r.tackle_front,
+            r.tackle_behind,
+            r.steal,
+            r.lose,
         ];
         if terms.iter().any(|t| !t.is_finite()) {
             return Err(ConfigError::Reward);
@@ -282,9 +313,9 @@ impl Config {
     }
 
     /// First and last goal row (1-based), GSS formula: `(rows - width) / 2 + 1 ..`.
-    pub const fn goal_rows(&self) -> (i16, i16) {
-        let lo = ((self.rows - self.goal_width) / 2 + 1) as i16;
-        (lo, lo + self.goal_width as i16 - 1)
+    pub const fn goal_rows(&self) -> (i8, i8) {
+        let lo = ((self.rows - self.goal_width) / 2 + 1) as i8;
+        (lo, lo + self.goal_width as i8 - 1)
     }
 
     /// Number of actions of every player: moves, then one pass per teammate.
@@ -294,7 +325,11 @@ impl Config {
 
     /// Number of pass actions (teammates) of every player.
     pub const fn pass_count(&self) -> u32 {
-        if self.passes && self.team_size > 1 { self.team_size as u32 - 1 } else { 0 }
+        if self.passes && self.team_size > 1 {
+            self.team_size as u32 - 1
+        } else {
+            0
+        }
     }
 }
 
@@ -344,19 +379,30 @@ pub enum ConfigError {
 impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
-            ConfigError::UnknownPreset => {
-                f.write_str("unknown grid preset (known: gss, paper)")
-            }
+            ConfigError::UnknownPreset => f.write_str("unknown grid preset (known: gss, paper)"),
             ConfigError::FieldSize { rows, cols } => {
-                write!(f, "impossible field {rows} x {cols}: rows and columns must be in 2..={MAX_SIDE}")
+                write!(
+                    f,
+                    "impossible field {rows} x {cols}: rows and columns must be in 2..={MAX_SIDE}"
+                )
             }
             ConfigError::GoalWidth { goal_width, rows } => {
-                write!(f, "impossible goal: width {goal_width} on a field of {rows} rows (need 1..={rows})")
+                write!(
+                    f,
+                    "impossible goal: width {goal_width} on a field of {rows} rows (need 1..={rows})"
+                )
             }
             ConfigError::TeamSize { team_size } => {
-                write!(f, "impossible team of {team_size} players (need 1..={MAX_TEAM})")
+                write!(
+                    f,
+                    "impossible team of {team_size} players (need 1..={MAX_TEAM})"
+                )
             }
-            ConfigError::TooManyPlayers { team_size, rows, cols } => write!(
+            ConfigError::TooManyPlayers {
+                team_size,
+                rows,
+                cols,
+            } => write!(
                 f,
                 "{team_size} players do not fit in one half of a {rows} x {cols} field"
             ),

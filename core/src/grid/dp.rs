@@ -74,7 +74,14 @@ impl Default for Enumerator {
 impl Enumerator {
     /// At the first branch.
     pub const fn new() -> Self {
-        Enumerator { choices: [0; 32], arity: [0; 32], len: 0, cursor: 0, prob: 1.0, overflow: false }
+        Enumerator {
+            choices: [0; 32],
+            arity: [0; 32],
+            len: 0,
+            cursor: 0,
+            prob: 1.0,
+            overflow: false,
+        }
     }
 
     /// Prepares the next run of the same cycle (call before every run).
@@ -172,7 +179,9 @@ impl core::fmt::Display for DpError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(match self {
             DpError::NotOneVersusOne => "the dynamic-programming agent plays 1 v 1 only",
-            DpError::MoveSet => "the dynamic-programming agent needs the compass move set (hold, E, S, W, N)",
+            DpError::MoveSet => {
+                "the dynamic-programming agent needs the compass move set (hold, E, S, W, N)"
+            }
             DpError::Storage => "model storage too small",
         })
     }
@@ -215,9 +224,9 @@ pub fn build_model(cfg: &Config, storage: &mut ModelStorage<'_>) -> Result<usize
     if storage.offsets.len() < sa + 1 || storage.reward.len() < sa {
         return Err(DpError::Storage);
     }
-    let cols = cfg.cols as i16;
+    let cols = cfg.cols as i8;
     let cells = cfg.rows as u32 * cfg.cols as u32;
-    let cell_of = |k: u32| Cell::new((k / cols as u32) as i16 + 1, (k % cols as u32) as i16 + 1);
+    let cell_of = |k: u32| Cell::new((k / cols as u32) as i8 + 1, (k % cols as u32) as i8 + 1);
     let index_of = |c: Cell| (c.row as u32 - 1) * cols as u32 + c.col as u32 - 1;
     let mut used = 0usize;
     for s in 0..n_states {
@@ -235,13 +244,19 @@ pub fn build_model(cfg: &Config, storage: &mut ModelStorage<'_>) -> Result<usize
             let mut pos = [Cell::default(); MAX_PLAYERS];
             pos[0] = cell_of(me);
             pos[1] = cell_of(them);
-            let board = Board { pos, owner: if own == 1 { 0 } else { 1 }, team_size: 1 };
+            let board = Board {
+                pos,
+                owner: if own == 1 { 0 } else { 1 },
+                team_size: 1,
+            };
             let my_action = Action::from_index(a, cfg).unwrap_or(Action::Hold);
             let start = used;
             let mut expected = 0.0f32;
             for b in 0..ACTIONS {
                 // The opponent's action is in its own (rotated) frame.
-                let their_action = Action::from_index(b, cfg).unwrap_or(Action::Hold).mirrored();
+                let their_action = Action::from_index(b, cfg)
+                    .unwrap_or(Action::Hold)
+                    .mirrored();
                 let actions = [my_action, their_action];
                 let mut e = Enumerator::new();
                 loop {

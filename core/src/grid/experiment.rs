@@ -58,7 +58,10 @@ impl Learner {
 
     /// Q-table size for a field: (states, actions).
     pub fn table_shape(&self, cfg: &Config) -> (u32, u32) {
-        (self.encoding.states(cfg.rows, cfg.cols), self.action_count as u32)
+        (
+            self.encoding.states(cfg.rows, cfg.cols),
+            self.action_count as u32,
+        )
     }
 }
 
@@ -105,9 +108,13 @@ impl core::fmt::Display for TrainerError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match *self {
             TrainerError::Config(e) => e.fmt(f),
-            TrainerError::NotOneVersusOne => f.write_str("the tabular Q-learning experiment is 1 v 1 (team size 1)"),
+            TrainerError::NotOneVersusOne => {
+                f.write_str("the tabular Q-learning experiment is 1 v 1 (team size 1)")
+            }
             TrainerError::Table(e) => e.fmt(f),
-            TrainerError::Action(a) => write!(f, "learner action {a} is not an action of the rules"),
+            TrainerError::Action(a) => {
+                write!(f, "learner action {a} is not an action of the rules")
+            }
             TrainerError::NoActions => f.write_str("the learner needs at least one action"),
         }
     }
@@ -148,7 +155,13 @@ pub struct Trainer<'a, 't> {
 impl<'a, 't> Trainer<'a, 't> {
     /// A fresh run: `values` must hold `learner.table_shape(cfg)` values (their content is
     /// the starting table, usually zeros).
-    pub fn new(cfg: Config, learner: Learner, opponent: Opponent<'a>, values: &'t mut [f32], seed: u64) -> Result<Self, TrainerError> {
+    pub fn new(
+        cfg: Config,
+        learner: Learner,
+        opponent: Opponent<'a>,
+        values: &'t mut [f32],
+        seed: u64,
+    ) -> Result<Self, TrainerError> {
         cfg.validate().map_err(TrainerError::Config)?;
         if cfg.team_size != 1 {
             return Err(TrainerError::NotOneVersusOne);
@@ -188,7 +201,15 @@ impl<'a, 't> Trainer<'a, 't> {
         self.explore = Rng::from_state(snap.explore).ok_or(bad)?;
         self.opp_rng = Rng::from_state(snap.opponent).ok_or(bad)?;
         let env_rng = Rng::from_state(snap.env).ok_or(bad)?;
-        self.game.restore_match(env_rng, snap.score, if snap.kickoff == 0 { Side::Left } else { Side::Right });
+        self.game.restore_match(
+            env_rng,
+            snap.score,
+            if snap.kickoff == 0 {
+                Side::Left
+            } else {
+                Side::Right
+            },
+        );
         Ok(())
     }
 
@@ -249,13 +270,23 @@ impl<'a, 't> Trainer<'a, 't> {
             // Actions were validated against the rules in `new`, and the game is not over.
             let status = match self.game.step(&actions, &mut rewards) {
                 Ok(s) => s,
-                Err(_) => break GameRecord { result: GameResult::Draw, steps: self.game.steps(), epsilon: eps, reward: total },
+                Err(_) => {
+                    break GameRecord {
+                        result: GameResult::Draw,
+                        steps: self.game.steps(),
+                        epsilon: eps,
+                        reward: total,
+                    };
+                }
             };
             total += rewards[0];
             let (next_left, next_right) = if status.terminated {
                 (None, None)
             } else {
-                (Some(enc.encode(&self.game, 0)), Some(enc.encode(&self.game, 1)))
+                (
+                    Some(enc.encode(&self.game, 0)),
+                    Some(enc.encode(&self.game, 1)),
+                )
             };
             q::update(&mut self.table, p, s_left, a_left, rewards[0], next_left);
             if self_play {
@@ -272,7 +303,12 @@ impl<'a, 't> Trainer<'a, 't> {
                 } else {
                     GameResult::Loss
                 };
-                break GameRecord { result, steps: self.game.steps(), epsilon: self.eps.epsilon(), reward: total };
+                break GameRecord {
+                    result,
+                    steps: self.game.steps(),
+                    epsilon: self.eps.epsilon(),
+                    reward: total,
+                };
             }
             s_left = next_left.unwrap_or(0);
             s_right = next_right.unwrap_or(0);

@@ -31,6 +31,7 @@ pub struct Events {
 
 impl Events {
     /// The per-agent events of one resolved cycle.
+    #[inline]
     pub fn of(board: &Board, res: &Resolution, agent: usize) -> Events {
         let side = board.side(agent);
         let owner = board.owner as usize;
@@ -67,6 +68,7 @@ impl Events {
     }
 
     /// The reward these events earn under a reward table.
+    #[inline]
     pub fn reward(&self, r: &Rewards) -> f32 {
         let mut total = 0.0f32;
         if self.scored {
@@ -79,7 +81,11 @@ impl Events {
             return total;
         }
         if self.had_ball {
-            total += if self.clamped { r.out_of_field } else { r.inside_field };
+            total += if self.clamped {
+                r.out_of_field
+            } else {
+                r.inside_field
+            };
         } else {
             total += r.not_owning;
         }
@@ -88,7 +94,11 @@ impl Events {
         }
         if self.gained {
             total += r.steal;
-            total += if self.from_behind { r.tackle_behind } else { r.tackle_front };
+            total += if self.from_behind {
+                r.tackle_behind
+            } else {
+                r.tackle_front
+            };
         }
         if self.lost {
             total += r.lose;
@@ -105,7 +115,7 @@ impl Events {
 /// fixed: GSS computes `row = unum % rows`, which puts uniform number `rows` on row 0, off
 /// the field; here `row = (unum - 1) % rows + 1`.
 fn home_cells(cfg: &Config, out: &mut [Cell; MAX_PLAYERS]) {
-    let rows = cfg.rows as i16;
+    let rows = cfg.rows as i8;
     let n = cfg.team_size as usize;
     let mut taken = 0usize;
     for u in 1..=n {
@@ -117,9 +127,9 @@ fn home_cells(cfg: &Config, out: &mut [Cell; MAX_PLAYERS]) {
         let hc_fits = cfg.rows >= 4 && cfg.cols >= 8 && u <= 3;
         let mut cell = hc;
         if !hc_fits || out[..taken].contains(&hc) {
-            let mut k = 0i16;
+            let mut k = 0i32;
             loop {
-                let c = Cell::new(k % rows + 1, k / rows + 1);
+                let c = Cell::new((k % rows as i32) as i8 + 1, (k / rows as i32) as i8 + 1);
                 if !out[..taken].contains(&c) {
                     cell = c;
                     break;
@@ -148,6 +158,8 @@ fn home_cells(cfg: &Config, out: &mut [Cell; MAX_PLAYERS]) {
 #[derive(Clone, Debug)]
 pub struct Game {
     rules: Rules,
+    /// Action index -> absolute-frame action, for the left and the right team (mirrored).
+    decode: [[Action; MAX_ACTIONS]; 2],
     homes: [Cell; MAX_PLAYERS],
     default_player: [u8; 2],
     board: Board,
@@ -157,6 +169,9 @@ pub struct Game {
     over: bool,
     rng: Rng,
 }
+
+/// Most actions of a rule set: 9 moves and 10 passes.
+const MAX_ACTIONS: usize = 19;
 
 /// The result of one step of the typed API.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -180,7 +195,7 @@ impl Game {
         }
         // GSS `ChooseDefaultPlayers`: the home nearest the centre (rows / 2, cols / 2),
         // lowest index on ties, kicks off for its team.
-        let centre = Cell::new((cfg.rows / 2) as i16, (cfg.cols / 2) as i16);
+        let centre = Cell::new((cfg.rows / 2) as i8, (cfg.cols / 2) as i8);
         let mut default_player = [0u8; 2];
         for (t, d) in default_player.iter_mut().enumerate() {
             let range = t * n..(t + 1) * n;
@@ -192,9 +207,20 @@ impl Game {
             }
             *d = best as u8;
         }
-        let board = Board { pos: homes, owner: default_player[0], team_size: cfg.team_size };
+        let board = Board {
+            pos: homes,
+            owner: default_player[0],
+            team_size: cfg.team_size,
+        };
+        let mut decode = [[Action::Hold; MAX_ACTIONS]; 2];
+        for index in 0..cfg.action_count() {
+            let a = Action::from_index(index, &cfg).unwrap_or(Action::Hold);
+            decode[0][index as usize] = a;
+            decode[1][index as usize] = a.mirrored();
+        }
         let mut g = Game {
             rules,
+            decode,
             homes,
             default_player,
             board,
@@ -265,7 +291,7 @@ impl Game {
         if pos.len() != n || owner >= n {
             return Err(SetBoardError::WrongPlayerCount);
         }
-        let (rows, cols) = (self.rules.cfg.rows as i16, self.rules.cfg.cols as i16);
+        let (rows, cols) = (self.rules.cfg.rows as i8, self.rules.cfg.cols as i8);
         for (i, c) in pos.iter().enumerate() {
             if c.row < 1 || c.row > rows || c.col < 1 || c.col > cols {
                 return Err(SetBoardError::OffField);
@@ -282,25 +308,34 @@ impl Game {
 
     /// An agent's action index in its own frame, decoded and turned to the absolute frame.
     #[inline]
-    fn absolute_action(&self, agent: usize, index: u32) -> Option<Action> {
-        let a = Action::from_index(index, &self.rules.cfg)?;
-        Some(if self.board.side(agent) == Side::Right { a.mirrored() } else { a })
+    fn absolute_action(&self, agent: usize, index: u32) -> Result<Action, StepError> {
+        let count = self.rules.cfg.action_count();
+        if index >= count {
+            return Err(StepError::ActionOutOfRange {
+                agent: agent as u32,
+                action: index,
+                count,
+            });
+        }
+        Ok(self.decode[self.board.side(agent).index()][index as usize])
     }
 
     /// One step with typed actions in each agent's own frame; writes one reward per player.
-    pub fn step_actions(&mut self, actions: &[Action], rewards: &mut [f32]) -> Result<Outcome, StepError> {
+    pub fn step_actions(
+        &mut self,
+        actions: &[Action],
+        rewards: &mut [f32],
+    ) -> Result<Outcome, StepError> {
         let n = self.board.players();
         if actions.len() != n {
-            return Err(StepError::WrongActionCount { expected: n as u32, got: actions.len() as u32 });
+            return Err(StepError::WrongActionCount {
+                expected: n as u32,
+                got: actions.len() as u32,
+            });
         }
         let mut abs = [Action::Hold; MAX_PLAYERS];
         for (i, a) in actions.iter().enumerate() {
-            let index = a.index(&self.rules.cfg);
-            abs[i] = self.absolute_action(i, index).ok_or(StepError::ActionOutOfRange {
-                agent: i as u32,
-                action: index,
-                count: self.rules.cfg.action_count(),
-            })?;
+            abs[i] = self.absolute_action(i, a.index(&self.rules.cfg))?;
         }
         self.step_absolute(&abs[..n], rewards)
     }
@@ -312,14 +347,20 @@ impl Game {
             return Err(StepError::EpisodeOver);
         }
         if rewards.len() < n {
-            return Err(StepError::RewardBufferTooSmall { needed: n as u32, got: rewards.len() as u32 });
+            return Err(StepError::RewardBufferTooSmall {
+                needed: n as u32,
+                got: rewards.len() as u32,
+            });
         }
         let res = self.rules.resolve(&self.board, abs, &mut self.rng);
         let table = self.rules.cfg.rewards;
         for (i, r) in rewards[..n].iter_mut().enumerate() {
             *r = Events::of(&self.board, &res, i).reward(&table);
         }
-        let mut outcome = Outcome { status: Status::default(), scorer: None };
+        let mut outcome = Outcome {
+            status: Status::default(),
+            scorer: None,
+        };
         if let Some(against) = res.goal_against {
             let scorer = against.other();
             self.score[scorer.index()] = self.score[scorer.index()].saturating_add(1);
@@ -349,7 +390,11 @@ impl Game {
     #[inline]
     pub fn cell_seen_by(&self, viewer: usize, player: usize) -> Cell {
         let c = self.board.pos[player];
-        if self.board.side(viewer) == Side::Right { self.rules.rotate(c) } else { c }
+        if self.board.side(viewer) == Side::Right {
+            self.rules.rotate(c)
+        } else {
+            c
+        }
     }
 
     /// Writes the text render: one line per row, `.` empty, `1`-`9`/`a`... left and right
@@ -364,13 +409,17 @@ impl Game {
             self.score[0],
             self.score[1],
             self.steps,
-            if (self.board.owner as usize) < n { "L" } else { "R" },
+            if (self.board.owner as usize) < n {
+                "L"
+            } else {
+                "R"
+            },
             self.board.owner as usize % n + 1
         )?;
-        for r in 1..=cfg.rows as i16 {
+        for r in 1..=cfg.rows as i8 {
             let edge = if self.rules.in_goal_rows(r) { '|' } else { ':' };
             w.write_char(edge)?;
-            for c in 1..=cfg.cols as i16 {
+            for c in 1..=cfg.cols as i8 {
                 let here = (0..2 * n).find(|&i| self.board.pos[i] == Cell::new(r, c));
                 match here {
                     None => w.write_str(" .")?,
@@ -380,7 +429,11 @@ impl Game {
                         } else {
                             (b'a' + (i - n) as u8) as char
                         };
-                        w.write_char(if i == self.board.owner as usize { '*' } else { ' ' })?;
+                        w.write_char(if i == self.board.owner as usize {
+                            '*'
+                        } else {
+                            ' '
+                        })?;
                         w.write_char(glyph)?;
                     }
                 }
@@ -440,15 +493,14 @@ impl env::Env for Game {
     fn step(&mut self, actions: &[u32], rewards: &mut [f32]) -> Result<Status, StepError> {
         let n = self.board.players();
         if actions.len() != n {
-            return Err(StepError::WrongActionCount { expected: n as u32, got: actions.len() as u32 });
+            return Err(StepError::WrongActionCount {
+                expected: n as u32,
+                got: actions.len() as u32,
+            });
         }
         let mut abs = [Action::Hold; MAX_PLAYERS];
         for (i, &index) in actions.iter().enumerate() {
-            abs[i] = self.absolute_action(i, index).ok_or(StepError::ActionOutOfRange {
-                agent: i as u32,
-                action: index,
-                count: self.rules.cfg.action_count(),
-            })?;
+            abs[i] = self.absolute_action(i, index)?;
         }
         self.step_absolute(&abs[..n], rewards).map(|o| o.status)
     }
@@ -456,14 +508,23 @@ impl env::Env for Game {
     fn observe(&self, agent: usize, out: &mut [f32]) -> Result<(), ObserveError> {
         let n = self.board.players();
         if agent >= n {
-            return Err(ObserveError::NoSuchAgent { agent: agent as u32, agents: n as u32 });
+            return Err(ObserveError::NoSuchAgent {
+                agent: agent as u32,
+                agents: n as u32,
+            });
         }
         let len = self.observation_len();
         if out.len() < len {
-            return Err(ObserveError::BufferTooSmall { needed: len as u32, got: out.len() as u32 });
+            return Err(ObserveError::BufferTooSmall {
+                needed: len as u32,
+                got: out.len() as u32,
+            });
         }
         let size = self.rules.cfg.team_size as usize;
-        let (rows, cols) = ((self.rules.cfg.rows - 1) as f32, (self.rules.cfg.cols - 1) as f32);
+        let (rows, cols) = (
+            (self.rules.cfg.rows - 1) as f32,
+            (self.rules.cfg.cols - 1) as f32,
+        );
         let mine = if agent < size { 0 } else { size };
         let theirs = size - mine;
         let order = core::iter::once(agent)
@@ -477,7 +538,8 @@ impl env::Env for Game {
         let owner = self.board.owner as usize;
         let base = 4 * size;
         out[base] = (owner == agent) as u8 as f32;
-        out[base + 1] = (owner != agent && self.board.side(owner) == self.board.side(agent)) as u8 as f32;
+        out[base + 1] =
+            (owner != agent && self.board.side(owner) == self.board.side(agent)) as u8 as f32;
         out[base + 2] = (self.board.side(owner) != self.board.side(agent)) as u8 as f32;
         Ok(())
     }

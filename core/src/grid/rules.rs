@@ -26,17 +26,21 @@ use crate::rng::Rng;
 pub const MAX_PLAYERS: usize = 22;
 
 /// A cell: 1-based row (1 = north) and column (1 = next to the left goal line).
+///
+/// Coordinates are `i8`: fields are at most 100 x 100 ([`super::config::MAX_SIDE`]), so a
+/// cell and the step past a border (101, or 0) always fit, and a whole board of 22 players
+/// is 44 bytes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct Cell {
     /// Row, 1 at the top.
-    pub row: i16,
+    pub row: i8,
     /// Column, 1 next to the left goal.
-    pub col: i16,
+    pub col: i8,
 }
 
 impl Cell {
     /// A cell.
-    pub const fn new(row: i16, col: i16) -> Cell {
+    pub const fn new(row: i8, col: i8) -> Cell {
         Cell { row, col }
     }
 
@@ -110,10 +114,19 @@ pub enum Dir {
 
 impl Dir {
     /// All directions in action-index order (action `1 + i`).
-    pub const ALL: [Dir; 8] = [Dir::E, Dir::S, Dir::W, Dir::N, Dir::NE, Dir::SE, Dir::SW, Dir::NW];
+    pub const ALL: [Dir; 8] = [
+        Dir::E,
+        Dir::S,
+        Dir::W,
+        Dir::N,
+        Dir::NE,
+        Dir::SE,
+        Dir::SW,
+        Dir::NW,
+    ];
 
     /// (row, col) offset.
-    pub const fn delta(self) -> (i16, i16) {
+    pub const fn delta(self) -> (i8, i8) {
         match self {
             Dir::E => (0, 1),
             Dir::S => (1, 0),
@@ -186,7 +199,7 @@ impl Action {
     }
 
     /// The (row, col) offset the action asks for.
-    pub const fn delta(self) -> (i16, i16) {
+    pub const fn delta(self) -> (i8, i8) {
         match self {
             Action::Move(d) => d.delta(),
             _ => (0, 0),
@@ -241,7 +254,11 @@ impl Board {
     /// The side of player `i`.
     #[inline]
     pub const fn side(&self, i: usize) -> Side {
-        if i < self.team_size as usize { Side::Left } else { Side::Right }
+        if i < self.team_size as usize {
+            Side::Left
+        } else {
+            Side::Right
+        }
     }
 }
 
@@ -262,9 +279,9 @@ pub struct Rules {
     /// The configuration.
     pub cfg: Config,
     /// First goal row.
-    pub goal_lo: i16,
+    pub goal_lo: i8,
     /// Last goal row.
-    pub goal_hi: i16,
+    pub goal_hi: i8,
     /// Effective Chebyshev pass distance (0 in the config means the whole field).
     pub pass_distance: i32,
 }
@@ -274,16 +291,25 @@ impl Rules {
     pub const fn new(cfg: Config) -> Rules {
         let (goal_lo, goal_hi) = cfg.goal_rows();
         let pass_distance = if cfg.pass_distance == 0 {
-            if cfg.rows > cfg.cols { cfg.rows as i32 } else { cfg.cols as i32 }
+            if cfg.rows > cfg.cols {
+                cfg.rows as i32
+            } else {
+                cfg.cols as i32
+            }
         } else {
             cfg.pass_distance as i32
         };
-        Rules { cfg, goal_lo, goal_hi, pass_distance }
+        Rules {
+            cfg,
+            goal_lo,
+            goal_hi,
+            pass_distance,
+        }
     }
 
     /// Is row `r` a goal row?
     #[inline]
-    pub const fn in_goal_rows(&self, r: i16) -> bool {
+    pub const fn in_goal_rows(&self, r: i8) -> bool {
         self.goal_lo <= r && r <= self.goal_hi
     }
 
@@ -293,7 +319,7 @@ impl Rules {
         if self.in_goal_rows(from.row) && self.in_goal_rows(to.row) {
             if to.col < 1 {
                 return Some(Side::Left);
-            } else if to.col > self.cfg.cols as i16 {
+            } else if to.col > self.cfg.cols as i8 {
                 return Some(Side::Right);
             }
         }
@@ -303,14 +329,52 @@ impl Rules {
     /// Rotates a cell by 180 degrees (the right team's frame, both ways).
     #[inline]
     pub const fn rotate(&self, c: Cell) -> Cell {
-        Cell { row: self.cfg.rows as i16 - c.row + 1, col: self.cfg.cols as i16 - c.col + 1 }
+        Cell {
+            row: self.cfg.rows as i8 - c.row + 1,
+            col: self.cfg.cols as i8 - c.col + 1,
+        }
     }
 
     /// Plays one cycle. `actions` are in the absolute frame, one per player.
-    pub fn resolve<C: Chance>(&self, board: &Board, actions: &[Action], chance: &mut C) -> Resolution {
+    #[inline]
+    pub fn resolve<C: Chance>(
+        &self,
+        board: &Board,
+        actions: &[Action],
+        chance: &mut C,
+    ) -> Resolution {
+        if board.players() == 2 {
+            self.resolve_duel(board, actions[0], actions[1], chance)
+        } else {
+            self.resolve_general(board, actions, chance)
+        }
+    }
+
+    /// Step 1 for one player: its desired cell, or the goal it scores.
+    #[inline]
+    fn arrive(&self, from: Cell, action: Action, owns: bool) -> Result<(Cell, bool), Side> {
+        let (dr, dc) = action.delta();
+        let want = Cell::new(from.row + dr, from.col + dc);
+        if owns {
+            if let Some(side) = self.goal_entered(from, want) {
+                return Err(side);
+            }
+        }
+        let fixed = Cell::new(
+            want.row.clamp(1, self.cfg.rows as i8),
+            want.col.clamp(1, self.cfg.cols as i8),
+        );
+        Ok((fixed, fixed != want))
+    }
+
+    /// The general cycle, for any number of players.
+    pub fn resolve_general<C: Chance>(
+        &self,
+        board: &Board,
+        actions: &[Action],
+        chance: &mut C,
+    ) -> Resolution {
         let n = board.players();
-        let rows = self.cfg.rows as i16;
-        let cols = self.cfg.cols as i16;
         let owner = board.owner as usize;
         let old = &board.pos;
 
@@ -318,18 +382,19 @@ impl Rules {
         let mut desired = *old;
         let mut clamped = 0u32;
         for i in 0..n {
-            let (dr, dc) = actions[i].delta();
-            let want = Cell::new(old[i].row + dr, old[i].col + dc);
-            if i == owner {
-                if let Some(side) = self.goal_entered(old[i], want) {
-                    return Resolution { board: *board, goal_against: Some(side), clamped: 0 };
+            match self.arrive(old[i], actions[i], i == owner) {
+                Err(side) => {
+                    return Resolution {
+                        board: *board,
+                        goal_against: Some(side),
+                        clamped: 0,
+                    };
+                }
+                Ok((cell, c)) => {
+                    desired[i] = cell;
+                    clamped |= (c as u32) << i;
                 }
             }
-            let fixed = Cell::new(want.row.clamp(1, rows), want.col.clamp(1, cols));
-            if fixed != want {
-                clamped |= 1 << i;
-            }
-            desired[i] = fixed;
         }
 
         // 2. Positioning conflicts, scanned in index order until none remain. Each fix turns
@@ -340,7 +405,9 @@ impl Rules {
         loop {
             let mut found = false;
             for i in 0..n {
-                let Some(j) = (0..n).find(|&j| j != i && new[j] == new[i]) else { continue };
+                let Some(j) = (0..n).find(|&j| j != i && new[j] == new[i]) else {
+                    continue;
+                };
                 let i_moved = new[i] != old[i];
                 let j_moved = new[j] != old[j];
                 if i_moved && j_moved {
@@ -365,19 +432,89 @@ impl Rules {
         }
 
         // 3. Ball ownership.
-        let next_owner = self.next_owner(board, actions, &desired, &new, clamped, chance);
+        let next_owner = self.next_owner(board, actions, &desired[..n], &new[..n], clamped, chance);
         let mut out = *board;
         out.pos = new;
         out.owner = next_owner as u8;
-        Resolution { board: out, goal_against: None, clamped }
+        Resolution {
+            board: out,
+            goal_against: None,
+            clamped,
+        }
     }
 
+    /// The same cycle for exactly two players, with the conflict loop unrolled: one pair,
+    /// resolved in one fix (a bounced mover returns to its own cell, which the other player
+    /// cannot occupy), with the same coin draw in the same order as the general loop. The
+    /// exhaustive test `duel_path_equals_general_path` checks every board, action pair and
+    /// branch of chance of the 6 x 8 field against [`Rules::resolve_general`].
+    #[inline]
+    pub fn resolve_duel<C: Chance>(
+        &self,
+        board: &Board,
+        a0: Action,
+        a1: Action,
+        chance: &mut C,
+    ) -> Resolution {
+        let owner = board.owner as usize;
+        let old = [board.pos[0], board.pos[1]];
+        let (d0, c0) = match self.arrive(old[0], a0, owner == 0) {
+            Ok(x) => x,
+            Err(side) => {
+                return Resolution {
+                    board: *board,
+                    goal_against: Some(side),
+                    clamped: 0,
+                };
+            }
+        };
+        let (d1, c1) = match self.arrive(old[1], a1, owner == 1) {
+            Ok(x) => x,
+            Err(side) => {
+                return Resolution {
+                    board: *board,
+                    goal_against: Some(side),
+                    clamped: 0,
+                };
+            }
+        };
+        let clamped = c0 as u32 | (c1 as u32) << 1;
+        let desired = [d0, d1];
+        let mut new = desired;
+        if new[0] == new[1] {
+            let m0 = new[0] != old[0];
+            let m1 = new[1] != old[1];
+            if m0 && m1 {
+                if chance.coin() {
+                    new[0] = old[0];
+                } else {
+                    new[1] = old[1];
+                }
+            } else if m1 {
+                new[1] = old[1];
+            } else if m0 {
+                new[0] = old[0];
+            }
+        }
+        let next_owner = self.next_owner(board, &[a0, a1], &desired, &new, clamped, chance);
+        let mut out = *board;
+        out.pos[0] = new[0];
+        out.pos[1] = new[1];
+        out.owner = next_owner as u8;
+        Resolution {
+            board: out,
+            goal_against: None,
+            clamped,
+        }
+    }
+
+    #[inline]
     fn next_owner<C: Chance>(
         &self,
         board: &Board,
         actions: &[Action],
-        desired: &[Cell; MAX_PLAYERS],
-        new: &[Cell; MAX_PLAYERS],
+        desired: &[Cell],
+        new: &[Cell],
         clamped: u32,
         chance: &mut C,
     ) -> usize {
@@ -396,7 +533,9 @@ impl Rules {
             }
         }
         let wall_push_is_hold = match self.cfg.ownership {
-            Ownership::Lottery { wall_push_is_hold, .. } => wall_push_is_hold,
+            Ownership::Lottery {
+                wall_push_is_hold, ..
+            } => wall_push_is_hold,
             Ownership::Tackle { .. } => true,
         };
         if wall_push_is_hold && clamped & (1 << owner) != 0 && desired[owner] == old[owner] {
@@ -433,7 +572,11 @@ impl Rules {
                         return match self.cfg.ownership {
                             Ownership::Lottery { .. } => j,
                             Ownership::Tackle { p_steal } => {
-                                if chance.bernoulli(p_steal) { j } else { owner }
+                                if chance.bernoulli(p_steal) {
+                                    j
+                                } else {
+                                    owner
+                                }
                             }
                         };
                     }
@@ -442,7 +585,10 @@ impl Rules {
                 let mut challengers = [0u8; MAX_PLAYERS];
                 let mut k = 0;
                 for i in 0..n {
-                    if i != owner && !matches!(actions[i], Action::Hold) && desired[i] == desired[owner] {
+                    if i != owner
+                        && !matches!(actions[i], Action::Hold)
+                        && desired[i] == desired[owner]
+                    {
                         challengers[k] = i as u8;
                         k += 1;
                     }
@@ -458,7 +604,11 @@ impl Rules {
             return owner;
         }
         match self.cfg.ownership {
-            Ownership::Lottery { owner_weight, challenger_weight, .. } => {
+            Ownership::Lottery {
+                owner_weight,
+                challenger_weight,
+                ..
+            } => {
                 let mut weights = [0u32; MAX_PLAYERS];
                 weights[0] = owner_weight as u32;
                 for w in weights[1..=challengers.len()].iter_mut() {
@@ -496,7 +646,7 @@ impl Rules {
         n: usize,
         owner: usize,
         passee: usize,
-        new: &[Cell; MAX_PLAYERS],
+        new: &[Cell],
         chance: &mut C,
     ) -> usize {
         let from = new[owner];
@@ -520,9 +670,11 @@ impl Rules {
         } else {
             let len2 = dr * dr + dc * dc;
             let (owner_w, challenger_w) = match self.cfg.ownership {
-                Ownership::Lottery { owner_weight, challenger_weight, .. } => {
-                    (owner_weight as u32, challenger_weight as u32)
-                }
+                Ownership::Lottery {
+                    owner_weight,
+                    challenger_weight,
+                    ..
+                } => (owner_weight as u32, challenger_weight as u32),
                 Ownership::Tackle { .. } => (4, 1),
             };
             let mut weights = [0u32; MAX_PLAYERS];
@@ -545,15 +697,27 @@ impl Rules {
                     next = i;
                 }
             }
-            if next == passee { who[chance.pick(&weights[..k])] as usize } else { next }
+            if next == passee {
+                who[chance.pick(&weights[..k])] as usize
+            } else {
+                next
+            }
         }
     }
 }
 
 /// `IsPointInRectangle`: is `p` inside the box spanned by `a` and `b` (borders included)?
 const fn in_rect(a: Cell, b: Cell, p: Cell) -> bool {
-    let (r1, r2) = if a.row <= b.row { (a.row, b.row) } else { (b.row, a.row) };
-    let (c1, c2) = if a.col <= b.col { (a.col, b.col) } else { (b.col, a.col) };
+    let (r1, r2) = if a.row <= b.row {
+        (a.row, b.row)
+    } else {
+        (b.row, a.row)
+    };
+    let (c1, c2) = if a.col <= b.col {
+        (a.col, b.col)
+    } else {
+        (b.col, a.col)
+    };
     r1 <= p.row && p.row <= r2 && c1 <= p.col && p.col <= c2
 }
 
@@ -568,5 +732,6 @@ const fn between(a: Cell, b: Cell, p: Cell) -> bool {
     if p.col == a.col || b.col == p.col {
         return false;
     }
-    (p.row - a.row) as i32 * (b.col - p.col) as i32 == (b.row - p.row) as i32 * (p.col - a.col) as i32
+    (p.row - a.row) as i32 * (b.col - p.col) as i32
+        == (b.row - p.row) as i32 * (p.col - a.col) as i32
 }

@@ -70,13 +70,23 @@ impl Encoding {
                 let rules = game.rules();
                 let (lo, hi) = match game.board().side(agent) {
                     Side::Left => (rules.goal_lo as i32, rules.goal_hi as i32),
-                    Side::Right => (rows - rules.goal_hi as i32 + 1, rows - rules.goal_lo as i32 + 1),
+                    Side::Right => (
+                        rows - rules.goal_hi as i32 + 1,
+                        rows - rules.goal_lo as i32 + 1,
+                    ),
                 };
                 let r = me.row as i32;
-                let goal_dr = if r < lo { r - lo } else if r > hi { r - hi } else { 0 };
+                let goal_dr = if r < lo {
+                    r - lo
+                } else if r > hi {
+                    r - hi
+                } else {
+                    0
+                };
                 let g = goal_dr.clamp(-w, w) + w;
                 let to_line = (cols - me.col as i32) as u32;
-                (((dr as u32 * span + dc as u32) * span + g as u32) * cols as u32 + to_line) * 2 + own
+                (((dr as u32 * span + dc as u32) * span + g as u32) * cols as u32 + to_line) * 2
+                    + own
             }
         }
     }

@@ -8,7 +8,7 @@ use crate::env::{Env, StepError};
 
 type Outcomes = heapless::Vec<(Board, Option<Side>, f32), 64>;
 
-fn board(cfg: &Config, cells: &[(i16, i16)], owner: usize) -> Board {
+fn board(cfg: &Config, cells: &[(i8, i8)], owner: usize) -> Board {
     let mut g = Game::new(*cfg).unwrap();
     let pos: heapless::Vec<Cell, 22> = cells.iter().map(|&(r, c)| Cell::new(r, c)).collect();
     g.set_board(&pos, owner).unwrap();
@@ -25,7 +25,10 @@ fn outcomes(cfg: &Config, b: &Board, actions: &[Action]) -> Outcomes {
         let res = rules.resolve(b, actions, &mut e);
         let p = e.probability();
         if p > 0.0 {
-            match out.iter_mut().find(|(bb, g, _)| *bb == res.board && *g == res.goal_against) {
+            match out
+                .iter_mut()
+                .find(|(bb, g, _)| *bb == res.board && *g == res.goal_against)
+            {
                 Some(o) => o.2 += p,
                 None => out.push((res.board, res.goal_against, p)).unwrap(),
             }
@@ -38,7 +41,10 @@ fn outcomes(cfg: &Config, b: &Board, actions: &[Action]) -> Outcomes {
 }
 
 fn prob_owner(o: &Outcomes, owner: u8) -> f32 {
-    o.iter().filter(|(b, _, _)| b.owner == owner).map(|x| x.2).sum()
+    o.iter()
+        .filter(|(b, _, _)| b.owner == owner)
+        .map(|x| x.2)
+        .sum()
 }
 
 fn close(a: f32, b: f32) -> bool {
@@ -83,12 +89,21 @@ fn owner_and_opponent_racing_for_one_cell_split_half_four_tenths_one_tenth() {
     // Owner (3, 3) steps east into (3, 4); the opponent at (3, 5) steps west into it.
     let b = board(&gss(), &[(3, 3), (3, 5)], 0);
     let o = outcomes(&gss(), &b, &[E, W]);
-    let owner_moved_keeps: f32 =
-        o.iter().filter(|(b, _, _)| b.pos[0] == Cell::new(3, 4) && b.owner == 0).map(|x| x.2).sum();
-    let opp_moved_owner_keeps: f32 =
-        o.iter().filter(|(b, _, _)| b.pos[1] == Cell::new(3, 4) && b.owner == 0).map(|x| x.2).sum();
-    let opp_moved_steals: f32 =
-        o.iter().filter(|(b, _, _)| b.pos[1] == Cell::new(3, 4) && b.owner == 1).map(|x| x.2).sum();
+    let owner_moved_keeps: f32 = o
+        .iter()
+        .filter(|(b, _, _)| b.pos[0] == Cell::new(3, 4) && b.owner == 0)
+        .map(|x| x.2)
+        .sum();
+    let opp_moved_owner_keeps: f32 = o
+        .iter()
+        .filter(|(b, _, _)| b.pos[1] == Cell::new(3, 4) && b.owner == 0)
+        .map(|x| x.2)
+        .sum();
+    let opp_moved_steals: f32 = o
+        .iter()
+        .filter(|(b, _, _)| b.pos[1] == Cell::new(3, 4) && b.owner == 1)
+        .map(|x| x.2)
+        .sum();
     assert!(close(owner_moved_keeps, 0.5), "{o:?}");
     assert!(close(opp_moved_owner_keeps, 0.4));
     assert!(close(opp_moved_steals, 0.1));
@@ -108,7 +123,10 @@ fn adjacent_players_moving_into_each_other_swap_cells() {
     let b = board(&gss(), &[(3, 3), (3, 4)], 0);
     let o = outcomes(&gss(), &b, &[E, W]);
     assert_eq!(o.len(), 1);
-    assert_eq!((o[0].0.pos[0], o[0].0.pos[1], o[0].0.owner), (Cell::new(3, 4), Cell::new(3, 3), 0));
+    assert_eq!(
+        (o[0].0.pos[0], o[0].0.pos[1], o[0].0.owner),
+        (Cell::new(3, 4), Cell::new(3, 3), 0)
+    );
 }
 
 #[test]
@@ -255,9 +273,25 @@ fn out_of_range_actions_are_refused_and_leave_the_state_alone() {
     g.reset(1);
     let d = g.digest();
     let mut r = [0.0; 2];
-    assert_eq!(g.step(&[5, 0], &mut r), Err(StepError::ActionOutOfRange { agent: 0, action: 5, count: 5 }));
-    assert_eq!(g.step(&[0], &mut r), Err(StepError::WrongActionCount { expected: 2, got: 1 }));
-    assert_eq!(g.step(&[0, 0], &mut r[..1]), Err(StepError::RewardBufferTooSmall { needed: 2, got: 1 }));
+    assert_eq!(
+        g.step(&[5, 0], &mut r),
+        Err(StepError::ActionOutOfRange {
+            agent: 0,
+            action: 5,
+            count: 5
+        })
+    );
+    assert_eq!(
+        g.step(&[0], &mut r),
+        Err(StepError::WrongActionCount {
+            expected: 2,
+            got: 1
+        })
+    );
+    assert_eq!(
+        g.step(&[0, 0], &mut r[..1]),
+        Err(StepError::RewardBufferTooSmall { needed: 2, got: 1 })
+    );
     assert_eq!(g.digest(), d);
 }
 
@@ -265,7 +299,13 @@ fn out_of_range_actions_are_refused_and_leave_the_state_alone() {
 fn impossible_fields_are_rejected() {
     let mut c = gss();
     c.goal_width = 7;
-    assert_eq!(c.validate(), Err(ConfigError::GoalWidth { goal_width: 7, rows: 6 }));
+    assert_eq!(
+        c.validate(),
+        Err(ConfigError::GoalWidth {
+            goal_width: 7,
+            rows: 6
+        })
+    );
     let mut c = gss();
     c.team_size = 0;
     assert_eq!(c.validate(), Err(ConfigError::TeamSize { team_size: 0 }));
@@ -275,7 +315,10 @@ fn impossible_fields_are_rejected() {
     let mut c = Config::preset(Preset::Paper);
     c.ownership = Ownership::Tackle { p_steal: 1.5 };
     assert_eq!(c.validate(), Err(ConfigError::Probability));
-    assert_eq!(Config::from_preset_name("littman"), Err(ConfigError::UnknownPreset));
+    assert_eq!(
+        Config::from_preset_name("littman"),
+        Err(ConfigError::UnknownPreset)
+    );
 }
 
 #[test]
@@ -318,7 +361,11 @@ fn random_rollouts_keep_one_player_per_cell_and_finite_observations() {
             for i in 0..n {
                 assert!(!b.pos[..i].contains(&b.pos[i]), "two players on one cell");
                 g.observe(i, &mut obs).unwrap();
-                assert!(obs[..g.observation_len()].iter().all(|x| x.is_finite() && (0.0..=1.0).contains(x)));
+                assert!(
+                    obs[..g.observation_len()]
+                        .iter()
+                        .all(|x| x.is_finite() && (0.0..=1.0).contains(x))
+                );
             }
             if s.done() {
                 g.reset(rng.next_u64());
@@ -365,4 +412,69 @@ fn hand_coded_agent_dribbles_to_goal_and_scores_against_a_holder() {
     }
     // (2,2) -> (3,2) vertical first, then 6 steps east to column 8, then the shot: 8 steps.
     assert_eq!(steps, 8);
+}
+
+#[test]
+fn duel_path_equals_general_path() {
+    // Every board of two players on 6 x 8, every owner, every action pair (kings moves), every
+    // branch of chance, for a lottery and a tackle rule set: the unrolled two-player cycle
+    // must give exactly what the general loop gives, with the same draws.
+    let mut lottery = gss();
+    lottery.moves = MoveSet::Kings;
+    let mut tackle = Config::preset(Preset::Paper);
+    tackle.moves = MoveSet::Kings;
+    tackle.ownership = Ownership::Tackle { p_steal: 0.8 };
+    let all = [
+        H,
+        E,
+        S,
+        W,
+        N,
+        Action::Move(Dir::NE),
+        Action::Move(Dir::SE),
+        Action::Move(Dir::SW),
+        Action::Move(Dir::NW),
+    ];
+    for cfg in [lottery, tackle] {
+        let rules = Rules::new(cfg);
+        let mut checked = 0u32;
+        for a in 0..48i8 {
+            for b in 0..48i8 {
+                if a == b {
+                    continue;
+                }
+                for owner in 0..2u8 {
+                    let mut pos = [Cell::default(); 22];
+                    pos[0] = Cell::new(a / 8 + 1, a % 8 + 1);
+                    pos[1] = Cell::new(b / 8 + 1, b % 8 + 1);
+                    let board = Board {
+                        pos,
+                        owner,
+                        team_size: 1,
+                    };
+                    for x in all {
+                        for y in all {
+                            let mut e1 = Enumerator::new();
+                            let mut e2 = Enumerator::new();
+                            loop {
+                                e1.rewind();
+                                e2.rewind();
+                                let fast = rules.resolve_duel(&board, x, y, &mut e1);
+                                let slow = rules.resolve_general(&board, &[x, y], &mut e2);
+                                assert_eq!(fast, slow, "{board:?} {x:?} {y:?}");
+                                assert_eq!(e1.probability(), e2.probability());
+                                checked += 1;
+                                let (m1, m2) = (e1.advance(), e2.advance());
+                                assert_eq!(m1, m2);
+                                if !m1 {
+                                    break;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 2 * 48 * 47 * 81);
+    }
 }

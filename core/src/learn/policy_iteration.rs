@@ -38,7 +38,12 @@ pub struct Settings {
 
 impl Settings {
     /// The GSS DP client's settings.
-    pub const GSS: Settings = Settings { gamma: 0.9, theta: 1e-4, max_rounds: 100, max_sweeps: 10_000 };
+    pub const GSS: Settings = Settings {
+        gamma: 0.9,
+        theta: 1e-4,
+        max_rounds: 100,
+        max_sweeps: 10_000,
+    };
 }
 
 /// What a solve did.
@@ -80,7 +85,12 @@ impl Model<'_> {
 
 /// Solves `model`: on return `policy[s]` is a greedy action of the optimal policy found and
 /// `values[s]` its value. Both slices are read as the starting point.
-pub fn solve(model: &Model<'_>, settings: Settings, values: &mut [f32], policy: &mut [u8]) -> Result<Report, ModelError> {
+pub fn solve(
+    model: &Model<'_>,
+    settings: Settings,
+    values: &mut [f32],
+    policy: &mut [u8],
+) -> Result<Report, ModelError> {
     let sa = (model.states * model.actions) as usize;
     if model.offsets.len() != sa + 1
         || model.reward.len() != sa
@@ -149,7 +159,14 @@ mod tests {
         let next = [0, 1, 1, 1];
         let prob = [1.0; 4];
         let reward = [0.0, 0.0, 1.0, 1.0];
-        let m = Model { states: 2, actions: 2, offsets: &offsets, next: &next, prob: &prob, reward: &reward };
+        let m = Model {
+            states: 2,
+            actions: 2,
+            offsets: &offsets,
+            next: &next,
+            prob: &prob,
+            reward: &reward,
+        };
         let mut v = [0.0; 2];
         let mut p = [0u8; 2];
         let r = solve(&m, Settings::GSS, &mut v, &mut p).unwrap();

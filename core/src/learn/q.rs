@@ -17,7 +17,10 @@ pub struct Params {
 
 impl Params {
     /// The paper's values: alpha 0.05, gamma 0.3.
-    pub const PAPER: Params = Params { alpha: 0.05, gamma: 0.3 };
+    pub const PAPER: Params = Params {
+        alpha: 0.05,
+        gamma: 0.3,
+    };
 }
 
 /// Applies one update. `next` is `None` for a terminal transition.

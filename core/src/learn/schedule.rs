@@ -30,8 +30,14 @@ pub struct Epsilon {
 
 impl Epsilon {
     /// The paper's shape with the defaults N1 = 100, N2 = 1,000.
-    pub const PAPER: Epsilon =
-        Epsilon { start: 0.999, step: 0.001, knee: 0.1, factor: 0.9, linear_every: 100, decay_every: 1_000 };
+    pub const PAPER: Epsilon = Epsilon {
+        start: 0.999,
+        step: 0.001,
+        knee: 0.1,
+        factor: 0.9,
+        linear_every: 100,
+        decay_every: 1_000,
+    };
 
     /// Epsilon after `steps` environment steps.
     ///
@@ -79,10 +85,17 @@ impl Tracker {
     /// A tracker at step 0.
     pub fn new(schedule: Epsilon) -> Tracker {
         let mut n_linear = 0u64;
-        while schedule.start - n_linear as f32 * schedule.step > schedule.knee && n_linear < 1_000_000 {
+        while schedule.start - n_linear as f32 * schedule.step > schedule.knee
+            && n_linear < 1_000_000
+        {
             n_linear += 1;
         }
-        Tracker { schedule, steps: 0, eps: schedule.start, n_linear }
+        Tracker {
+            schedule,
+            steps: 0,
+            eps: schedule.start,
+            n_linear,
+        }
     }
 
     /// Current epsilon.
@@ -122,7 +135,11 @@ mod tests {
 
     #[test]
     fn tracker_agrees_with_closed_form() {
-        let e = Epsilon { linear_every: 3, decay_every: 5, ..Epsilon::PAPER };
+        let e = Epsilon {
+            linear_every: 3,
+            decay_every: 5,
+            ..Epsilon::PAPER
+        };
         let mut t = Tracker::new(e);
         for step in 1..5_000u64 {
             t.tick();

@@ -22,7 +22,10 @@ impl fmt::Display for TableError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             TableError::WrongLength { needed, got } => {
-                write!(f, "Q-table storage holds {got} values, the state and action spaces need {needed}")
+                write!(
+                    f,
+                    "Q-table storage holds {got} values, the state and action spaces need {needed}"
+                )
             }
             TableError::NoActions => write!(f, "a Q-table needs at least one action"),
         }
@@ -53,9 +56,16 @@ impl<'a> QTable<'a> {
         }
         let needed = states as u64 * actions as u64;
         if values.len() as u64 != needed {
-            return Err(TableError::WrongLength { needed, got: values.len() as u64 });
+            return Err(TableError::WrongLength {
+                needed,
+                got: values.len() as u64,
+            });
         }
-        Ok(QTable { values, states, actions })
+        Ok(QTable {
+            values,
+            states,
+            actions,
+        })
     }
 
     /// Number of states.
@@ -141,6 +151,10 @@ impl<'a> QTable<'a> {
     /// With probability `epsilon` a uniformly random action, otherwise [`QTable::greedy`].
     #[inline]
     pub fn epsilon_greedy(&self, s: u32, epsilon: f32, rng: &mut Rng) -> u32 {
-        if rng.chance(epsilon) { rng.below(self.actions) } else { self.greedy(s, rng) }
+        if rng.chance(epsilon) {
+            rng.below(self.actions)
+        } else {
+            self.greedy(s, rng)
+        }
     }
 }

@@ -22,7 +22,8 @@ pub enum Spec {
 }
 
 /// Help text listing the agent names.
-pub const NAMES: &str = "random, hc, dp, dp:FILE (from `grid solve`), q:FILE (a run's qtable.slq, played greedily)";
+pub const NAMES: &str =
+    "random, hc, dp, dp:FILE (from `grid solve`), q:FILE (a run's qtable.slq, played greedily)";
 
 impl std::str::FromStr for Spec {
     type Err = String;
@@ -56,29 +57,50 @@ pub struct Loaded {
 impl Loaded {
     /// Loads (or solves) the agent for the rules `cfg`.
     pub fn new(spec: &Spec, cfg: &Config) -> Result<Loaded> {
-        let mut l = Loaded { spec: spec.clone(), policy: vec![], values: vec![], actions: vec![], encoding: Encoding::RELATIVE };
+        let mut l = Loaded {
+            spec: spec.clone(),
+            policy: vec![],
+            values: vec![],
+            actions: vec![],
+            encoding: Encoding::RELATIVE,
+        };
         match spec {
             Spec::Random | Spec::HandCoded => {}
             Spec::Dp => l.policy = super::solve::solve(cfg)?.policy,
             Spec::DpFile(p) => {
                 let f: super::solve::DpFile = crate::checkpoint::load(p, super::solve::KIND)?;
                 if f.field != (cfg.rows, cfg.cols, cfg.goal_width) {
-                    bail!("{} was solved for a {:?} field, these rules have {:?}", p.display(), f.field, (cfg.rows, cfg.cols, cfg.goal_width));
+                    bail!(
+                        "{} was solved for a {:?} field, these rules have {:?}",
+                        p.display(),
+                        f.field,
+                        (cfg.rows, cfg.cols, cfg.goal_width)
+                    );
                 }
                 l.policy = f.policy;
             }
             Spec::Q(p) => {
                 let run: QRun = crate::checkpoint::load(p, QKIND)?;
-                let rc = run.config.rules().with_context(|| format!("rules of {}", p.display()))?;
+                let rc = run
+                    .config
+                    .rules()
+                    .with_context(|| format!("rules of {}", p.display()))?;
                 if (rc.rows, rc.cols, rc.goal_width) != (cfg.rows, cfg.cols, cfg.goal_width) {
                     bail!("{} was trained on another field size", p.display());
                 }
                 l.encoding = match run.config.encoding {
-                    EncodingKind::Relative => Encoding::Relative { window: run.config.window },
+                    EncodingKind::Relative => Encoding::Relative {
+                        window: run.config.window,
+                    },
                     EncodingKind::Absolute => Encoding::Absolute,
                 };
-                if run.values.len() != l.encoding.states(cfg.rows, cfg.cols) as usize * run.actions.len() {
-                    bail!("{} is corrupt: its table does not match its state encoding", p.display());
+                if run.values.len()
+                    != l.encoding.states(cfg.rows, cfg.cols) as usize * run.actions.len()
+                {
+                    bail!(
+                        "{} is corrupt: its table does not match its state encoding",
+                        p.display()
+                    );
                 }
                 l.values = run.values;
                 l.actions = run.actions;
@@ -96,7 +118,11 @@ impl Loaded {
             Spec::Random => Agent::Random,
             Spec::HandCoded => Agent::HandCoded,
             Spec::Dp | Spec::DpFile(_) => Agent::Dp(&self.policy),
-            Spec::Q(_) => Agent::Greedy { values: &self.values, encoding: self.encoding, actions: &self.actions },
+            Spec::Q(_) => Agent::Greedy {
+                values: &self.values,
+                encoding: self.encoding,
+                actions: &self.actions,
+            },
         }
     }
 }

@@ -112,13 +112,16 @@ impl Default for RunConfig {
 impl RunConfig {
     /// Reads a JSON file; unknown keys and wrong types are errors naming the file.
     pub fn from_file(path: &std::path::Path) -> Result<RunConfig> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        serde_json::from_str(&text).with_context(|| format!("{} is not a valid grid run configuration", path.display()))
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        serde_json::from_str(&text)
+            .with_context(|| format!("{} is not a valid grid run configuration", path.display()))
     }
 
     /// The core rules this configuration means.
     pub fn rules(&self) -> Result<Config> {
-        let preset = Preset::from_name(&self.preset).map_err(|e| anyhow::anyhow!("preset {:?}: {e}", self.preset))?;
+        let preset = Preset::from_name(&self.preset)
+            .map_err(|e| anyhow::anyhow!("preset {:?}: {e}", self.preset))?;
         let mut cfg = Config::preset(preset);
         if let Some(r) = self.rows {
             cfg.rows = r;
@@ -136,12 +139,18 @@ impl RunConfig {
             match cfg.ownership {
                 Ownership::Tackle { .. } => cfg.ownership = Ownership::Tackle { p_steal: p },
                 Ownership::Lottery { .. } => {
-                    bail!("tackle_p applies to the paper preset; the gss preset uses the simulator's 4 : 1 lottery")
+                    bail!(
+                        "tackle_p applies to the paper preset; the gss preset uses the simulator's 4 : 1 lottery"
+                    )
                 }
             }
         }
-        cfg.rewards = Rewards::strategy(self.reward_strategy)
-            .with_context(|| format!("reward strategy {} does not exist (the paper has 1, 2 and 3)", self.reward_strategy))?;
+        cfg.rewards = Rewards::strategy(self.reward_strategy).with_context(|| {
+            format!(
+                "reward strategy {} does not exist (the paper has 1, 2 and 3)",
+                self.reward_strategy
+            )
+        })?;
         cfg.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
         Ok(cfg)
     }
@@ -162,11 +171,20 @@ impl RunConfig {
         }
         let mut l = Learner::PAPER;
         l.encoding = match self.encoding {
-            EncodingKind::Relative => Encoding::Relative { window: self.window },
+            EncodingKind::Relative => Encoding::Relative {
+                window: self.window,
+            },
             EncodingKind::Absolute => Encoding::Absolute,
         };
-        l.params = q::Params { alpha: self.alpha, gamma: self.gamma };
-        l.epsilon = Epsilon { linear_every: self.eps_linear_every, decay_every: self.eps_decay_every, ..Epsilon::PAPER };
+        l.params = q::Params {
+            alpha: self.alpha,
+            gamma: self.gamma,
+        };
+        l.epsilon = Epsilon {
+            linear_every: self.eps_linear_every,
+            decay_every: self.eps_decay_every,
+            ..Epsilon::PAPER
+        };
         Ok(l)
     }
 
@@ -195,21 +213,50 @@ mod tests {
         let c = RunConfig::default();
         let (cfg, l) = c.validate().unwrap();
         assert_eq!((cfg.rows, cfg.cols), (6, 8));
-        assert_eq!(l.params, q::Params { alpha: 0.05, gamma: 0.3 });
+        assert_eq!(
+            l.params,
+            q::Params {
+                alpha: 0.05,
+                gamma: 0.3
+            }
+        );
         assert_eq!(c.opponent, OpponentKind::Hc);
     }
 
     #[test]
     fn unknown_keys_and_bad_values_are_named() {
-        let e = serde_json::from_str::<RunConfig>(r#"{"gamm": 0.3}"#).unwrap_err().to_string();
+        let e = serde_json::from_str::<RunConfig>(r#"{"gamm": 0.3}"#)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("gamm"), "{e}");
-        let e = serde_json::from_str::<RunConfig>(r#"{"opponent": "alien"}"#).unwrap_err().to_string();
+        let e = serde_json::from_str::<RunConfig>(r#"{"opponent": "alien"}"#)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("alien"), "{e}");
-        let c = RunConfig { preset: "littman".into(), ..RunConfig::default() };
-        assert!(c.validate().unwrap_err().to_string().contains("unknown grid preset"));
-        let c = RunConfig { goal_width: Some(9), ..RunConfig::default() };
-        assert!(c.validate().unwrap_err().to_string().contains("impossible goal"));
-        let c = RunConfig { reward_strategy: 4, ..RunConfig::default() };
+        let c = RunConfig {
+            preset: "littman".into(),
+            ..RunConfig::default()
+        };
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("unknown grid preset")
+        );
+        let c = RunConfig {
+            goal_width: Some(9),
+            ..RunConfig::default()
+        };
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("impossible goal")
+        );
+        let c = RunConfig {
+            reward_strategy: 4,
+            ..RunConfig::default()
+        };
         assert!(c.validate().unwrap_err().to_string().contains("strategy 4"));
     }
 }

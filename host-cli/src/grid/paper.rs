@@ -25,10 +25,20 @@ pub struct Variant {
 
 /// The experiment set for `games` games per run and a base seed.
 pub fn variants(games: u64, seed: u64) -> Vec<Variant> {
-    let base = RunConfig { games, seed, ..RunConfig::default() };
+    let base = RunConfig {
+        games,
+        seed,
+        ..RunConfig::default()
+    };
     let mk = |name, opponent, encoding, tackle_p: f32, k: u64| Variant {
         name,
-        config: RunConfig { opponent, encoding, tackle_p: Some(tackle_p), seed: seed.wrapping_add(k), ..base.clone() },
+        config: RunConfig {
+            opponent,
+            encoding,
+            tackle_p: Some(tackle_p),
+            seed: seed.wrapping_add(k),
+            ..base.clone()
+        },
     };
     use EncodingKind::{Absolute, Relative};
     use OpponentKind::{Dp, Hc, SelfPlay};
@@ -54,10 +64,19 @@ impl Observer for Shared<'_> {
 }
 
 /// Runs every variant (with `jobs` worker threads) and writes the set to `out`.
-pub fn run(out: &Path, games: u64, seed: u64, jobs: usize, force: bool, progress: bool) -> Result<Vec<(Variant, Summary)>> {
+pub fn run(
+    out: &Path,
+    games: u64,
+    seed: u64,
+    jobs: usize,
+    force: bool,
+    progress: bool,
+) -> Result<Vec<(Variant, Summary)>> {
     let vars = variants(games, seed);
     for v in &vars {
-        v.config.validate().with_context(|| format!("run {}", v.name))?;
+        v.config
+            .validate()
+            .with_context(|| format!("run {}", v.name))?;
     }
     crate::fsutil::prepare_run_dir(out, false, force)?;
     let bar = crate::progress::bar(games * vars.len() as u64, "paper set", "games");
@@ -67,7 +86,8 @@ pub fn run(out: &Path, games: u64, seed: u64, jobs: usize, force: bool, progress
     // Work is handed out in a fixed order and results are stored by index, so the output
     // is the same whatever the number of threads.
     let next = Mutex::new(0usize);
-    let results: Mutex<Vec<Option<Result<Summary>>>> = Mutex::new((0..vars.len()).map(|_| None).collect());
+    let results: Mutex<Vec<Option<Result<Summary>>>> =
+        Mutex::new((0..vars.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
         for _ in 0..jobs.max(1) {
             scope.spawn(|| {
@@ -82,7 +102,8 @@ pub fn run(out: &Path, games: u64, seed: u64, jobs: usize, force: bool, progress
                     let mut obs = Shared(&bar);
                     let r = train::train_in_memory(&v.config, &mut obs).and_then(|s| {
                         let dir = out.join(v.name);
-                        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+                        std::fs::create_dir_all(&dir)
+                            .with_context(|| format!("creating {}", dir.display()))?;
                         let json = serde_json::to_string_pretty(&v.config)?;
                         crate::fsutil::write_text(&dir.join("config.json"), &(json + "\n"))?;
                         train::write_outputs(&dir, &s)?;
@@ -96,7 +117,9 @@ pub fn run(out: &Path, games: u64, seed: u64, jobs: usize, force: bool, progress
     bar.finish_and_clear();
     let mut done = Vec::new();
     for (v, r) in vars.into_iter().zip(results.into_inner().unwrap()) {
-        let s = r.expect("every variant ran").with_context(|| format!("run {}", v.name))?;
+        let s = r
+            .expect("every variant ran")
+            .with_context(|| format!("run {}", v.name))?;
         done.push((v, s));
     }
     write_comparisons(out, &done)?;
@@ -110,14 +133,20 @@ fn smoothed(blocks: &[Block], k: usize) -> Vec<(f64, f64)> {
         .map(|c| {
             let games: u32 = c.iter().map(|b| b.games).sum();
             let wins: u32 = c.iter().map(|b| b.wins).sum();
-            (c.last().unwrap().games_end as f64, wins as f64 / games.max(1) as f64)
+            (
+                c.last().unwrap().games_end as f64,
+                wins as f64 / games.max(1) as f64,
+            )
         })
         .collect()
 }
 
 /// Games until the win probability over a 1,000-game window first reaches `level`.
 pub fn games_to_reach(blocks: &[Block], level: f64) -> Option<u64> {
-    smoothed(blocks, 10).into_iter().find(|p| p.1 >= level).map(|p| p.0 as u64)
+    smoothed(blocks, 10)
+        .into_iter()
+        .find(|p| p.1 >= level)
+        .map(|p| p.0 as u64)
 }
 
 fn by<'a>(set: &'a [(Variant, Summary)], name: &str) -> &'a Summary {
@@ -133,7 +162,10 @@ fn write_comparisons(out: &Path, set: &[(Variant, Summary)]) -> Result<()> {
                 y_label: "win probability (per 1,000 games)".into(),
                 series: names
                     .iter()
-                    .map(|(n, label)| Series { label: (*label).into(), points: smoothed(&by(set, n).blocks, 10) })
+                    .map(|(n, label)| Series {
+                        label: (*label).into(),
+                        points: smoothed(&by(set, n).blocks, 10),
+                    })
                     .collect(),
                 y_range: Some((0.0, 1.0)),
             },
@@ -141,7 +173,11 @@ fn write_comparisons(out: &Path, set: &[(Variant, Summary)]) -> Result<()> {
         )?)
     };
     win(
-        &[("vs-self", "vs itself"), ("vs-hc", "vs hand-coded"), ("vs-dp", "vs DP")],
+        &[
+            ("vs-self", "vs itself"),
+            ("vs-hc", "vs hand-coded"),
+            ("vs-dp", "vs DP"),
+        ],
         "Q-learner win probability by opponent (paper rules, tackle_p 0.5)",
         "win_prob_by_opponent.png",
     )?;
@@ -169,8 +205,14 @@ fn write_comparisons(out: &Path, set: &[(Variant, Summary)]) -> Result<()> {
     let mut series = Vec::new();
     for (n, label) in [("vs-self", "itself"), ("vs-hc", "HC"), ("vs-dp", "DP")] {
         let c = cum(n);
-        series.push(Series { label: format!("won vs {label}"), points: c.iter().map(|p| (p.0, p.1)).collect() });
-        series.push(Series { label: format!("lost vs {label}"), points: c.iter().map(|p| (p.0, p.2)).collect() });
+        series.push(Series {
+            label: format!("won vs {label}"),
+            points: c.iter().map(|p| (p.0, p.1)).collect(),
+        });
+        series.push(Series {
+            label: format!("lost vs {label}"),
+            points: c.iter().map(|p| (p.0, p.2)).collect(),
+        });
     }
     crate::plot::write_png(
         &Chart {
@@ -187,10 +229,17 @@ fn write_comparisons(out: &Path, set: &[(Variant, Summary)]) -> Result<()> {
             title: "Steps per game (mean of 100 games)".into(),
             x_label: "games".into(),
             y_label: "steps".into(),
-            series: [("vs-self", "vs itself"), ("vs-hc", "vs HC"), ("vs-dp", "vs DP")]
-                .iter()
-                .map(|(n, l)| Series { label: (*l).into(), points: train::steps_points(&by(set, n).blocks) })
-                .collect(),
+            series: [
+                ("vs-self", "vs itself"),
+                ("vs-hc", "vs HC"),
+                ("vs-dp", "vs DP"),
+            ]
+            .iter()
+            .map(|(n, l)| Series {
+                label: (*l).into(),
+                points: train::steps_points(&by(set, n).blocks),
+            })
+            .collect(),
             y_range: None,
         },
         &out.join("steps_by_opponent.png"),
@@ -200,7 +249,8 @@ fn write_comparisons(out: &Path, set: &[(Variant, Summary)]) -> Result<()> {
 
 /// The set's report: Table 2 side by side with the paper, and the two comparisons.
 pub fn report(set: &[(Variant, Summary)]) -> String {
-    let mut r = String::from("# Desai (2015) reproduced: Q-learning on Grid Soccer (paper rules)\n\n");
+    let mut r =
+        String::from("# Desai (2015) reproduced: Q-learning on Grid Soccer (paper rules)\n\n");
     let games = set.first().map(|(v, _)| v.config.games).unwrap_or(0);
     writeln!(r, "{} games per run; reward strategy 3, alpha 0.05, gamma 0.3, relative states unless noted.\n", games).unwrap();
     writeln!(r, "## Table 2: games won (cumulative), this run / paper\n").unwrap();

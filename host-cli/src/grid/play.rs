@@ -20,7 +20,15 @@ pub struct Tally {
 }
 
 /// Plays `games` games; with `show`, renders every step and sleeps `delay_ms`.
-pub fn play(cfg: Config, left: &Spec, right: &Spec, games: u32, seed: u64, show: bool, delay_ms: u64) -> Result<Tally> {
+pub fn play(
+    cfg: Config,
+    left: &Spec,
+    right: &Spec,
+    games: u32,
+    seed: u64,
+    show: bool,
+    delay_ms: u64,
+) -> Result<Tally> {
     let l = Loaded::new(left, &cfg)?;
     let r = Loaded::new(right, &cfg)?;
     let mut game = Game::new(cfg).map_err(|e| anyhow!("{e}"))?;
@@ -38,14 +46,23 @@ pub fn play(cfg: Config, left: &Spec, right: &Spec, games: u32, seed: u64, show:
             if show {
                 frame.clear();
                 game.render(&mut frame).ok();
-                print!("\x1b[2J\x1b[H{frame}game {}/{games}  left {} {} - {} {} right\n", g + 1, left_name(left), t.left, t.right, left_name(right));
+                print!(
+                    "\x1b[2J\x1b[H{frame}game {}/{games}  left {} {} - {} {} right\n",
+                    g + 1,
+                    left_name(left),
+                    t.left,
+                    t.right,
+                    left_name(right)
+                );
                 std::thread::sleep(std::time::Duration::from_millis(delay_ms));
             }
             for (i, a) in actions.iter_mut().enumerate() {
                 let agent = if i < half { l.agent() } else { r.agent() };
                 *a = agent.act(&game, i, &mut rng);
             }
-            let s = game.step(&actions, &mut rewards).map_err(|e| anyhow!("{e}"))?;
+            let s = game
+                .step(&actions, &mut rewards)
+                .map_err(|e| anyhow!("{e}"))?;
             t.steps += 1;
             if s.done() {
                 if s.truncated {

@@ -49,15 +49,28 @@ pub fn solve(cfg: &Config) -> Result<Solved> {
     let mut next = vec![0u32; cap];
     let mut prob = vec![0f32; cap];
     let mut reward = vec![0f32; sa];
-    let mut storage = dp::ModelStorage { offsets: &mut offsets, next: &mut next, prob: &mut prob, reward: &mut reward };
+    let mut storage = dp::ModelStorage {
+        offsets: &mut offsets,
+        next: &mut next,
+        prob: &mut prob,
+        reward: &mut reward,
+    };
     let t0 = Instant::now();
     let transitions = dp::build_model(cfg, &mut storage).map_err(|e| anyhow!("{e}"))?;
     let build_time = t0.elapsed();
     let mut values = vec![0f32; states];
     let mut policy = vec![0u8; states];
     let t1 = Instant::now();
-    let report = dp::solve(cfg, &mut storage, Settings::GSS, &mut values, &mut policy).map_err(|e| anyhow!("{e}"))?;
+    let report = dp::solve(cfg, &mut storage, Settings::GSS, &mut values, &mut policy)
+        .map_err(|e| anyhow!("{e}"))?;
     // `dp::solve` rebuilt the model; count the solve proper from the second clock.
     let solve_time = t1.elapsed().saturating_sub(build_time);
-    Ok(Solved { policy, values, report, transitions, build_time, solve_time })
+    Ok(Solved {
+        policy,
+        values,
+        report,
+        transitions,
+        build_time,
+        solve_time,
+    })
 }

@@ -72,12 +72,20 @@ impl Block {
 
     /// Mean steps per game.
     pub fn mean_steps(&self) -> f64 {
-        if self.games == 0 { 0.0 } else { self.steps as f64 / self.games as f64 }
+        if self.games == 0 {
+            0.0
+        } else {
+            self.steps as f64 / self.games as f64
+        }
     }
 
     /// Wins / games.
     pub fn win_prob(&self) -> f64 {
-        if self.games == 0 { 0.0 } else { self.wins as f64 / self.games as f64 }
+        if self.games == 0 {
+            0.0
+        } else {
+            self.wins as f64 / self.games as f64
+        }
     }
 }
 
@@ -184,7 +192,11 @@ pub struct OpponentStore {
 impl OpponentStore {
     /// Prepares the opponent (solves the DP agent for these rules when needed).
     pub fn new(kind: OpponentKind, rules: &soccerlab_core::grid::Config) -> Result<Self> {
-        let dp_policy = if kind == OpponentKind::Dp { super::solve::solve(rules)?.policy } else { vec![] };
+        let dp_policy = if kind == OpponentKind::Dp {
+            super::solve::solve(rules)?.policy
+        } else {
+            vec![]
+        };
         Ok(OpponentStore { kind, dp_policy })
     }
 
@@ -222,7 +234,8 @@ pub fn drive(mut run: QRun, obs: &mut dyn Observer) -> Result<(QRun, Duration, u
     let snapshot: Snapshot = run.snapshot.into();
     let mut values = std::mem::take(&mut run.values);
     let resumed = snapshot.games > 0;
-    let mut trainer = Trainer::new(rules, learner, opp.opponent(), &mut values, run.config.seed).map_err(|e| anyhow!("{e}"))?;
+    let mut trainer = Trainer::new(rules, learner, opp.opponent(), &mut values, run.config.seed)
+        .map_err(|e| anyhow!("{e}"))?;
     if resumed {
         trainer.resume(&snapshot).map_err(|e| anyhow!("{e}"))?;
     }
@@ -259,7 +272,14 @@ pub fn drive(mut run: QRun, obs: &mut dyn Observer) -> Result<(QRun, Duration, u
     let steps_here = trainer.snapshot().steps - start_steps;
     let snap = trainer.snapshot();
     drop(trainer);
-    let done = QRun { config: run.config, actions: learner.actions().to_vec(), values, snapshot: snap.into(), blocks, partial };
+    let done = QRun {
+        config: run.config,
+        actions: learner.actions().to_vec(),
+        values,
+        snapshot: snap.into(),
+        blocks,
+        partial,
+    };
     Ok((done, wall, games_here, steps_here))
 }
 
@@ -271,7 +291,15 @@ pub fn fresh(config: &RunConfig) -> Result<QRun> {
         config: config.clone(),
         actions: learner.actions().to_vec(),
         values: vec![0.0; s as usize * a as usize],
-        snapshot: SnapshotFile { games: 0, steps: 0, explore: [0; 4], opponent: [0; 4], env: [0; 4], score: [0; 2], kickoff: 0 },
+        snapshot: SnapshotFile {
+            games: 0,
+            steps: 0,
+            explore: [0; 4],
+            opponent: [0; 4],
+            env: [0; 4],
+            score: [0; 2],
+            kickoff: 0,
+        },
         blocks: vec![],
         partial: Block::default(),
     })
@@ -310,7 +338,13 @@ impl Observer for FolderObserver<'_> {
 }
 
 /// Trains into a run folder. Validates everything before touching a file.
-pub fn train_to_folder(config: &RunConfig, dir: &Path, resume: bool, force: bool, progress: bool) -> Result<Summary> {
+pub fn train_to_folder(
+    config: &RunConfig,
+    dir: &Path,
+    resume: bool,
+    force: bool,
+    progress: bool,
+) -> Result<Summary> {
     config.validate()?;
     let ckpt = dir.join("qtable.slq");
     let start = if resume {
@@ -329,9 +363,16 @@ pub fn train_to_folder(config: &RunConfig, dir: &Path, resume: bool, force: bool
             );
         }
         if run.snapshot.games >= config.games {
-            bail!("{} already played {} games; ask for more with --games", dir.display(), run.snapshot.games);
+            bail!(
+                "{} already played {} games; ask for more with --games",
+                dir.display(),
+                run.snapshot.games
+            );
         }
-        QRun { config: config.clone(), ..run }
+        QRun {
+            config: config.clone(),
+            ..run
+        }
     } else {
         fresh(config)?
     };
@@ -339,7 +380,11 @@ pub fn train_to_folder(config: &RunConfig, dir: &Path, resume: bool, force: bool
     let json = serde_json::to_string_pretty(config).context("encoding the configuration")?;
     crate::fsutil::write_text(&dir.join("config.json"), &(json + "\n"))?;
     let bar = progress.then(|| {
-        let b = crate::progress::bar(config.games, &format!("vs {}", config.opponent.name()), "games");
+        let b = crate::progress::bar(
+            config.games,
+            &format!("vs {}", config.opponent.name()),
+            "games",
+        );
         b.set_position(start.snapshot.games);
         b
     });
@@ -363,7 +408,9 @@ pub fn train_to_folder(config: &RunConfig, dir: &Path, resume: bool, force: bool
 
 /// metrics.csv.
 pub fn write_metrics(dir: &Path, blocks: &[Block]) -> Result<()> {
-    let mut s = String::from("games,wins,losses,draws,mean_steps,win_prob,cum_wins,cum_losses,cum_draws,epsilon\n");
+    let mut s = String::from(
+        "games,wins,losses,draws,mean_steps,win_prob,cum_wins,cum_losses,cum_draws,epsilon\n",
+    );
     let (mut w, mut l, mut d) = (0u64, 0u64, 0u64);
     for b in blocks {
         w += b.wins as u64;
@@ -403,12 +450,18 @@ pub fn cumulative(blocks: &[Block]) -> Vec<(f64, f64, f64)> {
 
 /// Win probability per block, as chart points.
 pub fn win_points(blocks: &[Block]) -> Vec<(f64, f64)> {
-    blocks.iter().map(|b| (b.games_end as f64, b.win_prob())).collect()
+    blocks
+        .iter()
+        .map(|b| (b.games_end as f64, b.win_prob()))
+        .collect()
 }
 
 /// Mean steps per game per block, as chart points.
 pub fn steps_points(blocks: &[Block]) -> Vec<(f64, f64)> {
-    blocks.iter().map(|b| (b.games_end as f64, b.mean_steps())).collect()
+    blocks
+        .iter()
+        .map(|b| (b.games_end as f64, b.mean_steps()))
+        .collect()
 }
 
 /// Plots, table2.csv, metrics.csv and report.md of a finished run.
@@ -423,8 +476,14 @@ pub fn write_outputs(dir: &Path, s: &Summary) -> Result<()> {
             x_label: "games".into(),
             y_label: "games (cumulative)".into(),
             series: vec![
-                Series { label: "won".into(), points: cum.iter().map(|p| (p.0, p.1)).collect() },
-                Series { label: "lost".into(), points: cum.iter().map(|p| (p.0, p.2)).collect() },
+                Series {
+                    label: "won".into(),
+                    points: cum.iter().map(|p| (p.0, p.1)).collect(),
+                },
+                Series {
+                    label: "lost".into(),
+                    points: cum.iter().map(|p| (p.0, p.2)).collect(),
+                },
             ],
             y_range: None,
         },
@@ -435,7 +494,10 @@ pub fn write_outputs(dir: &Path, s: &Summary) -> Result<()> {
             title: format!("{who}: steps per game (mean of 100)"),
             x_label: "games".into(),
             y_label: "steps per game".into(),
-            series: vec![Series { label: "steps".into(), points: steps_points(&s.blocks) }],
+            series: vec![Series {
+                label: "steps".into(),
+                points: steps_points(&s.blocks),
+            }],
             y_range: None,
         },
         &dir.join("steps.png"),
@@ -445,7 +507,10 @@ pub fn write_outputs(dir: &Path, s: &Summary) -> Result<()> {
             title: format!("{who}: win probability per 100 games"),
             x_label: "games".into(),
             y_label: "win probability".into(),
-            series: vec![Series { label: "P(win)".into(), points: win_points(&s.blocks) }],
+            series: vec![Series {
+                label: "P(win)".into(),
+                points: win_points(&s.blocks),
+            }],
             y_range: Some((0.0, 1.0)),
         },
         &dir.join("win_prob.png"),
@@ -466,12 +531,24 @@ pub fn write_outputs(dir: &Path, s: &Summary) -> Result<()> {
 pub fn report(s: &Summary) -> String {
     let c = &s.config;
     let total: u64 = s.blocks.iter().map(|b| b.games as u64).sum();
-    let (w, l, d) = s.blocks.iter().fold((0u64, 0u64, 0u64), |a, b| (a.0 + b.wins as u64, a.1 + b.losses as u64, a.2 + b.draws as u64));
+    let (w, l, d) = s.blocks.iter().fold((0u64, 0u64, 0u64), |a, b| {
+        (
+            a.0 + b.wins as u64,
+            a.1 + b.losses as u64,
+            a.2 + b.draws as u64,
+        )
+    });
     let last: Vec<&Block> = s.blocks.iter().rev().take(10).collect();
     let last_games: u64 = last.iter().map(|b| b.games as u64).sum();
     let last_wins: u64 = last.iter().map(|b| b.wins as u64).sum();
     let mut r = String::new();
-    writeln!(r, "# Q-learning run: vs {} ({} preset)\n", c.opponent.name(), c.preset).unwrap();
+    writeln!(
+        r,
+        "# Q-learning run: vs {} ({} preset)\n",
+        c.opponent.name(),
+        c.preset
+    )
+    .unwrap();
     writeln!(
         r,
         "- games {total}: won {w}, lost {l}, drawn {d}; win probability over the last {last_games} games {:.3}",
@@ -497,9 +574,15 @@ pub fn report(s: &Summary) -> String {
     }
     writeln!(r, "- Q-table digest {:#018x}\n", s.table_digest).unwrap();
     let paper = paper_table2(c.opponent);
-    writeln!(r, "| games | wins (this run) | wins (Desai 2015, Table 2) |\n|---|---|---|").unwrap();
+    writeln!(
+        r,
+        "| games | wins (this run) | wins (Desai 2015, Table 2) |\n|---|---|---|"
+    )
+    .unwrap();
     for (i, (at, wins)) in s.table2().iter().enumerate() {
-        let p = paper.map(|p| p[i].to_string()).unwrap_or_else(|| "-".into());
+        let p = paper
+            .map(|p| p[i].to_string())
+            .unwrap_or_else(|| "-".into());
         writeln!(r, "| {at} | {wins} | {p} |").unwrap();
     }
     r
