@@ -172,7 +172,7 @@ pub fn find(name: &str) -> Option<&'static Scenario> {
 }
 
 /// Largest Q-table a scenario needs, in values.
-pub const MAX_TABLE: usize = 2_000 * 4;
+pub const MAX_TABLE: usize = 4_608 * 4;
 
 impl Scenario {
     /// How often (in steps) the text form shows a render; 0 for never.

@@ -7,11 +7,15 @@
 //! - [`Encoding::Absolute`]: my cell, the opponent's cell, whether I own the ball:
 //!   `(rows cols)^2 x 2` states (4,608 on 6 x 8).
 //! - [`Encoding::Relative`]: the opponent's offset from me, each coordinate clipped to
-//!   `+-window`; my row offset from the goal mouth (0 inside it), clipped to `+-window`; my
-//!   distance in columns to the goal line I attack; whether I own the ball:
-//!   `(2w+1)^2 x (2w+1) x cols x 2` states (2,000 on 6 x 8 with the default window 2).
-//!   Far-away opponents share states, which is what lets it learn faster: experience in
-//!   one place transfers to every place with the same local picture.
+//!   `+-window`; where the goal mouth is from me (above, level, below); my distance in
+//!   columns to the goal line I attack; whether I own the ball:
+//!   `(2w+1)^2 x 3 x cols x 2` states (1,200 on 6 x 8 with the default window 2).
+//!   Far-away opponents share states, and so do all rows on one side of the goal mouth:
+//!   experience in one place transfers to every place with the same local picture.
+//!
+//! The column distance is kept exact on purpose: clipped to the window (450 states) the
+//! learner cannot tell its own goal line from mid-field, and with strategy 3 (no penalty
+//! for conceding, -1 per step of a lost chase) it learns to end games by own goals.
 
 use super::game::Game;
 use super::rules::Side;
@@ -41,7 +45,7 @@ impl Encoding {
             }
             Encoding::Relative { window } => {
                 let w = 2 * window as u32 + 1;
-                w * w * w * cols as u32 * 2
+                w * w * 3 * cols as u32 * 2
             }
         }
     }
@@ -76,17 +80,16 @@ impl Encoding {
                     ),
                 };
                 let r = me.row as i32;
-                let goal_dr = if r < lo {
-                    r - lo
+                // 0: the mouth is above me, 1: I am level with it, 2: it is below me.
+                let g = if r < lo {
+                    2
                 } else if r > hi {
-                    r - hi
-                } else {
                     0
+                } else {
+                    1
                 };
-                let g = goal_dr.clamp(-w, w) + w;
                 let to_line = (cols - me.col as i32) as u32;
-                (((dr as u32 * span + dc as u32) * span + g as u32) * cols as u32 + to_line) * 2
-                    + own
+                (((dr as u32 * span + dc as u32) * 3 + g) * cols as u32 + to_line) * 2 + own
             }
         }
     }

@@ -478,3 +478,42 @@ fn duel_path_equals_general_path() {
         assert!(checked > 2 * 48 * 47 * 81);
     }
 }
+
+#[test]
+fn state_encodings_stay_inside_their_tables_on_every_board() {
+    for enc in [
+        Encoding::Absolute,
+        Encoding::RELATIVE,
+        Encoding::Relative { window: 1 },
+    ] {
+        let cfg = Config::preset(Preset::Paper);
+        let mut g = Game::new(cfg).unwrap();
+        let states = enc.states(cfg.rows, cfg.cols);
+        let mut seen = heapless::Vec::<u32, 8>::new();
+        for a in 0..48i8 {
+            for b in 0..48i8 {
+                if a == b {
+                    continue;
+                }
+                for owner in 0..2 {
+                    g.set_board(
+                        &[
+                            Cell::new(a / 8 + 1, a % 8 + 1),
+                            Cell::new(b / 8 + 1, b % 8 + 1),
+                        ],
+                        owner,
+                    )
+                    .unwrap();
+                    for agent in 0..2 {
+                        let s = enc.encode(&g, agent);
+                        assert!(s < states, "{enc:?}: state {s} of {states}");
+                        if seen.len() < 8 && !seen.contains(&s) {
+                            let _ = seen.push(s);
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(seen.len(), 8, "the encoding tells boards apart");
+    }
+}
