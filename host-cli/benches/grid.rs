@@ -2,6 +2,7 @@
 
 fn main() {
     // `cargo bench` passes `--bench`; a filter argument is not supported, every figure runs.
-    let figures = soccerlab_cli::bench::run_all(std::time::Duration::from_secs(1), 100_000).expect("benchmarks run");
+    let figures = soccerlab_cli::bench::run_all(std::time::Duration::from_secs(1), 100_000)
+        .expect("benchmarks run");
     soccerlab_cli::bench::print(&figures);
 }

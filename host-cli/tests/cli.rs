@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn soccerlab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_soccerlab")).args(args).output().expect("runs")
+    Command::new(env!("CARGO_BIN_EXE_soccerlab"))
+        .args(args)
+        .output()
+        .expect("runs")
 }
 
 fn fails_with(args: &[&str], needle: &str) {
@@ -15,7 +18,10 @@ fn fails_with(args: &[&str], needle: &str) {
     assert!(!out.status.success(), "{args:?} should fail");
     // 1 for refused input, 2 for command-line usage errors (clap).
     assert!(matches!(out.status.code(), Some(1 | 2)), "{args:?}: {err}");
-    assert!(err.contains(needle), "{args:?}: expected {needle:?} in:\n{err}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: expected {needle:?} in:\n{err}"
+    );
     assert!(!err.contains("panicked"), "{args:?} panicked:\n{err}");
 }
 
@@ -33,40 +39,141 @@ fn s(p: &Path) -> &str {
 #[test]
 fn unknown_preset_is_named() {
     let d = scratch("preset");
-    fails_with(&["grid", "train", "--preset", "littman", "--out", s(&d.join("r"))], "unknown grid preset");
-    fails_with(&["grid", "play", "--preset", "nope", "--quiet"], "unknown grid preset");
-    assert!(!d.join("r").exists(), "no run folder for a refused configuration");
+    fails_with(
+        &[
+            "grid",
+            "train",
+            "--preset",
+            "littman",
+            "--out",
+            s(&d.join("r")),
+        ],
+        "unknown grid preset",
+    );
+    fails_with(
+        &["grid", "play", "--preset", "nope", "--quiet"],
+        "unknown grid preset",
+    );
+    assert!(
+        !d.join("r").exists(),
+        "no run folder for a refused configuration"
+    );
 }
 
 #[test]
 fn impossible_fields_are_named() {
-    fails_with(&["grid", "play", "--goal-width", "9", "--quiet"], "impossible goal");
-    fails_with(&["grid", "play", "--preset", "gss", "--team-size", "0", "--quiet"], "impossible team");
-    fails_with(&["grid", "play", "--rows", "1", "--quiet"], "impossible field");
+    fails_with(
+        &["grid", "play", "--goal-width", "9", "--quiet"],
+        "impossible goal",
+    );
+    fails_with(
+        &[
+            "grid",
+            "play",
+            "--preset",
+            "gss",
+            "--team-size",
+            "0",
+            "--quiet",
+        ],
+        "impossible team",
+    );
+    fails_with(
+        &["grid", "play", "--rows", "1", "--quiet"],
+        "impossible field",
+    );
     let d = scratch("field");
     let cfg = d.join("bad.json");
     std::fs::write(&cfg, r#"{"goal_width": 7}"#).unwrap();
-    fails_with(&["grid", "train", "--config", s(&cfg), "--out", s(&d.join("r"))], "impossible goal");
+    fails_with(
+        &[
+            "grid",
+            "train",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&d.join("r")),
+        ],
+        "impossible goal",
+    );
     std::fs::write(&cfg, r#"{"gama": 0.3}"#).unwrap();
-    fails_with(&["grid", "train", "--config", s(&cfg), "--out", s(&d.join("r"))], "gama");
+    fails_with(
+        &[
+            "grid",
+            "train",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&d.join("r")),
+        ],
+        "gama",
+    );
     std::fs::write(&cfg, "{ not json").unwrap();
-    fails_with(&["grid", "train", "--config", s(&cfg), "--out", s(&d.join("r"))], "bad.json");
+    fails_with(
+        &[
+            "grid",
+            "train",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&d.join("r")),
+        ],
+        "bad.json",
+    );
 }
 
 #[test]
 fn bad_values_and_agents_are_named() {
     let d = scratch("values");
     let r = d.join("r");
-    fails_with(&["grid", "train", "--reward-strategy", "4", "--out", s(&r)], "reward strategy 4");
-    fails_with(&["grid", "train", "--tackle-p", "1.5", "--out", s(&r)], "tackle probability");
-    fails_with(&["grid", "train", "--opponent", "alien", "--out", s(&r)], "unknown opponent");
-    fails_with(&["grid", "train", "--games", "0", "--out", s(&r)], "--games");
-    fails_with(&["grid", "play", "--left", "wizard", "--quiet"], "unknown agent");
-    fails_with(&["grid", "play", "--preset", "gss", "--team-size", "2", "--left", "dp", "--quiet"], "1 v 1");
+    fails_with(
+        &["grid", "train", "--reward-strategy", "4", "--out", s(&r)],
+        "reward strategy 4",
+    );
+    fails_with(
+        &["grid", "train", "--tackle-p", "1.5", "--out", s(&r)],
+        "tackle probability",
+    );
+    fails_with(
+        &["grid", "train", "--opponent", "alien", "--out", s(&r)],
+        "unknown opponent",
+    );
+    fails_with(
+        &["grid", "train", "--games", "0", "--out", s(&r)],
+        "--games",
+    );
+    fails_with(
+        &["grid", "play", "--left", "wizard", "--quiet"],
+        "unknown agent",
+    );
+    fails_with(
+        &[
+            "grid",
+            "play",
+            "--preset",
+            "gss",
+            "--team-size",
+            "2",
+            "--left",
+            "dp",
+            "--quiet",
+        ],
+        "1 v 1",
+    );
 }
 
 fn train(dir: &Path, games: &str, extra: &[&str]) -> Output {
-    let mut args = vec!["grid", "train", "--quiet", "--games", games, "--checkpoint-every", "100", "--out", s(dir)];
+    let mut args = vec![
+        "grid",
+        "train",
+        "--quiet",
+        "--games",
+        games,
+        "--checkpoint-every",
+        "100",
+        "--out",
+        s(dir),
+    ];
     args.extend_from_slice(extra);
     soccerlab(&args)
 }
@@ -80,25 +187,77 @@ fn damaged_or_foreign_q_tables_are_refused_and_left_alone() {
     let good = std::fs::read(&q).unwrap();
 
     std::fs::write(&q, &good[..good.len() / 2]).unwrap();
-    fails_with(&["grid", "train", "--quiet", "--games", "400", "--checkpoint-every", "100", "--resume", "--out", s(&run)], "truncated");
-    assert_eq!(std::fs::read(&q).unwrap(), &good[..good.len() / 2], "the damaged file is not overwritten");
-    fails_with(&["grid", "play", "--left", &format!("q:{}", s(&q)), "--quiet"], "truncated");
+    fails_with(
+        &[
+            "grid",
+            "train",
+            "--quiet",
+            "--games",
+            "400",
+            "--checkpoint-every",
+            "100",
+            "--resume",
+            "--out",
+            s(&run),
+        ],
+        "truncated",
+    );
+    assert_eq!(
+        std::fs::read(&q).unwrap(),
+        &good[..good.len() / 2],
+        "the damaged file is not overwritten"
+    );
+    fails_with(
+        &["grid", "play", "--left", &format!("q:{}", s(&q)), "--quiet"],
+        "truncated",
+    );
 
     std::fs::write(&q, b"\x89PNG\r\n\x1a\n0000000000000000000000").unwrap();
-    fails_with(&["grid", "play", "--left", &format!("q:{}", s(&q)), "--quiet"], "not a soccerlab checkpoint");
+    fails_with(
+        &["grid", "play", "--left", &format!("q:{}", s(&q)), "--quiet"],
+        "not a soccerlab checkpoint",
+    );
 
     let mut flipped = good.clone();
     let i = flipped.len() / 2;
     flipped[i] ^= 0x55;
     std::fs::write(&q, &flipped).unwrap();
-    fails_with(&["grid", "play", "--left", &format!("q:{}", s(&q)), "--quiet"], "corrupt");
+    fails_with(
+        &["grid", "play", "--left", &format!("q:{}", s(&q)), "--quiet"],
+        "corrupt",
+    );
 
     let dpf = d.join("policy.dp");
-    assert!(soccerlab(&["grid", "solve", "--eval-games", "0", "--out", s(&dpf)]).status.success());
+    assert!(
+        soccerlab(&["grid", "solve", "--eval-games", "0", "--out", s(&dpf)])
+            .status
+            .success()
+    );
     std::fs::write(&q, &good).unwrap();
-    fails_with(&["grid", "play", "--left", &format!("q:{}", s(&dpf)), "--quiet"], "holds a DPPO checkpoint, expected QTAB");
+    fails_with(
+        &[
+            "grid",
+            "play",
+            "--left",
+            &format!("q:{}", s(&dpf)),
+            "--quiet",
+        ],
+        "holds a DPPO checkpoint, expected QTAB",
+    );
     // The intact table plays.
-    assert!(soccerlab(&["grid", "play", "--left", &format!("q:{}", s(&q)), "--games", "5", "--quiet"]).status.success());
+    assert!(
+        soccerlab(&[
+            "grid",
+            "play",
+            "--left",
+            &format!("q:{}", s(&q)),
+            "--games",
+            "5",
+            "--quiet"
+        ])
+        .status
+        .success()
+    );
 }
 
 #[test]
@@ -107,11 +266,37 @@ fn an_existing_run_is_not_overwritten_without_resume_or_force() {
     let run = d.join("run");
     assert!(train(&run, "100", &[]).status.success());
     let before = std::fs::read(run.join("metrics.csv")).unwrap();
-    fails_with(&["grid", "train", "--quiet", "--games", "100", "--seed", "9", "--out", s(&run)], "already holds a run");
+    fails_with(
+        &[
+            "grid",
+            "train",
+            "--quiet",
+            "--games",
+            "100",
+            "--seed",
+            "9",
+            "--out",
+            s(&run),
+        ],
+        "already holds a run",
+    );
     assert_eq!(std::fs::read(run.join("metrics.csv")).unwrap(), before);
     // --resume with another configuration is refused too.
     fails_with(
-        &["grid", "train", "--quiet", "--games", "300", "--checkpoint-every", "100", "--alpha", "0.2", "--resume", "--out", s(&run)],
+        &[
+            "grid",
+            "train",
+            "--quiet",
+            "--games",
+            "300",
+            "--checkpoint-every",
+            "100",
+            "--alpha",
+            "0.2",
+            "--resume",
+            "--out",
+            s(&run),
+        ],
         "configuration differs",
     );
     assert_eq!(std::fs::read(run.join("metrics.csv")).unwrap(), before);
@@ -124,24 +309,57 @@ fn a_resumed_run_equals_an_uninterrupted_one_bit_for_bit() {
     assert!(train(&a, "600", &["--opponent", "dp"]).status.success());
     assert!(train(&b, "300", &["--opponent", "dp"]).status.success());
     let out = train(&b, "600", &["--opponent", "dp", "--resume"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(std::fs::read(a.join("qtable.slq")).unwrap(), std::fs::read(b.join("qtable.slq")).unwrap());
-    assert_eq!(std::fs::read(a.join("metrics.csv")).unwrap(), std::fs::read(b.join("metrics.csv")).unwrap());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        std::fs::read(a.join("qtable.slq")).unwrap(),
+        std::fs::read(b.join("qtable.slq")).unwrap()
+    );
+    assert_eq!(
+        std::fs::read(a.join("metrics.csv")).unwrap(),
+        std::fs::read(b.join("metrics.csv")).unwrap()
+    );
 }
 
 #[test]
 fn the_paper_set_does_not_depend_on_the_number_of_threads() {
     let d = scratch("threads");
     for jobs in ["1", "2"] {
-        let out = soccerlab(&["grid", "paper", "--games", "300", "--jobs", jobs, "--out", s(&d.join(jobs))]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let out = soccerlab(&[
+            "grid",
+            "paper",
+            "--games",
+            "300",
+            "--jobs",
+            jobs,
+            "--out",
+            s(&d.join(jobs)),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
-    for run in ["vs-self", "vs-hc", "vs-dp", "vs-hc-absolute", "vs-dp-tackle08"] {
+    for run in [
+        "vs-self",
+        "vs-hc",
+        "vs-dp",
+        "vs-hc-absolute",
+        "vs-dp-tackle08",
+    ] {
         let m1 = std::fs::read(d.join("1").join(run).join("metrics.csv")).unwrap();
         let m2 = std::fs::read(d.join("2").join(run).join("metrics.csv")).unwrap();
         assert_eq!(m1, m2, "{run}");
     }
-    for png in ["win_prob_by_opponent.png", "relative_vs_absolute.png", "tackle_05_vs_08.png"] {
+    for png in [
+        "win_prob_by_opponent.png",
+        "relative_vs_absolute.png",
+        "tackle_05_vs_08.png",
+    ] {
         assert!(d.join("1").join(png).metadata().unwrap().len() > 1_000);
     }
 }
@@ -152,14 +370,31 @@ fn a_training_run_writes_every_promised_file() {
     let run = d.join("run");
     let out = train(&run, "1000", &[]);
     assert!(out.status.success());
-    for f in ["config.json", "metrics.csv", "table2.csv", "qtable.slq", "cumulative.png", "steps.png", "win_prob.png", "report.md"] {
+    for f in [
+        "config.json",
+        "metrics.csv",
+        "table2.csv",
+        "qtable.slq",
+        "cumulative.png",
+        "steps.png",
+        "win_prob.png",
+        "report.md",
+    ] {
         assert!(run.join(f).exists(), "missing {f}");
     }
     let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
-    assert_eq!(metrics.lines().count(), 11, "a header and one row per 100 games");
+    assert_eq!(
+        metrics.lines().count(),
+        11,
+        "a header and one row per 100 games"
+    );
     let table2 = std::fs::read_to_string(run.join("table2.csv")).unwrap();
-    assert!(table2.lines().nth(1).unwrap().starts_with("1000,"), "{table2}");
-    let cfg: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.join("config.json")).unwrap()).unwrap();
+    assert!(
+        table2.lines().nth(1).unwrap().starts_with("1000,"),
+        "{table2}"
+    );
+    let cfg: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("config.json")).unwrap()).unwrap();
     assert_eq!(cfg["alpha"].as_f64(), Some(0.05));
     assert_eq!(cfg["opponent"], "hc");
 }

@@ -87,6 +87,8 @@ pub struct GameRecord {
     pub epsilon: f32,
     /// Sum of the learner's rewards.
     pub reward: f32,
+    /// The learner's team kicked off this game.
+    pub kicked_off: bool,
 }
 
 /// Why a trainer could not be made.
@@ -249,6 +251,7 @@ impl<'a, 't> Trainer<'a, 't> {
     /// Plays and learns from one game.
     pub fn play_game(&mut self) -> GameRecord {
         self.game.next_game();
+        let kicked_off = self.game.kickoff() == Side::Left;
         let enc = self.learner.encoding;
         let p = self.learner.params;
         let mut rewards = [0.0f32; 2];
@@ -276,6 +279,7 @@ impl<'a, 't> Trainer<'a, 't> {
                         steps: self.game.steps(),
                         epsilon: eps,
                         reward: total,
+                        kicked_off,
                     };
                 }
             };
@@ -308,6 +312,7 @@ impl<'a, 't> Trainer<'a, 't> {
                     steps: self.game.steps(),
                     epsilon: self.eps.epsilon(),
                     reward: total,
+                    kicked_off,
                 };
             }
             s_left = next_left.unwrap_or(0);

@@ -274,22 +274,35 @@ pub fn report(set: &[(Variant, Summary)]) -> String {
         }
         writeln!(r, "{row}").unwrap();
     }
-    writeln!(r, "\n## Win probability over the last 1,000 games, and games until it first reaches 0.5 / 0.8\n").unwrap();
-    writeln!(r, "| run | P(win), last 1,000 | P(loss), last 1,000 | games to 0.5 | games to 0.8 | wall s |\n|---|---|---|---|---|---|").unwrap();
+    writeln!(
+        r,
+        "\n## The last 10,000 games of each run\n\nP(win) split by who kicked off (the team that concedes kicks off the next game); games until the win probability over 1,000 games first reaches 0.45.\n"
+    )
+    .unwrap();
+    writeln!(
+        r,
+        "| run | P(win) | P(loss) | P(draw) | P(win), learner kicks off | P(win), opponent kicks off | steps/game | games to 0.45 | wall s |\n|---|---|---|---|---|---|---|---|---|"
+    )
+    .unwrap();
     for (v, s) in set {
-        let tail: Vec<&Block> = s.blocks.iter().rev().take(10).collect();
-        let g: u32 = tail.iter().map(|b| b.games).sum();
-        let w: u32 = tail.iter().map(|b| b.wins).sum();
-        let l: u32 = tail.iter().map(|b| b.losses).sum();
+        let tail: Vec<&Block> = s.blocks.iter().rev().take(100).collect();
+        let sum = |f: fn(&Block) -> u64| tail.iter().map(|b| f(b)).sum::<u64>();
+        let g = sum(|b| b.games as u64).max(1) as f64;
+        let k = sum(|b| b.kickoffs as u64);
+        let kw = sum(|b| b.kickoff_wins as u64);
+        let w = sum(|b| b.wins as u64);
         let fmt = |x: Option<u64>| x.map(|g| g.to_string()).unwrap_or_else(|| "never".into());
         writeln!(
             r,
-            "| {} | {:.3} | {:.3} | {} | {} | {:.2} |",
+            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} | {} | {:.2} |",
             v.name,
-            w as f64 / g.max(1) as f64,
-            l as f64 / g.max(1) as f64,
-            fmt(games_to_reach(&s.blocks, 0.5)),
-            fmt(games_to_reach(&s.blocks, 0.8)),
+            w as f64 / g,
+            sum(|b| b.losses as u64) as f64 / g,
+            sum(|b| b.draws as u64) as f64 / g,
+            kw as f64 / k.max(1) as f64,
+            (w - kw) as f64 / (g as u64 - k).max(1) as f64,
+            sum(|b| b.steps) as f64 / g,
+            fmt(games_to_reach(&s.blocks, 0.45)),
             s.wall.as_secs_f64()
         )
         .unwrap();

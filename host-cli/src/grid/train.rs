@@ -57,11 +57,19 @@ pub struct Block {
     pub steps: u64,
     /// Epsilon when the block closed.
     pub epsilon: f32,
+    /// Games the learner kicked off.
+    pub kickoffs: u32,
+    /// ... and won.
+    pub kickoff_wins: u32,
 }
 
 impl Block {
-    fn add(&mut self, result: GameResult, steps: u32) {
+    fn add(&mut self, result: GameResult, steps: u32, kicked_off: bool) {
         self.games += 1;
+        if kicked_off {
+            self.kickoffs += 1;
+            self.kickoff_wins += (result == GameResult::Win) as u32;
+        }
         self.steps += steps as u64;
         match result {
             GameResult::Win => self.wins += 1,
@@ -246,7 +254,7 @@ pub fn drive(mut run: QRun, obs: &mut dyn Observer) -> Result<(QRun, Duration, u
     let mut partial = run.partial;
     while trainer.games() < target {
         let g = trainer.play_game();
-        partial.add(g.result, g.steps);
+        partial.add(g.result, g.steps, g.kicked_off);
         let games = trainer.games();
         if games % BLOCK == 0 || games == target {
             partial.games_end = games;
@@ -418,7 +426,7 @@ pub fn write_metrics(dir: &Path, blocks: &[Block]) -> Result<()> {
         d += b.draws as u64;
         writeln!(
             s,
-            "{},{},{},{},{:.3},{:.3},{},{},{},{:.6}",
+            "{},{},{},{},{:.3},{:.3},{},{},{},{:.6},{},{}",
             b.games_end,
             b.wins,
             b.losses,
@@ -428,7 +436,9 @@ pub fn write_metrics(dir: &Path, blocks: &[Block]) -> Result<()> {
             w,
             l,
             d,
-            b.epsilon
+            b.epsilon,
+            b.kickoffs,
+            b.kickoff_wins
         )
         .unwrap();
     }
