@@ -2,10 +2,10 @@
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
-use soccerlab_cli::grid::agents::{NAMES as AGENT_NAMES, Spec};
-use soccerlab_cli::grid::config::{EncodingKind, OpponentKind, RunConfig};
+use soccerlab_cli::grid::agents::Spec;
+use soccerlab_cli::grid::config::{EncodingKind, OpponentKind, Overrides, RunConfig};
 use soccerlab_cli::{bench, fixtures, grid};
-use soccerlab_core::grid::{Config, MoveSet, Ownership, Preset, dp};
+use soccerlab_core::grid::{Config, Ownership, dp};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -139,34 +139,16 @@ struct RulesArgs {
 
 impl RulesArgs {
     fn config(&self) -> Result<Config> {
-        let mut c = Config::from_preset_name(&self.preset)
-            .map_err(|e| anyhow::anyhow!("preset {:?}: {e}", self.preset))?;
-        if let Some(p) = self.tackle_p {
-            match c.ownership {
-                Ownership::Tackle { .. } => c.ownership = Ownership::Tackle { p_steal: p },
-                Ownership::Lottery { .. } => bail!("--tackle-p applies to the paper preset"),
-            }
+        Overrides {
+            rows: self.rows,
+            cols: self.cols,
+            goal_width: self.goal_width,
+            step_cap: self.step_cap,
+            tackle_p: self.tackle_p,
+            team_size: self.team_size,
+            kings: self.kings,
         }
-        if let Some(n) = self.team_size {
-            c.team_size = n;
-        }
-        if let Some(r) = self.rows {
-            c.rows = r;
-        }
-        if let Some(k) = self.cols {
-            c.cols = k;
-        }
-        if let Some(w) = self.goal_width {
-            c.goal_width = w;
-        }
-        if let Some(s) = self.step_cap {
-            c.step_cap = s;
-        }
-        if self.kings {
-            c.moves = MoveSet::Kings;
-        }
-        c.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
-        Ok(c)
+        .apply(&self.preset)
     }
 }
 
@@ -454,7 +436,6 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 fn main() {
-    let _ = (Preset::Gss, AGENT_NAMES);
     if let Err(e) = run(Cli::parse()) {
         eprintln!("error: {e:#}");
         std::process::exit(1);

@@ -82,10 +82,10 @@ pub fn hand_coded(game: &Game, agent: usize) -> Action {
                 }
                 k += 1;
             }
-            if let Some((slot, d)) = best {
-                if d < me.dist2(goal) {
-                    return Action::Pass(slot as u8);
-                }
+            if let Some((slot, d)) = best
+                && d < me.dist2(goal)
+            {
+                return Action::Pass(slot as u8);
             }
         }
         return toward(me, goal);

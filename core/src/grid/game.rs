@@ -326,16 +326,32 @@ impl Game {
         actions: &[Action],
         rewards: &mut [f32],
     ) -> Result<Outcome, StepError> {
+        let cfg = self.rules.cfg;
+        self.step_indices(
+            actions.iter().map(|a| a.index(&cfg)),
+            actions.len(),
+            rewards,
+        )
+    }
+
+    /// Checks and decodes own-frame action indices, then plays the step.
+    #[inline]
+    fn step_indices(
+        &mut self,
+        indices: impl Iterator<Item = u32>,
+        count: usize,
+        rewards: &mut [f32],
+    ) -> Result<Outcome, StepError> {
         let n = self.board.players();
-        if actions.len() != n {
+        if count != n {
             return Err(StepError::WrongActionCount {
                 expected: n as u32,
-                got: actions.len() as u32,
+                got: count as u32,
             });
         }
         let mut abs = [Action::Hold; MAX_PLAYERS];
-        for (i, a) in actions.iter().enumerate() {
-            abs[i] = self.absolute_action(i, a.index(&self.rules.cfg))?;
+        for (i, index) in indices.enumerate() {
+            abs[i] = self.absolute_action(i, index)?;
         }
         self.step_absolute(&abs[..n], rewards)
     }
@@ -491,18 +507,8 @@ impl env::Env for Game {
     }
 
     fn step(&mut self, actions: &[u32], rewards: &mut [f32]) -> Result<Status, StepError> {
-        let n = self.board.players();
-        if actions.len() != n {
-            return Err(StepError::WrongActionCount {
-                expected: n as u32,
-                got: actions.len() as u32,
-            });
-        }
-        let mut abs = [Action::Hold; MAX_PLAYERS];
-        for (i, &index) in actions.iter().enumerate() {
-            abs[i] = self.absolute_action(i, index)?;
-        }
-        self.step_absolute(&abs[..n], rewards).map(|o| o.status)
+        self.step_indices(actions.iter().copied(), actions.len(), rewards)
+            .map(|o| o.status)
     }
 
     fn observe(&self, agent: usize, out: &mut [f32]) -> Result<(), ObserveError> {

@@ -355,10 +355,8 @@ impl Rules {
     fn arrive(&self, from: Cell, action: Action, owns: bool) -> Result<(Cell, bool), Side> {
         let (dr, dc) = action.delta();
         let want = Cell::new(from.row + dr, from.col + dc);
-        if owns {
-            if let Some(side) = self.goal_entered(from, want) {
-                return Err(side);
-            }
+        if owns && let Some(side) = self.goal_entered(from, want) {
+            return Err(side);
         }
         let fixed = Cell::new(
             want.row.clamp(1, self.cfg.rows as i8),
@@ -545,14 +543,7 @@ impl Rules {
         match act {
             Action::Hold => {
                 // Every other player who wanted the ball's cell challenges.
-                let mut challengers = [0u8; MAX_PLAYERS];
-                let mut k = 0;
-                for i in 0..n {
-                    if i != owner && !matches!(actions[i], Action::Hold) && desired[i] == ball {
-                        challengers[k] = i as u8;
-                        k += 1;
-                    }
-                }
+                let (challengers, k) = claimants(n, owner, actions, desired, ball);
                 self.contest(owner, &challengers[..k], chance)
             }
             Action::Pass(k) => {
@@ -567,32 +558,23 @@ impl Rules {
                 // Bounced. A player standing on the desired cell who stayed gets the ball
                 // ("bumping into a staying player gives him the ball").
                 let at_desired = (0..n).find(|&j| old[j] == desired[owner]);
-                if let Some(j) = at_desired {
-                    if j != owner && new[j] == old[j] {
-                        return match self.cfg.ownership {
-                            Ownership::Lottery { .. } => j,
-                            Ownership::Tackle { p_steal } => {
-                                if chance.bernoulli(p_steal) {
-                                    j
-                                } else {
-                                    owner
-                                }
+                if let Some(j) = at_desired
+                    && j != owner
+                    && new[j] == old[j]
+                {
+                    return match self.cfg.ownership {
+                        Ownership::Lottery { .. } => j,
+                        Ownership::Tackle { p_steal } => {
+                            if chance.bernoulli(p_steal) {
+                                j
+                            } else {
+                                owner
                             }
-                        };
-                    }
+                        }
+                    };
                 }
                 // Lost the coin for a cell: everyone else who wanted that cell challenges.
-                let mut challengers = [0u8; MAX_PLAYERS];
-                let mut k = 0;
-                for i in 0..n {
-                    if i != owner
-                        && !matches!(actions[i], Action::Hold)
-                        && desired[i] == desired[owner]
-                    {
-                        challengers[k] = i as u8;
-                        k += 1;
-                    }
-                }
+                let (challengers, k) = claimants(n, owner, actions, desired, desired[owner]);
                 self.contest(owner, &challengers[..k], chance)
             }
         }
@@ -704,6 +686,26 @@ impl Rules {
             }
         }
     }
+}
+
+/// The players other than `owner` who asked for `cell` (holders ask for nothing), in index
+/// order, and how many there are.
+fn claimants(
+    n: usize,
+    owner: usize,
+    actions: &[Action],
+    desired: &[Cell],
+    cell: Cell,
+) -> ([u8; MAX_PLAYERS], usize) {
+    let mut who = [0u8; MAX_PLAYERS];
+    let mut k = 0;
+    for i in 0..n {
+        if i != owner && !matches!(actions[i], Action::Hold) && desired[i] == cell {
+            who[k] = i as u8;
+            k += 1;
+        }
+    }
+    (who, k)
 }
 
 /// `IsPointInRectangle`: is `p` inside the box spanned by `a` and `b` (borders included)?

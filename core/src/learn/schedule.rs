@@ -115,7 +115,7 @@ impl Tracker {
         self.steps += 1;
         let s = &self.schedule;
         let every = s.linear_every.max(1) as u64;
-        if self.steps % every == 0 {
+        if self.steps.is_multiple_of(every) {
             let k = self.steps / every;
             if k <= self.n_linear {
                 self.eps = s.start - k as f32 * s.step;
@@ -123,7 +123,9 @@ impl Tracker {
             }
         }
         let linear_end = self.n_linear * every;
-        if self.steps > linear_end && (self.steps - linear_end) % s.decay_every.max(1) as u64 == 0 {
+        if self.steps > linear_end
+            && (self.steps - linear_end).is_multiple_of(s.decay_every.max(1) as u64)
+        {
             self.eps *= s.factor;
         }
     }

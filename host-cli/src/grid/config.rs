@@ -3,7 +3,7 @@
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use soccerlab_core::grid::experiment::Learner;
-use soccerlab_core::grid::{Config, Encoding, Ownership, Preset, Rewards};
+use soccerlab_core::grid::{Config, Encoding, MoveSet, Ownership, Preset, Rewards};
 use soccerlab_core::learn::q;
 use soccerlab_core::learn::schedule::Epsilon;
 
@@ -42,6 +42,51 @@ pub enum EncodingKind {
     Relative,
     /// Absolute cells.
     Absolute,
+}
+
+/// Changes to a preset's rules, shared by run configurations and the command line.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Field rows.
+    pub rows: Option<u8>,
+    /// Field columns.
+    pub cols: Option<u8>,
+    /// Goal width.
+    pub goal_width: Option<u8>,
+    /// Step cap.
+    pub step_cap: Option<u32>,
+    /// Tackle probability (paper preset only).
+    pub tackle_p: Option<f32>,
+    /// Players per team.
+    pub team_size: Option<u8>,
+    /// Allow diagonal moves.
+    pub kings: bool,
+}
+
+impl Overrides {
+    /// The preset's rules with these changes, validated.
+    pub fn apply(&self, preset: &str) -> Result<Config> {
+        let p = Preset::from_name(preset).map_err(|e| anyhow::anyhow!("preset {preset:?}: {e}"))?;
+        let mut cfg = Config::preset(p);
+        cfg.rows = self.rows.unwrap_or(cfg.rows);
+        cfg.cols = self.cols.unwrap_or(cfg.cols);
+        cfg.goal_width = self.goal_width.unwrap_or(cfg.goal_width);
+        cfg.step_cap = self.step_cap.unwrap_or(cfg.step_cap);
+        cfg.team_size = self.team_size.unwrap_or(cfg.team_size);
+        if self.kings {
+            cfg.moves = MoveSet::Kings;
+        }
+        if let Some(p) = self.tackle_p {
+            match cfg.ownership {
+                Ownership::Tackle { .. } => cfg.ownership = Ownership::Tackle { p_steal: p },
+                Ownership::Lottery { .. } => bail!(
+                    "tackle_p applies to the paper preset; the gss preset uses the simulator's 4 : 1 lottery"
+                ),
+            }
+        }
+        cfg.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+        Ok(cfg)
+    }
 }
 
 /// Everything that defines a training run. Every field has a default (the paper's run
@@ -120,31 +165,15 @@ impl RunConfig {
 
     /// The core rules this configuration means.
     pub fn rules(&self) -> Result<Config> {
-        let preset = Preset::from_name(&self.preset)
-            .map_err(|e| anyhow::anyhow!("preset {:?}: {e}", self.preset))?;
-        let mut cfg = Config::preset(preset);
-        if let Some(r) = self.rows {
-            cfg.rows = r;
-        }
-        if let Some(c) = self.cols {
-            cfg.cols = c;
-        }
-        if let Some(w) = self.goal_width {
-            cfg.goal_width = w;
-        }
-        if let Some(s) = self.step_cap {
-            cfg.step_cap = s;
-        }
-        if let Some(p) = self.tackle_p {
-            match cfg.ownership {
-                Ownership::Tackle { .. } => cfg.ownership = Ownership::Tackle { p_steal: p },
-                Ownership::Lottery { .. } => {
-                    bail!(
-                        "tackle_p applies to the paper preset; the gss preset uses the simulator's 4 : 1 lottery"
-                    )
-                }
-            }
-        }
+        let overrides = Overrides {
+            rows: self.rows,
+            cols: self.cols,
+            goal_width: self.goal_width,
+            step_cap: self.step_cap,
+            tackle_p: self.tackle_p,
+            ..Overrides::default()
+        };
+        let mut cfg = overrides.apply(&self.preset)?;
         cfg.rewards = Rewards::strategy(self.reward_strategy).with_context(|| {
             format!(
                 "reward strategy {} does not exist (the paper has 1, 2 and 3)",

@@ -57,7 +57,7 @@ pub fn variants(games: u64, seed: u64) -> Vec<Variant> {
 struct Shared<'b>(&'b indicatif::ProgressBar);
 impl Observer for Shared<'_> {
     fn game(&mut self, games: u64) {
-        if games % 1_000 == 0 {
+        if games.is_multiple_of(1_000) {
             self.0.inc(1_000);
         }
     }

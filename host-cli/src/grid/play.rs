@@ -46,8 +46,8 @@ pub fn play(
             if show {
                 frame.clear();
                 game.render(&mut frame).ok();
-                print!(
-                    "\x1b[2J\x1b[H{frame}game {}/{games}  left {} {} - {} {} right\n",
+                println!(
+                    "\x1b[2J\x1b[H{frame}game {}/{games}  left {} {} - {} {} right",
                     g + 1,
                     left_name(left),
                     t.left,

@@ -279,7 +279,6 @@ pub fn drive(mut run: QRun, obs: &mut dyn Observer) -> Result<(QRun, Duration, u
     let games_here = trainer.games() - start_games;
     let steps_here = trainer.snapshot().steps - start_steps;
     let snap = trainer.snapshot();
-    drop(trainer);
     let done = QRun {
         config: run.config,
         actions: learner.actions().to_vec(),
@@ -333,10 +332,10 @@ struct FolderObserver<'p> {
 
 impl Observer for FolderObserver<'_> {
     fn game(&mut self, games: u64) {
-        if let Some(b) = &self.bar {
-            if games % 500 == 0 {
-                b.set_position(games);
-            }
+        if let Some(b) = &self.bar
+            && games.is_multiple_of(500)
+        {
+            b.set_position(games);
         }
     }
     fn checkpoint(&mut self, run: &QRun) -> Result<()> {
