@@ -517,3 +517,59 @@ fn state_encodings_stay_inside_their_tables_on_every_board() {
         assert_eq!(seen.len(), 8, "the encoding tells boards apart");
     }
 }
+
+#[test]
+fn reward_strategy_three_pays_the_papers_terms() {
+    let cfg = Config::preset(Preset::Paper); // strategy 3
+    let mut g = Game::new(cfg).unwrap();
+    let mut r = [0.0f32; 2];
+    let mut step = |g: &mut Game, cells: [(i8, i8); 2], owner: usize, a: [Action; 2]| {
+        g.reset(1);
+        g.set_board(
+            &[
+                Cell::new(cells[0].0, cells[0].1),
+                Cell::new(cells[1].0, cells[1].1),
+            ],
+            owner,
+        )
+        .unwrap();
+        g.step_actions(&a, &mut r).unwrap();
+        r
+    };
+    // Owner tries to leave the field: -1; the chaser moving closer: +0.1. The right player
+    // acts in its own rotated frame: its "S" is north on the board, toward the owner.
+    let got = step(&mut g, [(1, 4), (3, 4)], 0, [N, S]);
+    assert_eq!(got[0], -1.0, "owner pushing out of the field");
+    assert_eq!(got[1], 0.1, "chaser got closer (distance 2 -> 1)");
+    // Owner moves inside the field: 0; chaser moving away: -1.
+    let got = step(&mut g, [(3, 3), (3, 6)], 0, [S, W]); // right "W" = absolute east, away
+    assert_eq!(got, [0.0, -1.0]);
+    // A goal: +100 to the scorer, nothing (strategy 3 has no term) to the other side.
+    let got = step(&mut g, [(3, 8), (1, 1)], 0, [E, E]);
+    assert_eq!(got, [100.0, 0.0]);
+}
+
+#[test]
+fn a_steal_from_behind_is_told_apart_from_one_in_front() {
+    let mut cfg = Config::preset(Preset::Paper);
+    cfg.ownership = Ownership::Tackle { p_steal: 1.0 };
+    cfg.rewards = Rewards::STRATEGY_1;
+    let mut g = Game::new(cfg).unwrap();
+    let mut r = [0.0f32; 2];
+    // Left owner at (3, 4) holds... the learner has no Hold in the paper, but the rules do.
+    // Right player behind it (west, col 3) steps east into it: a tackle from behind.
+    g.reset(1);
+    g.set_board(&[Cell::new(3, 4), Cell::new(3, 3)], 0).unwrap();
+    g.step_actions(&[H, W], &mut r).unwrap(); // right's own-frame W = absolute east
+    assert_eq!(g.board().owner, 1);
+    // Strategy 1: not owning -1; bounced, so the distance did not shrink (strategy 1 has no
+    // "away" term); steal +0.2; tackle from behind -1.
+    assert_eq!(r[1], -1.0 + 0.2 + -1.0, "{r:?}");
+    assert_eq!(r[0], 0.0 + -2.0, "the owner loses the ball: -2");
+    // From the front (east of the owner).
+    g.reset(1);
+    g.set_board(&[Cell::new(3, 4), Cell::new(3, 5)], 0).unwrap();
+    g.step_actions(&[H, E], &mut r).unwrap(); // own-frame E = absolute west
+    assert_eq!(g.board().owner, 1);
+    assert_eq!(r[1], -1.0 + 0.2 + 0.2, "{r:?}");
+}
