@@ -160,6 +160,8 @@ pub struct Game {
     rules: Rules,
     /// Action index -> absolute-frame action, for the left and the right team (mirrored).
     decode: [[Action; MAX_ACTIONS]; 2],
+    /// Actions per player (`Config::action_count`, cached for the hot path).
+    action_count: u32,
     homes: [Cell; MAX_PLAYERS],
     default_player: [u8; 2],
     board: Board,
@@ -221,6 +223,7 @@ impl Game {
         let mut g = Game {
             rules,
             decode,
+            action_count: cfg.action_count(),
             homes,
             default_player,
             board,
@@ -309,7 +312,7 @@ impl Game {
     /// An agent's action index in its own frame, decoded and turned to the absolute frame.
     #[inline]
     fn absolute_action(&self, agent: usize, index: u32) -> Result<Action, StepError> {
-        let count = self.rules.cfg.action_count();
+        let count = self.action_count;
         if index >= count {
             return Err(StepError::ActionOutOfRange {
                 agent: agent as u32,
@@ -338,7 +341,7 @@ impl Game {
     #[inline]
     fn step_indices(
         &mut self,
-        indices: impl Iterator<Item = u32>,
+        mut indices: impl Iterator<Item = u32>,
         count: usize,
         rewards: &mut [f32],
     ) -> Result<Outcome, StepError> {
@@ -348,6 +351,12 @@ impl Game {
                 expected: n as u32,
                 got: count as u32,
             });
+        }
+        if n == 2 {
+            // The common 1-v-1 case without the 22-slot buffer.
+            let a0 = self.absolute_action(0, indices.next().unwrap_or(u32::MAX))?;
+            let a1 = self.absolute_action(1, indices.next().unwrap_or(u32::MAX))?;
+            return self.step_absolute(&[a0, a1], rewards);
         }
         let mut abs = [Action::Hold; MAX_PLAYERS];
         for (i, index) in indices.enumerate() {

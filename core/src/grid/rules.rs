@@ -351,7 +351,7 @@ impl Rules {
     }
 
     /// Step 1 for one player: its desired cell, or the goal it scores.
-    #[inline]
+    #[inline(always)]
     fn arrive(&self, from: Cell, action: Action, owns: bool) -> Result<(Cell, bool), Side> {
         let (dr, dc) = action.delta();
         let want = Cell::new(from.row + dr, from.col + dc);
