@@ -14,6 +14,7 @@
 //! | [`rng`] | the one seeded PRNG, streams derived from (seed, worker, purpose) |
 //! | [`env`] | the environment trait every system implements |
 //! | [`grid`] | Grid Soccer: rules (`gss`, `paper` presets), agents, experiments |
+//! | [`pen`] | Pen Football: fixed-point physics (`classic`, `default` presets), the `atul` bot |
 //! | [`policy`] | tabular policies over caller storage |
 //! | [`learn`] | update rules: Q-learning, exploration schedules, policy iteration |
 //! | [`trace`] | FNV-1a digests and golden-trajectory fixture records |
@@ -26,6 +27,7 @@ pub mod fixture;
 pub mod grid;
 pub mod learn;
 pub mod math;
+pub mod pen;
 pub mod policy;
 pub mod rng;
 pub mod trace;
