@@ -7,7 +7,8 @@
 //! - [`Env::step`] takes one action index per controlled agent, simultaneously, and writes
 //!   one reward per agent into a caller slice;
 //! - [`Env::observe`] writes an agent's observation into a caller slice;
-//! - [`Env::digest`] hashes the whole state (including the RNG) for fixtures.
+//! - [`Env::digest`] hashes the whole state (including the RNG) for fixtures;
+//! - [`Env::render`] draws it as text.
 //!
 //! Actions are plain indices (`u32`): every environment's action space is discrete. Each
 //! environment also has a typed API (`grid::Action`, ...) that this trait decodes into.
@@ -137,6 +138,10 @@ pub trait Env {
 
     /// FNV-1a digest of the complete state, RNG included (see [`crate::trace`]).
     fn digest(&self) -> u64;
+
+    /// A text picture of the state (its legend is in the environment's module docs); the
+    /// fixtures' readable form shows one every so often.
+    fn render(&self, out: &mut dyn core::fmt::Write) -> core::fmt::Result;
 }
 
 /// Checks an action slice against an environment's action spaces.

@@ -202,7 +202,7 @@ impl Scenario {
         &self,
         table: &mut [f32],
         mut sink: impl FnMut(Record<'_>),
-        mut on_render: impl FnMut(u32, &Game),
+        mut on_render: impl FnMut(u32, &dyn Env),
     ) {
         match self.kind {
             Kind::Play {

@@ -425,7 +425,7 @@ impl Game {
     /// Writes the text render: one line per row, `.` empty, `1`-`9`/`a`... left and right
     /// players by uniform number (`A`-`K` for right players 1-11 is avoided so digits and
     /// letters tell the teams apart), `*` after the ball owner, `|` goal mouth, `:` goal line.
-    pub fn render<W: core::fmt::Write>(&self, w: &mut W) -> core::fmt::Result {
+    pub fn render(&self, w: &mut dyn core::fmt::Write) -> core::fmt::Result {
         let cfg = &self.rules.cfg;
         let n = cfg.team_size as usize;
         writeln!(
@@ -557,6 +557,10 @@ impl env::Env for Game {
             (owner != agent && self.board.side(owner) == self.board.side(agent)) as u8 as f32;
         out[base + 2] = (self.board.side(owner) != self.board.side(agent)) as u8 as f32;
         Ok(())
+    }
+
+    fn render(&self, out: &mut dyn core::fmt::Write) -> core::fmt::Result {
+        Game::render(self, out)
     }
 
     fn digest(&self) -> u64 {
