@@ -126,17 +126,11 @@ impl Dir {
     ];
 
     /// (row, col) offset.
+    #[inline(always)]
     pub const fn delta(self) -> (i8, i8) {
-        match self {
-            Dir::E => (0, 1),
-            Dir::S => (1, 0),
-            Dir::W => (0, -1),
-            Dir::N => (-1, 0),
-            Dir::NE => (-1, 1),
-            Dir::SE => (1, 1),
-            Dir::SW => (1, -1),
-            Dir::NW => (-1, -1),
-        }
+        // A table lookup: this sits on the hottest path of every step.
+        const DELTAS: [(i8, i8); 8] = [(0, 1), (1, 0), (0, -1), (-1, 0), (-1, 1), (1, 1), (1, -1), (-1, -1)];
+        DELTAS[self as usize]
     }
 
     /// The direction seen from the other side (rotated by 180 degrees).
