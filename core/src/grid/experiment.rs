@@ -104,6 +104,8 @@ pub enum TrainerError {
     Action(u32),
     /// The learner has no actions.
     NoActions,
+    /// A snapshot holds an impossible RNG state (all zero).
+    Snapshot,
 }
 
 impl core::fmt::Display for TrainerError {
@@ -118,6 +120,7 @@ impl core::fmt::Display for TrainerError {
                 write!(f, "learner action {a} is not an action of the rules")
             }
             TrainerError::NoActions => f.write_str("the learner needs at least one action"),
+            TrainerError::Snapshot => f.write_str("the snapshot holds an invalid (all-zero) RNG state"),
         }
     }
 }
@@ -192,7 +195,7 @@ impl<'a, 't> Trainer<'a, 't> {
 
     /// Continues a run from a snapshot (taken from a trainer with the same settings).
     pub fn resume(&mut self, snap: &Snapshot) -> Result<(), TrainerError> {
-        let bad = TrainerError::Config(ConfigError::Probability);
+        let bad = TrainerError::Snapshot;
         self.games = snap.games;
         self.eps = Tracker::new(self.learner.epsilon);
         // Replaying the schedule's ticks is exact and cheap (integer counting plus a few
