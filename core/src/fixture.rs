@@ -14,6 +14,7 @@
 
 use crate::env::Env;
 use crate::grid::{self, Agent, Config, Game, Ownership, Preset};
+use crate::pen::{self, drill::Drill, env::Bot};
 use crate::rng::{Purpose, Rng};
 use crate::trace::{self, DecodeError, FIXTURE_MAGIC, FIXTURE_VERSION, Header, StepRecord};
 
@@ -44,6 +45,34 @@ enum Kind {
     },
     /// Train a Q-learner against the hand-coded agent.
     TrainVsHandCoded { cfg: Config },
+    /// Step a Pen Football environment; `blue` is used only in two-player mode.
+    PenPlay {
+        cfg: pen::env::Config,
+        red: PenActor,
+        blue: PenActor,
+        every: u32,
+    },
+}
+
+/// Who chooses a Pen Football agent's action (in its own frame).
+#[derive(Clone, Copy, Debug)]
+enum PenActor {
+    /// Uniform 3 bits from the scenario's script stream.
+    Random,
+    /// `atulPolicy` on the agent's own observation.
+    Atul,
+    /// Scripted schedule A of `reference/pen-football.md` §17 (formulas in game key space,
+    /// turned into the agent's own frame: blue's left/right swapped).
+    ScheduleA,
+}
+
+const fn pen_drill(drill: Drill, par: f32) -> Kind {
+    Kind::PenPlay {
+        cfg: pen::env::Config::drill(pen::Preset::Default, drill, par),
+        red: PenActor::Random,
+        blue: PenActor::Random,
+        every: 30,
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -164,6 +193,139 @@ pub const SCENARIOS: &[Scenario] = &[
         length: 300,
         kind: Kind::TrainVsHandCoded { cfg: paper(0.5) },
     },
+    Scenario {
+        name: "pen-classic-2p-schedule-a",
+        env: "pen",
+        about: "classic preset, two players, scripted schedule A of the reference (section 17): no kicks, no goals",
+        seed: 11,
+        length: 300,
+        kind: Kind::PenPlay {
+            cfg: pen::env::Config::two_player(pen::Preset::Classic),
+            red: PenActor::ScheduleA,
+            blue: PenActor::ScheduleA,
+            every: 50,
+        },
+    },
+    Scenario {
+        name: "pen-default-2p-random",
+        env: "pen",
+        about: "default preset, two players, uniformly random bits, score reward, first goal ends",
+        seed: 12,
+        length: 1200,
+        kind: Kind::PenPlay {
+            cfg: pen::env::Config::two_player(pen::Preset::Default),
+            red: PenActor::Random,
+            blue: PenActor::Random,
+            every: 100,
+        },
+    },
+    Scenario {
+        name: "pen-classic-atul-vs-atul",
+        env: "pen",
+        about: "classic preset, atul against atul: blue scores at tick 76 every episode (tie-break bias)",
+        seed: 13,
+        length: 160,
+        kind: Kind::PenPlay {
+            cfg: pen::env::Config::two_player(pen::Preset::Classic),
+            red: PenActor::Atul,
+            blue: PenActor::Atul,
+            every: 20,
+        },
+    },
+    Scenario {
+        name: "pen-default-versus-atul-random",
+        env: "pen",
+        about: "default preset, random red against the built-in atul bot, paper shaped reward",
+        seed: 14,
+        length: 600,
+        kind: Kind::PenPlay {
+            cfg: {
+                let mut c = pen::env::Config::versus(pen::Preset::Default, Bot::Atul);
+                c.reward = pen::reward::Reward::PAPER;
+                c
+            },
+            red: PenActor::Random,
+            blue: PenActor::Random,
+            every: 50,
+        },
+    },
+    Scenario {
+        name: "pen-default-drill-block-random",
+        env: "pen",
+        about: "default preset, drill block (generated shots), random red",
+        seed: 21,
+        length: 300,
+        kind: pen_drill(Drill::Block, 0.0),
+    },
+    Scenario {
+        name: "pen-default-drill-block_nobounce-random",
+        env: "pen",
+        about: "default preset, drill block_nobounce (generated shots), random red",
+        seed: 22,
+        length: 300,
+        kind: pen_drill(Drill::BlockNoBounce, 0.0),
+    },
+    Scenario {
+        name: "pen-default-drill-shoot_left-random",
+        env: "pen",
+        about: "default preset, drill shoot_left, par -0.6, random red",
+        seed: 23,
+        length: 300,
+        kind: pen_drill(Drill::ShootLeft, -0.6),
+    },
+    Scenario {
+        name: "pen-default-drill-shoot_right-random",
+        env: "pen",
+        about: "default preset, drill shoot_right, par -0.5, random red",
+        seed: 24,
+        length: 300,
+        kind: pen_drill(Drill::ShootRight, -0.5),
+    },
+    Scenario {
+        name: "pen-default-drill-hit_left_wall-random",
+        env: "pen",
+        about: "default preset, drill hit_left_wall, par 0.3, random red",
+        seed: 25,
+        length: 300,
+        kind: pen_drill(Drill::HitLeftWall, 0.3),
+    },
+    Scenario {
+        name: "pen-default-drill-hit_right_wall-random",
+        env: "pen",
+        about: "default preset, drill hit_right_wall, par 0.3, random red",
+        seed: 26,
+        length: 300,
+        kind: pen_drill(Drill::HitRightWall, 0.3),
+    },
+    Scenario {
+        name: "pen-default-drill-volley-random",
+        env: "pen",
+        about: "default preset, drill volley, par -0.3, random red",
+        seed: 27,
+        length: 300,
+        kind: pen_drill(Drill::Volley, -0.3),
+    },
+    Scenario {
+        name: "pen-default-drill-prepare-random",
+        env: "pen",
+        about: "default preset, drill prepare, par 0.5, random red",
+        seed: 28,
+        length: 300,
+        kind: pen_drill(Drill::Prepare, 0.5),
+    },
+    Scenario {
+        name: "pen-default-curriculum-random",
+        env: "pen",
+        about: "default preset, curriculum mix (drill and par drawn per episode), random red",
+        seed: 29,
+        length: 600,
+        kind: Kind::PenPlay {
+            cfg: pen::env::Config::curriculum(pen::Preset::Default),
+            red: PenActor::Random,
+            blue: PenActor::Random,
+            every: 50,
+        },
+    },
 ];
 
 /// Looks a scenario up by name.
@@ -180,6 +342,7 @@ impl Scenario {
         match self.kind {
             Kind::Play { every, .. } => every,
             Kind::TrainVsHandCoded { .. } => 0,
+            Kind::PenPlay { every, .. } => every,
         }
     }
 
@@ -191,7 +354,7 @@ impl Scenario {
                 g.reset(self.seed);
                 Some(g)
             }
-            Kind::TrainVsHandCoded { .. } => None,
+            Kind::TrainVsHandCoded { .. } | Kind::PenPlay { .. } => None,
         }
     }
 
@@ -299,6 +462,49 @@ impl Scenario {
                     sink(Record::Step(&rec));
                 }
             }
+            Kind::PenPlay {
+                cfg,
+                red,
+                blue,
+                every,
+            } => {
+                let Ok(mut env) = pen::env::Env::new(cfg) else {
+                    return;
+                };
+                env.reset(self.seed);
+                sink(Record::Header(self.header(env.digest())));
+                let mut rng = Rng::stream(self.seed, 0, Purpose::SCRIPT);
+                let n = env.agents();
+                let mut actions = [0u32; 2];
+                let mut rewards = [0.0f32; 2];
+                let mut episode = 0u64;
+                for t in 0..self.length {
+                    if every > 0 && t % every == 0 {
+                        on_render(t, &env);
+                    }
+                    for (i, a) in actions[..n].iter_mut().enumerate() {
+                        let actor = if i == 0 { red } else { blue };
+                        *a = pen_action(actor, &env, i, &mut rng);
+                    }
+                    let status = env
+                        .step(&actions[..n], &mut rewards[..n])
+                        .unwrap_or_default();
+                    let mut rec = StepRecord {
+                        t,
+                        actions: actions[..n].iter().map(|&a| a as u16).collect(),
+                        rewards: rewards[..n].iter().map(|r| r.to_bits()).collect(),
+                        status: status.terminated as u8 | (status.truncated as u8) << 1,
+                        digest: env.digest(),
+                        reset_seed: 0,
+                    };
+                    if status.done() {
+                        episode += 1;
+                        rec.reset_seed = Rng::derive_seed(self.seed, episode);
+                        env.reset(rec.reset_seed);
+                    }
+                    sink(Record::Step(&rec));
+                }
+            }
         }
     }
 
@@ -360,6 +566,37 @@ impl Scenario {
             return Err(Mismatch::Decode(DecodeError::TrailingBytes));
         }
         Ok(())
+    }
+}
+
+/// A Pen Football agent's own-frame action (0..8) from a fixture actor.
+fn pen_action(actor: PenActor, env: &pen::env::Env, agent: usize, rng: &mut Rng) -> u32 {
+    let side = if agent == 0 {
+        pen::Side::Red
+    } else {
+        pen::Side::Blue
+    };
+    match actor {
+        PenActor::Random => rng.below(8),
+        PenActor::Atul => {
+            let mut o = [0.0f32; 12];
+            env.game().observation_for(side, &mut o);
+            pen::atul(&o).bits() as u32
+        }
+        PenActor::ScheduleA => {
+            let t = env.ticks() + 1;
+            let bits = match side {
+                pen::Side::Red if (t / 15).is_multiple_of(2) => (7 * t + 3) % 8,
+                pen::Side::Red => 2,
+                pen::Side::Blue if (t / 20).is_multiple_of(2) => (5 * t + 1) % 8,
+                pen::Side::Blue => 1,
+            };
+            let keys = pen::Keys::from_bits(bits as u8);
+            match side {
+                pen::Side::Red => keys.bits() as u32,
+                pen::Side::Blue => keys.mirrored().bits() as u32,
+            }
+        }
     }
 }
 

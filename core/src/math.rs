@@ -35,6 +35,12 @@ pub fn pow(x: f32, y: f32) -> f32 {
     libm::powf(x, y)
 }
 
+/// Cosine through libm (radians).
+#[inline]
+pub fn cos(x: f32) -> f32 {
+    libm::cosf(x)
+}
+
 /// Hyperbolic tangent through libm.
 #[inline]
 pub fn tanh(x: f32) -> f32 {

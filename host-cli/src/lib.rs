@@ -9,5 +9,6 @@ pub mod checkpoint;
 pub mod fixtures;
 pub mod fsutil;
 pub mod grid;
+pub mod pen;
 pub mod plot;
 pub mod progress;

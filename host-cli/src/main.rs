@@ -4,8 +4,10 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use soccerlab_cli::grid::agents::Spec;
 use soccerlab_cli::grid::config::{EncodingKind, OpponentKind, Overrides, RunConfig};
-use soccerlab_cli::{bench, fixtures, grid};
+use soccerlab_cli::pen::agents::Spec as PenSpec;
+use soccerlab_cli::{bench, fixtures, grid, pen};
 use soccerlab_core::grid::{Config, Ownership, dp};
+use soccerlab_core::pen::Preset as PenPreset;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -34,6 +36,9 @@ enum Command {
     /// Grid Soccer: train, reproduce the paper, solve, play.
     #[command(subcommand)]
     Grid(GridCommand),
+    /// Pen Football: matches between agents, watching a game as a GIF, replaying a recording.
+    #[command(subcommand)]
+    Pen(PenCommand),
     /// Golden trajectories: regenerate on purpose or compare.
     #[command(subcommand)]
     Fixtures(FixtureCommand),
@@ -270,6 +275,88 @@ impl TrainArgs {
 }
 
 #[derive(Subcommand)]
+enum PenCommand {
+    /// Play episodes (the first goal ends one) and tally red wins, blue wins and draws.
+    Match {
+        /// Red's agent (starts left, attacks right): dummy, random, atul.
+        #[arg(long, default_value = "atul")]
+        red: PenSpec,
+        /// Blue's agent: dummy, random, atul.
+        #[arg(long, default_value = "random")]
+        blue: PenSpec,
+        /// Episodes.
+        #[arg(long, default_value_t = 100)]
+        games: u64,
+        /// Physics preset: classic (the original, every quirk) or default (symmetric kick ties).
+        #[arg(long, default_value = "classic", value_parser = pen::preset_arg)]
+        preset: PenPreset,
+        /// Base seed (episode g uses a seed derived from it and g).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Truncation: an episode is a draw once it reaches this many ticks (the original's 1800).
+        #[arg(long, default_value_t = 1800)]
+        max_ticks: u32,
+        /// Rating-game cap (the original's Elo scripts use 500); unfinished = draw.
+        #[arg(long)]
+        cap: Option<u32>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Play one game and write it as an animated GIF (and optionally SVG and a trajectory).
+    ///
+    /// The game is the human two-player one: rounds restart after each goal, it stops when a
+    /// side has 10 goals or after --ticks ticks (or at the first goal with --first-goal,
+    /// which is then exactly episode 0 of `pen match` with the same seed).
+    Watch {
+        /// Red's agent: dummy, random, atul.
+        #[arg(long, default_value = "atul")]
+        red: PenSpec,
+        /// Blue's agent: dummy, random, atul.
+        #[arg(long, default_value = "random")]
+        blue: PenSpec,
+        /// The GIF to write.
+        #[arg(long, default_value = "match.gif")]
+        out: PathBuf,
+        /// Also write an SVG animation here.
+        #[arg(long)]
+        svg: Option<PathBuf>,
+        /// Also record the game here (a .slpt trajectory for `pen replay`).
+        #[arg(long)]
+        trajectory: Option<PathBuf>,
+        /// Seed of the agents' random streams.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Physics preset: classic or default.
+        #[arg(long, default_value = "classic", value_parser = pen::preset_arg)]
+        preset: PenPreset,
+        /// Most ticks to play (30 ticks per second).
+        #[arg(long, default_value_t = 1800)]
+        ticks: u32,
+        /// Stop at the first goal (the training episode).
+        #[arg(long)]
+        first_goal: bool,
+        /// One frame every K ticks (the delays keep real time).
+        #[arg(long, default_value_t = 1)]
+        every: u32,
+    },
+    /// Re-simulate a recorded game, verify its digest and write it as a GIF.
+    Replay {
+        /// A .slpt trajectory (from `pen watch --trajectory`).
+        file: PathBuf,
+        /// The GIF to write.
+        #[arg(long, default_value = "replay.gif")]
+        out: PathBuf,
+        /// Also write an SVG animation here.
+        #[arg(long)]
+        svg: Option<PathBuf>,
+        /// One frame every K ticks.
+        #[arg(long, default_value_t = 1)]
+        every: u32,
+    },
+}
+
+#[derive(Subcommand)]
 enum FixtureCommand {
     /// Regenerate every fixture file (on purpose: commit them with the reason).
     Bless {
@@ -298,6 +385,93 @@ fn print_paper(out: &std::path::Path) -> Result<()> {
     println!("{report}");
     println!("wrote {}", out.display());
     Ok(())
+}
+
+fn run_pen(cmd: PenCommand, progress: bool) -> Result<()> {
+    match cmd {
+        PenCommand::Match {
+            red,
+            blue,
+            games,
+            preset,
+            seed,
+            max_ticks,
+            cap,
+            quiet,
+        } => {
+            let m = pen::play::MatchSpec {
+                preset,
+                red,
+                blue,
+                games,
+                seed,
+                max_ticks,
+                cap,
+            };
+            let bar = (progress && !quiet && games > 1)
+                .then(|| soccerlab_cli::progress::bar(games, &format!("{red} v {blue}"), "games"));
+            let t = pen::play::play_match(&m, |g| {
+                if let Some(b) = &bar {
+                    b.set_position(g);
+                }
+            })?;
+            if let Some(b) = &bar {
+                b.finish_and_clear();
+            }
+            print!("{}", pen::play::report(&m, &t));
+            Ok(())
+        }
+        PenCommand::Watch {
+            red,
+            blue,
+            out,
+            svg,
+            trajectory,
+            seed,
+            preset,
+            ticks,
+            first_goal,
+            every,
+        } => {
+            if every == 0 {
+                bail!("--every must be at least 1");
+            }
+            let mode = if first_goal {
+                pen::trajectory::Mode::FirstGoal
+            } else {
+                pen::trajectory::Mode::Rounds
+            };
+            let t = pen::play::record(preset, seed, red, blue, mode, ticks)?;
+            if let Some(p) = &trajectory {
+                pen::trajectory::save(p, &t)?;
+            }
+            let r =
+                pen::render_trajectory(&t, "the recorded game", every, Some(&out), svg.as_deref())?;
+            println!("{}", pen::summary(&t, &r));
+            println!("wrote {} ({} frames)", out.display(), r.snapshots.len());
+            for p in svg.iter().chain(trajectory.iter()) {
+                println!("wrote {}", p.display());
+            }
+            Ok(())
+        }
+        PenCommand::Replay {
+            file,
+            out,
+            svg,
+            every,
+        } => {
+            let t = pen::trajectory::load(&file)?;
+            let name = file.display().to_string();
+            let r = pen::render_trajectory(&t, &name, every, Some(&out), svg.as_deref())?;
+            println!("{}", pen::summary(&t, &r));
+            println!("replays bit for bit: digest {:016x}", t.digest);
+            println!("wrote {} ({} frames)", out.display(), r.snapshots.len());
+            if let Some(p) = &svg {
+                println!("wrote {}", p.display());
+            }
+            Ok(())
+        }
+    }
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -404,6 +578,7 @@ fn run(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
+        Command::Pen(cmd) => run_pen(cmd, progress),
         Command::Fixtures(FixtureCommand::Bless { dir }) => {
             let dir = dir.unwrap_or_else(fixtures::default_dir);
             for w in fixtures::bless(&dir)? {

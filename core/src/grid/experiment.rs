@@ -120,7 +120,9 @@ impl core::fmt::Display for TrainerError {
                 write!(f, "learner action {a} is not an action of the rules")
             }
             TrainerError::NoActions => f.write_str("the learner needs at least one action"),
-            TrainerError::Snapshot => f.write_str("the snapshot holds an invalid (all-zero) RNG state"),
+            TrainerError::Snapshot => {
+                f.write_str("the snapshot holds an invalid (all-zero) RNG state")
+            }
         }
     }
 }

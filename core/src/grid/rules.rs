@@ -129,7 +129,16 @@ impl Dir {
     #[inline(always)]
     pub const fn delta(self) -> (i8, i8) {
         // A table lookup: this sits on the hottest path of every step.
-        const DELTAS: [(i8, i8); 8] = [(0, 1), (1, 0), (0, -1), (-1, 0), (-1, 1), (1, 1), (1, -1), (-1, -1)];
+        const DELTAS: [(i8, i8); 8] = [
+            (0, 1),
+            (1, 0),
+            (0, -1),
+            (-1, 0),
+            (-1, 1),
+            (1, 1),
+            (1, -1),
+            (-1, -1),
+        ];
         DELTAS[self as usize]
     }
 

@@ -59,7 +59,16 @@
 //! | 8 | `time_steps` not reset on round reset | keep | keep |
 //! | 9 | observations unclipped; declared bound ±1.5 is wrong | declared ±1.5 ([`CLASSIC_OBS_BOUND`]) | correct per-component bounds ([`DEFAULT_OBS_BOUND`]); values never clipped |
 //!
-//! Quirks 10–17 concern drills, training, Elo and rendering, not this module.
+//! Quirks 10–17 concern drills, training, Elo and rendering, not this module's physics.
+//!
+//! # Submodules
+//!
+//! | module | what it holds |
+//! |---|---|
+//! | [`env`](mod@env) | the environment behind [`crate::Env`]: two-player, versus a bot, drills, curriculum; actions, observations, digest, render |
+//! | [`drill`] | the eight drills of §11: start states (generated blocking shots), rewards, terminations |
+//! | [`reward`] | the reward rules of §10 (`V1`, `Misc`, `Score`, shaped) |
+//! | [`batch`] | batched stepping over caller slices with automatic resets |
 //!
 //! Fixed-point products and quotients (private helpers `scale`, `div_int`) are rounded on
 //! the magnitude, so the physics is exactly mirror-symmetric (x → −x) in both presets; only
@@ -68,6 +77,13 @@
 
 use crate::math::Fx;
 
+pub mod batch;
+pub mod drill;
+pub mod env;
+pub mod reward;
+
+#[cfg(test)]
+mod env_tests;
 #[cfg(test)]
 mod tests;
 

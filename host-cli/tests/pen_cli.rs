@@ -1,0 +1,271 @@
+//! `soccerlab pen` from the outside: the reference's deterministic atul-vs-atul result,
+//! reproducible matches, GIFs that replay bit for bit from trajectory files, and every kind
+//! of bad input refused with a message naming it (no panic, exit 1 or 2).
+
+use soccerlab_cli::pen::trajectory::{self, Trajectory};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn soccerlab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_soccerlab"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+fn succeeds(args: &[&str]) -> String {
+    let out = soccerlab(args);
+    assert!(
+        out.status.success(),
+        "{args:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn fails_with(args: &[&str], needles: &[&str]) {
+    let out = soccerlab(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} should fail");
+    // 1 for refused input, 2 for command-line usage errors (clap).
+    assert!(matches!(out.status.code(), Some(1 | 2)), "{args:?}: {err}");
+    for needle in needles {
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected {needle:?} in:\n{err}"
+        );
+    }
+    assert!(!err.contains("panicked"), "{args:?} panicked:\n{err}");
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("soccerlab-pen-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn atul_mirror_match_is_won_by_blue_at_tick_76_every_time() {
+    // Reference §12: 20 of 20 to blue, every episode ends at tick 76 (classic tie rule).
+    let out = succeeds(&[
+        "pen", "match", "--red", "atul", "--blue", "atul", "--games", "20", "--preset", "classic",
+    ]);
+    assert!(out.contains("red wins 0, blue wins 20, draws 0"), "{out}");
+    assert!(
+        out.contains("mean episode length 76.0 ticks (min 76, max 76)"),
+        "{out}"
+    );
+}
+
+#[test]
+fn matches_are_reproducible_per_seed() {
+    let args = |seed: &'static str| {
+        [
+            "pen", "match", "--red", "atul", "--blue", "random", "--games", "40", "--seed", seed,
+        ]
+    };
+    let a = succeeds(&args("5"));
+    assert_eq!(a, succeeds(&args("5")));
+    assert_ne!(a, succeeds(&args("6")), "another seed, other random play");
+    // atul beats random most of the time (reference: 87 / 6 / 7 of 100).
+    let wins: u32 = a
+        .split("red wins ")
+        .nth(1)
+        .and_then(|r| r.split(',').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap();
+    assert!(wins >= 28, "{a}");
+}
+
+#[test]
+fn watched_games_replay_bit_for_bit() {
+    let d = scratch("watch");
+    let gif = d.join("m.gif");
+    let traj = d.join("m.slpt");
+    let out = succeeds(&[
+        "pen",
+        "watch",
+        "--red",
+        "random",
+        "--blue",
+        "atul",
+        "--seed",
+        "3",
+        "--ticks",
+        "240",
+        "--every",
+        "2",
+        "--out",
+        s(&gif),
+        "--trajectory",
+        s(&traj),
+        "--svg",
+        s(&d.join("m.svg")),
+    ]);
+    assert!(out.contains("240 ticks"), "{out}");
+    assert!(out.contains("(121 frames)"), "{out}");
+    let bytes = std::fs::read(&gif).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+    assert!(
+        std::fs::read_to_string(d.join("m.svg"))
+            .unwrap()
+            .starts_with("<svg")
+    );
+    let t = trajectory::load(&traj).unwrap();
+    assert_eq!(t.keys.len(), 240);
+    assert_eq!(
+        (t.red.as_str(), t.blue.as_str(), t.seed),
+        ("random", "atul", 3)
+    );
+
+    let again = d.join("r.gif");
+    let out = succeeds(&[
+        "pen",
+        "replay",
+        s(&traj),
+        "--out",
+        s(&again),
+        "--every",
+        "2",
+    ]);
+    assert!(out.contains("replays bit for bit"), "{out}");
+    assert_eq!(std::fs::read(&again).unwrap(), bytes, "same game, same GIF");
+
+    // --first-goal stops at the goal: atul against atul ends at tick 76.
+    let first = d.join("f.slpt");
+    let out = succeeds(&[
+        "pen",
+        "watch",
+        "--red",
+        "atul",
+        "--blue",
+        "atul",
+        "--first-goal",
+        "--out",
+        s(&d.join("f.gif")),
+        "--trajectory",
+        s(&first),
+    ]);
+    assert!(
+        out.contains("(red) 0 - 1 atul (blue)") && out.contains("76 ticks"),
+        "{out}"
+    );
+    assert!(out.contains("goals: blue@76"), "{out}");
+}
+
+#[test]
+fn damaged_trajectories_are_refused_by_name() {
+    let d = scratch("damaged");
+    let good = d.join("good.slpt");
+    succeeds(&[
+        "pen",
+        "watch",
+        "--ticks",
+        "50",
+        "--out",
+        s(&d.join("g.gif")),
+        "--trajectory",
+        s(&good),
+    ]);
+    let bytes = std::fs::read(&good).unwrap();
+    let out_gif = d.join("never.gif");
+    let replay = |p: &Path, needles: &[&str]| {
+        fails_with(&["pen", "replay", s(p), "--out", s(&out_gif)], needles);
+        assert!(!out_gif.exists(), "no GIF for a refused file");
+    };
+
+    let truncated = d.join("truncated.slpt");
+    std::fs::write(&truncated, &bytes[..bytes.len() - 20]).unwrap();
+    replay(&truncated, &[s(&truncated), "truncated"]);
+
+    let header_only = d.join("head.slpt");
+    std::fs::write(&header_only, &bytes[..8]).unwrap();
+    replay(&header_only, &[s(&header_only), "truncated"]);
+
+    let other_kind = d.join("other.slpt");
+    soccerlab_cli::checkpoint::save(&other_kind, *b"QTAB", &vec![1.0f32, 2.0]).unwrap();
+    replay(&other_kind, &[s(&other_kind), "QTAB", "expected PENT"]);
+
+    let other_version = d.join("version.slpt");
+    let mut v = bytes.clone();
+    v[4] = 7;
+    std::fs::write(&other_version, &v).unwrap();
+    replay(&other_version, &[s(&other_version), "version 7"]);
+
+    let not_ours = d.join("not.slpt");
+    std::fs::write(&not_ours, b"GIF89a....").unwrap();
+    replay(&not_ours, &[s(&not_ours), "not a soccerlab checkpoint"]);
+
+    let mut t: Trajectory = trajectory::load(&good).unwrap();
+    t.digest ^= 1;
+    let wrong_digest = d.join("digest.slpt");
+    trajectory::save(&wrong_digest, &t).unwrap();
+    replay(
+        &wrong_digest,
+        &[
+            s(&wrong_digest),
+            "trajectory does not replay: digest",
+            "expected",
+        ],
+    );
+
+    let mut t: Trajectory = trajectory::load(&good).unwrap();
+    t.keys[10][0] ^= 2;
+    let wrong_keys = d.join("keys.slpt");
+    trajectory::save(&wrong_keys, &t).unwrap();
+    replay(&wrong_keys, &[s(&wrong_keys), "trajectory does not replay"]);
+
+    replay(&d.join("missing.slpt"), &["missing.slpt"]);
+}
+
+#[test]
+fn bad_arguments_are_named() {
+    fails_with(
+        &["pen", "match", "--red", "alphago", "--blue", "atul"],
+        &["unknown pen agent \"alphago\"", "dummy, random, atul"],
+    );
+    fails_with(&["pen", "watch", "--blue", "Atul"], &["unknown pen agent"]);
+    fails_with(
+        &["pen", "match", "--preset", "fixed"],
+        &["unknown pen preset \"fixed\"", "classic, default"],
+    );
+    fails_with(
+        &["pen", "match", "--games", "0"],
+        &["--games must be at least 1"],
+    );
+    fails_with(
+        &["pen", "match", "--max-ticks", "0"],
+        &["max_ticks must be at least 1"],
+    );
+    fails_with(
+        &["pen", "match", "--cap", "0"],
+        &["match_cap must be at least 1"],
+    );
+    let d = scratch("args");
+    let gif = d.join("x.gif");
+    fails_with(
+        &["pen", "watch", "--every", "0", "--out", s(&gif)],
+        &["--every must be at least 1"],
+    );
+    fails_with(
+        &["pen", "watch", "--ticks", "0", "--out", s(&gif)],
+        &["--ticks must be at least 1"],
+    );
+    assert!(!gif.exists());
+    fails_with(
+        &[
+            "pen",
+            "watch",
+            "--ticks",
+            "5",
+            "--out",
+            s(&d.join("no-such-dir").join("x.gif")),
+        ],
+        &["no-such-dir"],
+    );
+}
