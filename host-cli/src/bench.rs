@@ -54,6 +54,146 @@ pub fn grid_env_steps(cfg: Config, min_time: Duration) -> Result<(f64, u64)> {
     Ok((steps as f64 / t0.elapsed().as_secs_f64(), steps))
 }
 
+/// Reference speeds of the original Pen Football (reference/pen-football.md §19, a 2-core VM,
+/// one process): game steps, environment steps, drill `shoot_left` steps per second.
+pub const PEN_ORIGINAL_GAME: f64 = 90_000.0;
+/// See [`PEN_ORIGINAL_GAME`].
+pub const PEN_ORIGINAL_ENV: f64 = 44_000.0;
+/// See [`PEN_ORIGINAL_GAME`].
+pub const PEN_ORIGINAL_DRILL: f64 = 35_000.0;
+
+/// Bare physics ticks per second (`pen::Game::step`, random keys drawn ahead of time).
+pub fn pen_game_steps(min_time: Duration) -> (f64, u64) {
+    use soccerlab_core::pen::{Game, Keys, Preset};
+    let mut rng = Rng::from_seed(3);
+    let keys: Vec<(Keys, Keys)> = (0..1 << 16)
+        .map(|_| (Keys::from_bits(rng.below(8) as u8), Keys::from_bits(rng.below(8) as u8)))
+        .collect();
+    let mut g = Game::new(Preset::Default);
+    let mut ticks = 0u64;
+    let t0 = Instant::now();
+    loop {
+        for &(r, b) in &keys {
+            let ev = g.step(black_box(r), black_box(b));
+            if ev.terminated || ev.truncated {
+                g.reset();
+            }
+        }
+        ticks += keys.len() as u64;
+        if t0.elapsed() >= min_time {
+            break;
+        }
+    }
+    black_box(&g);
+    (ticks as f64 / t0.elapsed().as_secs_f64(), ticks)
+}
+
+/// Environment steps per second through the `Env` trait (actions drawn ahead of time,
+/// reset after every episode).
+pub fn pen_env_steps(cfg: soccerlab_core::pen::env::Config, min_time: Duration) -> Result<(f64, u64)> {
+    let mut env = soccerlab_core::pen::env::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
+    env.reset(1);
+    let n = env.agents();
+    let mut rng = Rng::from_seed(5);
+    let script: Vec<u32> = (0..(1 << 16) * n).map(|_| rng.below(8)).collect();
+    let mut rewards = vec![0f32; n];
+    let mut steps = 0u64;
+    let mut episode = 0u64;
+    let t0 = Instant::now();
+    loop {
+        for chunk in script.chunks_exact(n) {
+            let s = env.step(black_box(chunk), &mut rewards).map_err(|e| anyhow!("{e}"))?;
+            if s.done() {
+                episode += 1;
+                env.reset(episode);
+            }
+        }
+        steps += (script.len() / n) as u64;
+        if t0.elapsed() >= min_time {
+            break;
+        }
+    }
+    black_box(env.digest());
+    Ok((steps as f64 / t0.elapsed().as_secs_f64(), steps))
+}
+
+/// Batched stepping of `count` two-player environments (observations written every step).
+pub fn pen_batch_steps(count: usize, min_time: Duration) -> Result<(f64, u64)> {
+    use soccerlab_core::pen::{Preset, batch, env};
+    let cfg = env::Config::two_player(Preset::Default);
+    let mut envs = Vec::with_capacity(count);
+    for i in 0..count {
+        let mut e = env::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
+        e.reset(i as u64 + 1);
+        envs.push(e);
+    }
+    let agents = 2 * count;
+    let mut rng = Rng::from_seed(9);
+    let scripts: Vec<Vec<u32>> = (0..64).map(|_| (0..agents).map(|_| rng.below(8)).collect()).collect();
+    let mut rewards = vec![0f32; agents];
+    let mut term = vec![0u8; count];
+    let mut trunc = vec![0u8; count];
+    let mut obs = vec![0f32; agents * 12];
+    let mut steps = 0u64;
+    let t0 = Instant::now();
+    loop {
+        for a in &scripts {
+            batch::step_batch(&mut envs, black_box(a), &mut rewards, &mut term, &mut trunc, &mut obs)
+                .map_err(|e| anyhow!("{e}"))?;
+        }
+        steps += (scripts.len() * count) as u64;
+        if t0.elapsed() >= min_time {
+            break;
+        }
+    }
+    black_box(&obs);
+    Ok((steps as f64 / t0.elapsed().as_secs_f64(), steps))
+}
+
+/// The Pen Football figures, with ratios against the original's measured speed.
+pub fn pen_figures(min_time: Duration) -> Result<Vec<Figure>> {
+    use soccerlab_core::pen::{Preset, env};
+    let mut out = Vec::new();
+    let (rate, ticks) = pen_game_steps(min_time);
+    out.push(Figure {
+        name: "pen game ticks/s (physics only)".into(),
+        value: rate,
+        unit: "steps/s",
+        note: format!("{ticks} ticks; {:.0}x the original's ~90,000", rate / PEN_ORIGINAL_GAME),
+    });
+    let runs = [
+        ("pen env steps/s (two-player, default preset)", env::Config::two_player(Preset::Default), PEN_ORIGINAL_ENV),
+        ("pen env steps/s (two-player, classic preset)", env::Config::two_player(Preset::Classic), PEN_ORIGINAL_ENV),
+        ("pen env steps/s (versus atul, paper reward)", {
+            let mut c = env::Config::versus(Preset::Default, env::Bot::Atul);
+            c.reward = soccerlab_core::pen::reward::Reward::PAPER;
+            c
+        }, PEN_ORIGINAL_ENV),
+        (
+            "pen env steps/s (drill shoot_left, par -0.6)",
+            env::Config::drill_named(Preset::Default, "shoot_left", -0.6).map_err(|e| anyhow!("{e}"))?,
+            PEN_ORIGINAL_DRILL,
+        ),
+    ];
+    for (name, cfg, original) in runs {
+        let (rate, steps) = pen_env_steps(cfg, min_time)?;
+        out.push(Figure {
+            name: name.into(),
+            value: rate,
+            unit: "steps/s",
+            note: format!("{steps} steps, random actions; {:.0}x the original's ~{original:.0}", rate / original),
+        });
+    }
+    let (rate, steps) = pen_batch_steps(1024, min_time)?;
+    out.push(Figure {
+        name: "pen batched env steps/s (1,024 two-player envs)".into(),
+        value: rate,
+        unit: "steps/s",
+        note: format!("{steps} env steps, observations written; {:.0}x the original's ~44,000", rate / PEN_ORIGINAL_ENV),
+    });
+    Ok(out)
+}
+
 /// Runs every benchmark and returns the figures.
 pub fn run_all(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
     let mut out = Vec::new();
@@ -113,6 +253,7 @@ pub fn run_all(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
             solved.transitions, solved.report.rounds, solved.report.sweeps
         ),
     });
+    out.extend(pen_figures(min_time)?);
     Ok(out)
 }
 

@@ -133,17 +133,29 @@ fn scale(a: Fx, k: Fx) -> Fx {
 }
 
 /// `a / n` for a positive integer `n`, rounded on the magnitude (mirror-symmetric).
+///
+/// Integer division of the raw bits truncates toward zero, which is exactly
+/// `-((-a) / n)` for negative `a` and `a / n` otherwise in `fixed`'s own division, without its
+/// 128-bit divide (the hot path of every kick and every observation).
 #[inline]
 fn div_int(a: Fx, n: i32) -> Fx {
-    let n = Fx::from_num(n);
-    if a < Fx::ZERO { -((-a) / n) } else { a / n }
+    Fx::from_bits(a.to_bits() / n as i64)
 }
 
-/// Fixed-point value to `f32` after dividing by `n`.
+/// A fixed-point value as the nearest `f32` (ties to even), like `to_num::<f32>()`: the cast
+/// of the raw bits rounds correctly (Rust's integer-to-float rule) and the power-of-two scale
+/// is exact, so both give the same bits; the cast is one instruction instead of a software
+/// conversion.
+#[inline]
+fn to_f32(a: Fx) -> f32 {
+    a.to_bits() as f32 * (1.0 / 4_294_967_296.0)
+}
+
+/// Fixed-point value to `f32` after dividing by `n` (an integer-valued constant).
 #[inline]
 fn norm(a: Fx, n: Fx) -> f32 {
-    let q = if a < Fx::ZERO { -((-a) / n) } else { a / n };
-    q.to_num::<f32>()
+    debug_assert!(n.frac() == Fx::ZERO && n > Fx::ZERO);
+    to_f32(div_int(a, n.to_bits().wrapping_shr(32) as i32))
 }
 
 /// The keys one player holds during a tick, in the game's key space (no mirroring).
@@ -388,57 +400,46 @@ fn touches(player: &Player, ball: &Ball) -> Option<Fx> {
 }
 
 fn update_player(p: &mut Player, keys: Keys, ball_x: Fx) -> PlayerEvents {
-    let mut ev = PlayerEvents::default();
+    // Written without branches on the keys: agents press keys at random, and mispredicted
+    // branches cost three times the arithmetic (measured: 12 M ticks/s with random keys
+    // against 35 M with constant keys). `&` and `|` on `bool` do not short-circuit, and the
+    // selects compile to conditional moves. The order of the rules is §3's, unchanged.
     let on_ground = p.y <= GROUND_Y;
-    if p.latch && !keys.jump {
-        p.can_double_jump = true;
-        p.latch = false;
-    }
-    if keys.jump {
-        if on_ground {
-            p.vy = JUMP_VY;
-            p.latch = true;
-        } else if p.can_double_jump && p.vy < AIR_JUMP_MAX_VY {
-            p.vy = JUMP_VY;
-            p.can_double_jump = false;
-        } else {
-            ev.jump_failed = true;
-        }
-    }
-    if keys.right {
-        p.vx += ONE;
-    }
-    if keys.left {
-        p.vx -= ONE;
-    }
+    // Release latch.
+    let release = p.latch & !keys.jump;
+    p.can_double_jump |= release;
+    p.latch &= !release;
+    // Jump.
+    let ground_jump = keys.jump & on_ground;
+    let air_jump = keys.jump & !on_ground & p.can_double_jump & (p.vy < AIR_JUMP_MAX_VY);
+    let jumped = ground_jump | air_jump;
+    p.vy = if jumped { JUMP_VY } else { p.vy };
+    p.latch |= ground_jump;
+    p.can_double_jump &= !air_jump;
+    let jump_failed = keys.jump & !jumped;
+    // Horizontal input: right +1, left -1, both cancel.
+    p.vx += Fx::from_bits((keys.right as i64 - keys.left as i64) << 32);
+    // Gravity, integration, damping after integration.
     p.vy -= ONE;
     p.x += p.vx;
     p.y += p.vy;
     p.vx = scale(p.vx, PLAYER_DAMPING);
-    if p.x > WALL_X {
-        p.x = WALL_X;
-        p.vx = Fx::ZERO;
-    }
-    if p.x < -WALL_X {
-        p.x = -WALL_X;
-        p.vx = Fx::ZERO;
-    }
-    if p.y > CEILING_Y {
-        p.y = CEILING_Y;
-        p.vy = Fx::ZERO;
-    }
-    if p.y < GROUND_Y {
-        p.y = GROUND_Y;
-        p.vy = Fx::ZERO;
-        p.can_double_jump = false;
-        p.latch = false;
-    }
-    ev.move_towards_ball = match (keys.left, keys.right) {
-        (false, true) => ball_x > p.x,
-        (true, false) => ball_x < p.x,
-        _ => false,
-    };
-    ev
+    // Clamps.
+    let right_wall = p.x > WALL_X;
+    let left_wall = p.x < -WALL_X;
+    p.x = if right_wall { WALL_X } else if left_wall { -WALL_X } else { p.x };
+    p.vx = if right_wall | left_wall { Fx::ZERO } else { p.vx };
+    let ceiling = p.y > CEILING_Y;
+    p.y = if ceiling { CEILING_Y } else { p.y };
+    p.vy = if ceiling { Fx::ZERO } else { p.vy };
+    let ground = p.y < GROUND_Y;
+    p.y = if ground { GROUND_Y } else { p.y };
+    p.vy = if ground { Fx::ZERO } else { p.vy };
+    p.can_double_jump &= !ground;
+    p.latch &= !ground;
+    let move_towards_ball =
+        (keys.right & !keys.left & (ball_x > p.x)) | (keys.left & !keys.right & (ball_x < p.x));
+    PlayerEvents { kicked: false, jump_failed, move_towards_ball }
 }
 
 impl Game {

@@ -526,3 +526,23 @@ fn default_bounds_hold_under_random_play() {
         }
     }
 }
+
+#[test]
+fn fast_fixed_point_helpers_give_the_bits_of_the_fixed_crate() {
+    // `div_int` and `to_f32` replace `fixed`'s 128-bit division and software float
+    // conversion on the hot path; they must agree bit for bit.
+    let mut rng = crate::rng::Rng::from_seed(17);
+    for _ in 0..200_000 {
+        let bits = (rng.next_u64() as i64) >> (rng.below(40) + 1);
+        let a = super::Fx::from_bits(bits);
+        for n in [2, 5, 20, 150, 230] {
+            let slow = if a < super::Fx::ZERO {
+                -((-a) / super::Fx::from_num(n))
+            } else {
+                a / super::Fx::from_num(n)
+            };
+            assert_eq!(super::div_int(a, n), slow, "{a} / {n}");
+        }
+        assert_eq!(super::to_f32(a).to_bits(), a.to_num::<f32>().to_bits(), "{a}");
+    }
+}
