@@ -67,7 +67,12 @@ pub fn pen_game_steps(min_time: Duration) -> (f64, u64) {
     use soccerlab_core::pen::{Game, Keys, Preset};
     let mut rng = Rng::from_seed(3);
     let keys: Vec<(Keys, Keys)> = (0..1 << 16)
-        .map(|_| (Keys::from_bits(rng.below(8) as u8), Keys::from_bits(rng.below(8) as u8)))
+        .map(|_| {
+            (
+                Keys::from_bits(rng.below(8) as u8),
+                Keys::from_bits(rng.below(8) as u8),
+            )
+        })
         .collect();
     let mut g = Game::new(Preset::Default);
     let mut ticks = 0u64;
@@ -90,7 +95,10 @@ pub fn pen_game_steps(min_time: Duration) -> (f64, u64) {
 
 /// Environment steps per second through the `Env` trait (actions drawn ahead of time,
 /// reset after every episode).
-pub fn pen_env_steps(cfg: soccerlab_core::pen::env::Config, min_time: Duration) -> Result<(f64, u64)> {
+pub fn pen_env_steps(
+    cfg: soccerlab_core::pen::env::Config,
+    min_time: Duration,
+) -> Result<(f64, u64)> {
     let mut env = soccerlab_core::pen::env::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
     env.reset(1);
     let n = env.agents();
@@ -102,7 +110,9 @@ pub fn pen_env_steps(cfg: soccerlab_core::pen::env::Config, min_time: Duration) 
     let t0 = Instant::now();
     loop {
         for chunk in script.chunks_exact(n) {
-            let s = env.step(black_box(chunk), &mut rewards).map_err(|e| anyhow!("{e}"))?;
+            let s = env
+                .step(black_box(chunk), &mut rewards)
+                .map_err(|e| anyhow!("{e}"))?;
             if s.done() {
                 episode += 1;
                 env.reset(episode);
@@ -129,7 +139,9 @@ pub fn pen_batch_steps(count: usize, min_time: Duration) -> Result<(f64, u64)> {
     }
     let agents = 2 * count;
     let mut rng = Rng::from_seed(9);
-    let scripts: Vec<Vec<u32>> = (0..64).map(|_| (0..agents).map(|_| rng.below(8)).collect()).collect();
+    let scripts: Vec<Vec<u32>> = (0..64)
+        .map(|_| (0..agents).map(|_| rng.below(8)).collect())
+        .collect();
     let mut rewards = vec![0f32; agents];
     let mut term = vec![0u8; count];
     let mut trunc = vec![0u8; count];
@@ -138,8 +150,15 @@ pub fn pen_batch_steps(count: usize, min_time: Duration) -> Result<(f64, u64)> {
     let t0 = Instant::now();
     loop {
         for a in &scripts {
-            batch::step_batch(&mut envs, black_box(a), &mut rewards, &mut term, &mut trunc, &mut obs)
-                .map_err(|e| anyhow!("{e}"))?;
+            batch::step_batch(
+                &mut envs,
+                black_box(a),
+                &mut rewards,
+                &mut term,
+                &mut trunc,
+                &mut obs,
+            )
+            .map_err(|e| anyhow!("{e}"))?;
         }
         steps += (scripts.len() * count) as u64;
         if t0.elapsed() >= min_time {
@@ -159,19 +178,35 @@ pub fn pen_figures(min_time: Duration) -> Result<Vec<Figure>> {
         name: "pen game ticks/s (physics only)".into(),
         value: rate,
         unit: "steps/s",
-        note: format!("{ticks} ticks; {:.0}x the original's ~90,000", rate / PEN_ORIGINAL_GAME),
+        note: format!(
+            "{ticks} ticks; {:.0}x the original's ~90,000",
+            rate / PEN_ORIGINAL_GAME
+        ),
     });
     let runs = [
-        ("pen env steps/s (two-player, default preset)", env::Config::two_player(Preset::Default), PEN_ORIGINAL_ENV),
-        ("pen env steps/s (two-player, classic preset)", env::Config::two_player(Preset::Classic), PEN_ORIGINAL_ENV),
-        ("pen env steps/s (versus atul, paper reward)", {
-            let mut c = env::Config::versus(Preset::Default, env::Bot::Atul);
-            c.reward = soccerlab_core::pen::reward::Reward::PAPER;
-            c
-        }, PEN_ORIGINAL_ENV),
+        (
+            "pen env steps/s (two-player, default preset)",
+            env::Config::two_player(Preset::Default),
+            PEN_ORIGINAL_ENV,
+        ),
+        (
+            "pen env steps/s (two-player, classic preset)",
+            env::Config::two_player(Preset::Classic),
+            PEN_ORIGINAL_ENV,
+        ),
+        (
+            "pen env steps/s (versus atul, paper reward)",
+            {
+                let mut c = env::Config::versus(Preset::Default, env::Bot::Atul);
+                c.reward = soccerlab_core::pen::reward::Reward::PAPER;
+                c
+            },
+            PEN_ORIGINAL_ENV,
+        ),
         (
             "pen env steps/s (drill shoot_left, par -0.6)",
-            env::Config::drill_named(Preset::Default, "shoot_left", -0.6).map_err(|e| anyhow!("{e}"))?,
+            env::Config::drill_named(Preset::Default, "shoot_left", -0.6)
+                .map_err(|e| anyhow!("{e}"))?,
             PEN_ORIGINAL_DRILL,
         ),
     ];
@@ -181,7 +216,10 @@ pub fn pen_figures(min_time: Duration) -> Result<Vec<Figure>> {
             name: name.into(),
             value: rate,
             unit: "steps/s",
-            note: format!("{steps} steps, random actions; {:.0}x the original's ~{original:.0}", rate / original),
+            note: format!(
+                "{steps} steps, random actions; {:.0}x the original's ~{original:.0}",
+                rate / original
+            ),
         });
     }
     let (rate, steps) = pen_batch_steps(1024, min_time)?;
@@ -189,7 +227,10 @@ pub fn pen_figures(min_time: Duration) -> Result<Vec<Figure>> {
         name: "pen batched env steps/s (1,024 two-player envs)".into(),
         value: rate,
         unit: "steps/s",
-        note: format!("{steps} env steps, observations written; {:.0}x the original's ~44,000", rate / PEN_ORIGINAL_ENV),
+        note: format!(
+            "{steps} env steps, observations written; {:.0}x the original's ~44,000",
+            rate / PEN_ORIGINAL_ENV
+        ),
     });
     Ok(out)
 }

@@ -354,6 +354,29 @@ enum PenCommand {
         #[arg(long, default_value_t = 1)]
         every: u32,
     },
+    /// Run an agent (as red) on a drill: block, block_nobounce, shoot_left, shoot_right,
+    /// hit_left_wall, hit_right_wall, volley, prepare, or the curriculum mix.
+    Drill {
+        /// The drill, or `curriculum`.
+        #[arg(long)]
+        drill: String,
+        /// The drill's target parameter (shoot and wall drills: target height in [-1, 1];
+        /// volley: ball height; prepare: x); block drills take none (0).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        par: f32,
+        /// The agent: dummy, random, atul.
+        #[arg(long, default_value = "atul")]
+        agent: pen::agents::Spec,
+        /// Episodes.
+        #[arg(long, default_value_t = 100)]
+        episodes: u32,
+        /// Physics preset.
+        #[arg(long, default_value = "default", value_parser = pen::preset_arg)]
+        preset: soccerlab_core::pen::Preset,
+        /// Base seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 #[derive(Subcommand)]
@@ -469,6 +492,25 @@ fn run_pen(cmd: PenCommand, progress: bool) -> Result<()> {
             if let Some(p) = &svg {
                 println!("wrote {}", p.display());
             }
+            Ok(())
+        }
+        PenCommand::Drill {
+            drill,
+            par,
+            agent,
+            episodes,
+            preset,
+            seed,
+        } => {
+            let cfg = pen::drills::config(preset, &drill, par)?;
+            let t = pen::drills::run(cfg, agent, episodes, seed)?;
+            println!(
+                "drill {drill} (par {par}): {} episodes, mean return {:.3}, ended by the drill's rule {} times, mean length {:.1} steps",
+                t.episodes,
+                t.total_return / t.episodes as f64,
+                t.terminated,
+                t.steps as f64 / t.episodes as f64
+            );
             Ok(())
         }
     }

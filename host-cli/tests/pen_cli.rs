@@ -269,3 +269,59 @@ fn bad_arguments_are_named() {
         &["no-such-dir"],
     );
 }
+
+#[test]
+fn drills_run_and_bad_drill_names_or_parameters_are_named() {
+    let out = succeeds(&[
+        "pen",
+        "drill",
+        "--drill",
+        "shoot_left",
+        "--par",
+        "-0.5",
+        "--episodes",
+        "20",
+    ]);
+    assert!(out.contains("20 episodes"), "{out}");
+    let again = succeeds(&[
+        "pen",
+        "drill",
+        "--drill",
+        "shoot_left",
+        "--par",
+        "-0.5",
+        "--episodes",
+        "20",
+    ]);
+    assert_eq!(out, again, "drill runs are reproducible");
+    succeeds(&[
+        "pen",
+        "drill",
+        "--drill",
+        "curriculum",
+        "--episodes",
+        "5",
+        "--agent",
+        "random",
+    ]);
+    fails_with(
+        &["pen", "drill", "--drill", "shoot_up"],
+        &["unknown drill", "shoot_up"],
+    );
+    fails_with(
+        &["pen", "drill", "--drill", "volley", "--par", "3"],
+        &["par of drill volley", "[-1, 1]"],
+    );
+    fails_with(
+        &["pen", "drill", "--drill", "block", "--par", "0.5"],
+        &["par of drill block"],
+    );
+    fails_with(
+        &["pen", "drill", "--drill", "prepare", "--episodes", "0"],
+        &["--episodes"],
+    );
+    fails_with(
+        &["pen", "drill", "--drill", "prepare", "--agent", "wizard"],
+        &["wizard"],
+    );
+}

@@ -427,8 +427,18 @@ fn update_player(p: &mut Player, keys: Keys, ball_x: Fx) -> PlayerEvents {
     // Clamps.
     let right_wall = p.x > WALL_X;
     let left_wall = p.x < -WALL_X;
-    p.x = if right_wall { WALL_X } else if left_wall { -WALL_X } else { p.x };
-    p.vx = if right_wall | left_wall { Fx::ZERO } else { p.vx };
+    p.x = if right_wall {
+        WALL_X
+    } else if left_wall {
+        -WALL_X
+    } else {
+        p.x
+    };
+    p.vx = if right_wall | left_wall {
+        Fx::ZERO
+    } else {
+        p.vx
+    };
     let ceiling = p.y > CEILING_Y;
     p.y = if ceiling { CEILING_Y } else { p.y };
     p.vy = if ceiling { Fx::ZERO } else { p.vy };
@@ -439,7 +449,11 @@ fn update_player(p: &mut Player, keys: Keys, ball_x: Fx) -> PlayerEvents {
     p.latch &= !ground;
     let move_towards_ball =
         (keys.right & !keys.left & (ball_x > p.x)) | (keys.left & !keys.right & (ball_x < p.x));
-    PlayerEvents { kicked: false, jump_failed, move_towards_ball }
+    PlayerEvents {
+        kicked: false,
+        jump_failed,
+        move_towards_ball,
+    }
 }
 
 impl Game {

@@ -543,6 +543,10 @@ fn fast_fixed_point_helpers_give_the_bits_of_the_fixed_crate() {
             };
             assert_eq!(super::div_int(a, n), slow, "{a} / {n}");
         }
-        assert_eq!(super::to_f32(a).to_bits(), a.to_num::<f32>().to_bits(), "{a}");
+        assert_eq!(
+            super::to_f32(a).to_bits(),
+            a.to_num::<f32>().to_bits(),
+            "{a}"
+        );
     }
 }

@@ -14,6 +14,7 @@
 //! goal unless `--first-goal`).
 
 pub mod agents;
+pub mod drills;
 pub mod font;
 pub mod play;
 pub mod render;

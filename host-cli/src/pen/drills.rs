@@ -1,0 +1,59 @@
+//! `soccerlab pen drill`: an agent (red) on one of the drills of `reference/pen-football.md`
+//! §11, or on the curriculum mix, episode after episode.
+
+use super::agents::{Agent, Spec};
+use anyhow::{Result, anyhow, bail};
+use soccerlab_core::Env as _;
+use soccerlab_core::pen::{Preset, Side, env};
+use soccerlab_core::rng::Rng;
+
+/// What a drill run measured.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DrillTally {
+    /// Episodes played.
+    pub episodes: u32,
+    /// Episodes that ended by the drill's termination rule (a goal, a wall hit).
+    pub terminated: u32,
+    /// Sum over episodes of the episode return.
+    pub total_return: f64,
+    /// Steps over all episodes.
+    pub steps: u64,
+}
+
+/// The drill (or `curriculum`) named `name` with parameter `par`, checked.
+pub fn config(preset: Preset, name: &str, par: f32) -> Result<env::Config> {
+    if name == "curriculum" {
+        return Ok(env::Config::curriculum(preset));
+    }
+    env::Config::drill_named(preset, name, par).map_err(|e| anyhow!("drill {name:?}: {e}"))
+}
+
+/// Plays `episodes` episodes of a drill with `agent` as red.
+pub fn run(cfg: env::Config, agent: Spec, episodes: u32, seed: u64) -> Result<DrillTally> {
+    if episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    let mut e = env::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
+    let mut t = DrillTally::default();
+    let mut obs = [0f32; 12];
+    let mut r = [0f32; 1];
+    for ep in 0..episodes {
+        let ep_seed = Rng::derive_seed(seed, ep as u64);
+        e.reset(ep_seed);
+        let mut a = Agent::new(agent, Side::Red, ep_seed);
+        let mut ret = 0f64;
+        loop {
+            e.observe(0, &mut obs).map_err(|e| anyhow!("{e}"))?;
+            let s = e.step(&[a.act(&obs)], &mut r).map_err(|e| anyhow!("{e}"))?;
+            ret += r[0] as f64;
+            t.steps += 1;
+            if s.done() {
+                t.terminated += s.terminated as u32;
+                break;
+            }
+        }
+        t.episodes += 1;
+        t.total_return += ret;
+    }
+    Ok(t)
+}
