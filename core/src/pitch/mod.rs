@@ -1,0 +1,123 @@
+//! Top-down football on the Google Research Football geometry: the 4-vs-8 attacking scenario
+//! of Wakabayashi, Yamazaki and Ohara (ICAART 2025) and its relative positional features
+//! (`reference/pitch-irl.md`, `reference/pitch-calibration.md`).
+//!
+//! Work in progress: this module so far holds the shared vocabulary (geometry, the 12
+//! actions, player positions) and the relative positional features ([`features`]).
+//!
+//! Coordinates are GRF's: x in [-1, 1] (the attacked goal at x = +1), y in [-0.42, 0.42]
+//! growing downwards, the goal mouth |y| <= 0.044; 10 environment steps per second.
+
+pub mod features;
+
+/// Half length of the pitch (x in [-1, 1]).
+pub const HALF_LENGTH: f32 = 1.0;
+/// Half width of the pitch (y in [-0.42, 0.42]).
+pub const HALF_WIDTH: f32 = 0.42;
+/// Half width of the goal mouth (|y| <= 0.044).
+pub const GOAL_HALF_WIDTH: f32 = 0.044;
+/// Environment steps per second of engine time.
+pub const STEPS_PER_SECOND: u32 = 10;
+/// Attackers in the scenario (the learners).
+pub const ATTACKERS: usize = 4;
+/// Defenders in the scenario (7 outfield players and the goalkeeper, last).
+pub const DEFENDERS: usize = 8;
+
+/// A point or a vector on the pitch, `[x, y]`.
+pub type Vec2 = [f32; 2];
+
+/// The 12 actions of the seed paper and of Fujii et al.: GRF's indices
+/// {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11, 12} renumbered 0..12 in that order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Action {
+    /// Stand (GRF 0).
+    Idle = 0,
+    /// Move towards -x (GRF 1).
+    Left = 1,
+    /// -x, -y (GRF 2).
+    TopLeft = 2,
+    /// -y (GRF 3).
+    Top = 3,
+    /// +x, -y (GRF 4).
+    TopRight = 4,
+    /// +x (GRF 5).
+    Right = 5,
+    /// +x, +y (GRF 6).
+    BottomRight = 6,
+    /// +y (GRF 7).
+    Bottom = 7,
+    /// -x, +y (GRF 8).
+    BottomLeft = 8,
+    /// High pass (GRF 10).
+    HighPass = 9,
+    /// Short (ground) pass (GRF 11).
+    ShortPass = 10,
+    /// Shot at the goal (GRF 12).
+    Shot = 11,
+}
+
+impl Action {
+    /// All actions in index order.
+    pub const ALL: [Action; 12] = [
+        Action::Idle,
+        Action::Left,
+        Action::TopLeft,
+        Action::Top,
+        Action::TopRight,
+        Action::Right,
+        Action::BottomRight,
+        Action::Bottom,
+        Action::BottomLeft,
+        Action::HighPass,
+        Action::ShortPass,
+        Action::Shot,
+    ];
+
+    /// The action of an index, `None` when out of range.
+    pub const fn from_index(i: u32) -> Option<Action> {
+        if i < 12 { Some(Action::ALL[i as usize]) } else { None }
+    }
+
+    /// The index (0..12).
+    pub const fn index(self) -> u32 {
+        self as u32
+    }
+
+    /// The GRF action index.
+    pub const fn grf_index(self) -> u32 {
+        match self {
+            Action::HighPass => 10,
+            Action::ShortPass => 11,
+            Action::Shot => 12,
+            a => a as u32,
+        }
+    }
+
+    /// The unit direction of a move (`None` for idle, passes and the shot).
+    pub fn direction(self) -> Option<Vec2> {
+        const D: f32 = core::f32::consts::FRAC_1_SQRT_2;
+        Some(match self {
+            Action::Left => [-1.0, 0.0],
+            Action::TopLeft => [-D, -D],
+            Action::Top => [0.0, -1.0],
+            Action::TopRight => [D, -D],
+            Action::Right => [1.0, 0.0],
+            Action::BottomRight => [D, D],
+            Action::Bottom => [0.0, 1.0],
+            Action::BottomLeft => [-D, D],
+            _ => return None,
+        })
+    }
+}
+
+/// Where everyone is at one moment, in the attacking team's frame (it attacks +x).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Positions {
+    /// The four attackers.
+    pub attackers: [Vec2; ATTACKERS],
+    /// The eight defenders; index 7 is the goalkeeper.
+    pub defenders: [Vec2; DEFENDERS],
+    /// The ball (on the ground plane).
+    pub ball: Vec2,
+}
