@@ -22,13 +22,12 @@ pub struct Figure {
     pub note: String,
 }
 
-/// Environment steps per second on one core: uniformly random actions drawn ahead of time
-/// (so the RNG of the actions is not timed), a reset after every finished game.
-pub fn grid_env_steps(cfg: Config, min_time: Duration) -> Result<(f64, u64)> {
-    let mut g = Game::new(cfg).map_err(|e| anyhow!("{e}"))?;
-    g.reset(1);
-    let n = g.agents();
-    let count = g.action_count(0);
+/// Steps per second of any environment on one core: uniformly random actions drawn ahead
+/// of time (so the RNG of the actions is not timed), a reset after every finished episode.
+pub fn env_steps<E: Env>(env: &mut E, min_time: Duration) -> Result<(f64, u64)> {
+    env.reset(1);
+    let n = env.agents();
+    let count = env.action_count(0);
     let mut rng = Rng::from_seed(7);
     let script: Vec<u32> = (0..(1 << 16) * n).map(|_| rng.below(count)).collect();
     let mut rewards = vec![0f32; n];
@@ -37,12 +36,12 @@ pub fn grid_env_steps(cfg: Config, min_time: Duration) -> Result<(f64, u64)> {
     let t0 = Instant::now();
     loop {
         for chunk in script.chunks_exact(n) {
-            let s = g
+            let s = env
                 .step(black_box(chunk), &mut rewards)
                 .map_err(|e| anyhow!("{e}"))?;
             if s.done() {
                 episode += 1;
-                g.reset(episode);
+                env.reset(episode);
             }
         }
         steps += (script.len() / n) as u64;
@@ -50,8 +49,13 @@ pub fn grid_env_steps(cfg: Config, min_time: Duration) -> Result<(f64, u64)> {
             break;
         }
     }
-    black_box(g.digest());
+    black_box(env.digest());
     Ok((steps as f64 / t0.elapsed().as_secs_f64(), steps))
+}
+
+/// Grid Soccer steps per second ([`env_steps`]).
+pub fn grid_env_steps(cfg: Config, min_time: Duration) -> Result<(f64, u64)> {
+    env_steps(&mut Game::new(cfg).map_err(|e| anyhow!("{e}"))?, min_time)
 }
 
 /// Reference speeds of the original Pen Football (reference/pen-football.md §19, a 2-core VM,
@@ -93,38 +97,15 @@ pub fn pen_game_steps(min_time: Duration) -> (f64, u64) {
     (ticks as f64 / t0.elapsed().as_secs_f64(), ticks)
 }
 
-/// Environment steps per second through the `Env` trait (actions drawn ahead of time,
-/// reset after every episode).
+/// Pen Football environment steps per second ([`env_steps`]).
 pub fn pen_env_steps(
     cfg: soccerlab_core::pen::env::Config,
     min_time: Duration,
 ) -> Result<(f64, u64)> {
-    let mut env = soccerlab_core::pen::env::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
-    env.reset(1);
-    let n = env.agents();
-    let mut rng = Rng::from_seed(5);
-    let script: Vec<u32> = (0..(1 << 16) * n).map(|_| rng.below(8)).collect();
-    let mut rewards = vec![0f32; n];
-    let mut steps = 0u64;
-    let mut episode = 0u64;
-    let t0 = Instant::now();
-    loop {
-        for chunk in script.chunks_exact(n) {
-            let s = env
-                .step(black_box(chunk), &mut rewards)
-                .map_err(|e| anyhow!("{e}"))?;
-            if s.done() {
-                episode += 1;
-                env.reset(episode);
-            }
-        }
-        steps += (script.len() / n) as u64;
-        if t0.elapsed() >= min_time {
-            break;
-        }
-    }
-    black_box(env.digest());
-    Ok((steps as f64 / t0.elapsed().as_secs_f64(), steps))
+    env_steps(
+        &mut soccerlab_core::pen::env::Env::new(cfg).map_err(|e| anyhow!("{e}"))?,
+        min_time,
+    )
 }
 
 /// Batched stepping of `count` two-player environments (observations written every step).

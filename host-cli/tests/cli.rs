@@ -2,38 +2,18 @@
 //! message that names the problem, nothing is overwritten, runs resume bit for bit, and
 //! results do not depend on the number of worker threads.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn soccerlab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_soccerlab"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
+use common::{s, soccerlab};
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
 fn fails_with(args: &[&str], needle: &str) {
-    let out = soccerlab(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{args:?} should fail");
-    // 1 for refused input, 2 for command-line usage errors (clap).
-    assert!(matches!(out.status.code(), Some(1 | 2)), "{args:?}: {err}");
-    assert!(
-        err.contains(needle),
-        "{args:?}: expected {needle:?} in:\n{err}"
-    );
-    assert!(!err.contains("panicked"), "{args:?} panicked:\n{err}");
+    common::fails_with(args, &[needle]);
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("soccerlab-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    common::scratch("cli", name)
 }
 
 #[test]

@@ -3,50 +3,13 @@
 //! of bad input refused with a message naming it (no panic, exit 1 or 2).
 
 use soccerlab_cli::pen::trajectory::{self, Trajectory};
+mod common;
+
+use common::{fails_with, s, succeeds};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn soccerlab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_soccerlab"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
-
-fn succeeds(args: &[&str]) -> String {
-    let out = soccerlab(args);
-    assert!(
-        out.status.success(),
-        "{args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
-fn fails_with(args: &[&str], needles: &[&str]) {
-    let out = soccerlab(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{args:?} should fail");
-    // 1 for refused input, 2 for command-line usage errors (clap).
-    assert!(matches!(out.status.code(), Some(1 | 2)), "{args:?}: {err}");
-    for needle in needles {
-        assert!(
-            err.contains(needle),
-            "{args:?}: expected {needle:?} in:\n{err}"
-        );
-    }
-    assert!(!err.contains("panicked"), "{args:?} panicked:\n{err}");
-}
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("soccerlab-pen-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    common::scratch("pen", name)
 }
 
 #[test]
