@@ -15,6 +15,7 @@
 use crate::env::Env;
 use crate::grid::{self, Agent, Config, Game, Ownership, Preset};
 use crate::pen::{self, drill::Drill, env::Bot};
+use crate::pitch;
 use crate::rng::{Purpose, Rng};
 use crate::trace::{self, DecodeError, FIXTURE_MAGIC, FIXTURE_VERSION, Header, StepRecord};
 
@@ -34,6 +35,9 @@ pub struct Scenario {
     kind: Kind,
 }
 
+// The pitch variant carries a whole start frame and reward grid; the table is const data
+// (no allocation to box it into), so the size difference is accepted.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
 enum Kind {
     /// Step a game with two kinds of agent (left team, right team).
@@ -52,6 +56,39 @@ enum Kind {
         blue: PenActor,
         every: u32,
     },
+    /// Step the pitch environment (four attackers) against the rule-based defence.
+    PitchPlay {
+        cfg: pitch::env::Config,
+        actor: PitchActor,
+        every: u32,
+    },
+}
+
+/// Who chooses the pitch attackers' actions.
+#[derive(Clone, Copy, Debug)]
+enum PitchActor {
+    /// Uniform over the 12 actions, from the scenario's script stream.
+    Random,
+    /// A forward-leaning script from the script stream: per attacker and step, 30 % right,
+    /// 15 % top-right, 15 % bottom-right, 5 % each short pass, high pass and shot, the
+    /// remaining 25 % uniform over the 12 actions.
+    Forward,
+}
+
+/// The pitch script's action for one attacker.
+fn pitch_action(actor: PitchActor, rng: &mut Rng) -> u32 {
+    match actor {
+        PitchActor::Random => rng.below(12),
+        PitchActor::Forward => match rng.below(20) {
+            0..=5 => pitch::Action::Right.index(),
+            6..=8 => pitch::Action::TopRight.index(),
+            9..=11 => pitch::Action::BottomRight.index(),
+            12 => pitch::Action::ShortPass.index(),
+            13 => pitch::Action::HighPass.index(),
+            14 => pitch::Action::Shot.index(),
+            _ => rng.below(12),
+        },
+    }
 }
 
 /// Who chooses a Pen Football agent's action (in its own frame).
@@ -326,6 +363,49 @@ pub const SCENARIOS: &[Scenario] = &[
             every: 50,
         },
     },
+    Scenario {
+        name: "pitch-default-random",
+        env: "pitch",
+        about: "pitch 4 v 8, default cut-back start, rule-based defence, uniformly random attackers",
+        seed: 31,
+        length: 400,
+        kind: Kind::PitchPlay {
+            cfg: pitch::env::Config::DEFAULT,
+            actor: PitchActor::Random,
+            every: 25,
+        },
+    },
+    Scenario {
+        name: "pitch-default-forward",
+        env: "pitch",
+        about: "pitch 4 v 8, default start, forward-leaning scripted attackers (runs, passes, shots)",
+        seed: 32,
+        length: 400,
+        kind: Kind::PitchPlay {
+            cfg: pitch::env::Config::DEFAULT,
+            actor: PitchActor::Forward,
+            every: 25,
+        },
+    },
+    Scenario {
+        name: "pitch-sprint-nooffside-actor-forward",
+        env: "pitch",
+        about: "pitch 4 v 8, attackers at 8 m/s, offside off, hard defence (difficulty 1), actor credit, forward script",
+        seed: 33,
+        length: 300,
+        kind: Kind::PitchPlay {
+            cfg: {
+                let mut c = pitch::env::Config::DEFAULT;
+                c.attacker_speed = 8.0;
+                c.offside = false;
+                c.difficulty = 1.0;
+                c.reward.credit = pitch::reward::Credit::Actor;
+                c
+            },
+            actor: PitchActor::Forward,
+            every: 25,
+        },
+    },
 ];
 
 /// Looks a scenario up by name.
@@ -343,6 +423,7 @@ impl Scenario {
             Kind::Play { every, .. } => every,
             Kind::TrainVsHandCoded { .. } => 0,
             Kind::PenPlay { every, .. } => every,
+            Kind::PitchPlay { every, .. } => every,
         }
     }
 
@@ -354,7 +435,7 @@ impl Scenario {
                 g.reset(self.seed);
                 Some(g)
             }
-            Kind::TrainVsHandCoded { .. } | Kind::PenPlay { .. } => None,
+            Kind::TrainVsHandCoded { .. } | Kind::PenPlay { .. } | Kind::PitchPlay { .. } => None,
         }
     }
 
@@ -493,6 +574,40 @@ impl Scenario {
                         t,
                         actions: actions[..n].iter().map(|&a| a as u16).collect(),
                         rewards: rewards[..n].iter().map(|r| r.to_bits()).collect(),
+                        status: status.terminated as u8 | (status.truncated as u8) << 1,
+                        digest: env.digest(),
+                        reset_seed: 0,
+                    };
+                    if status.done() {
+                        episode += 1;
+                        rec.reset_seed = Rng::derive_seed(self.seed, episode);
+                        env.reset(rec.reset_seed);
+                    }
+                    sink(Record::Step(&rec));
+                }
+            }
+            Kind::PitchPlay { cfg, actor, every } => {
+                let Ok(mut env) = pitch::env::Env::new(cfg) else {
+                    return;
+                };
+                env.reset(self.seed);
+                sink(Record::Header(self.header(env.digest())));
+                let mut rng = Rng::stream(self.seed, 0, Purpose::SCRIPT);
+                let mut actions = [0u32; pitch::ATTACKERS];
+                let mut rewards = [0.0f32; pitch::ATTACKERS];
+                let mut episode = 0u64;
+                for t in 0..self.length {
+                    if every > 0 && t % every == 0 {
+                        on_render(t, &env);
+                    }
+                    for a in actions.iter_mut() {
+                        *a = pitch_action(actor, &mut rng);
+                    }
+                    let status = env.step(&actions, &mut rewards).unwrap_or_default();
+                    let mut rec = StepRecord {
+                        t,
+                        actions: actions.iter().map(|&a| a as u16).collect(),
+                        rewards: rewards.iter().map(|r| r.to_bits()).collect(),
                         status: status.terminated as u8 | (status.truncated as u8) << 1,
                         digest: env.digest(),
                         reset_seed: 0,

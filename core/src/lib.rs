@@ -15,7 +15,7 @@
 //! | [`env`] | the environment trait every system implements |
 //! | [`grid`] | Grid Soccer: rules (`gss`, `paper` presets), agents, experiments |
 //! | [`pen`] | Pen Football: fixed-point physics (`classic`, `default` presets), the `atul` bot |
-//! | [`pitch`] | top-down football on the GRF geometry (in progress): actions, positions, relative positional features |
+//! | [`pitch`] | top-down football on the GRF geometry: calibrated fixed-point physics, GRF-like defence, the 4-v-8 scenario, basic reward, relative positional features |
 //! | [`policy`] | tabular policies over caller storage |
 //! | [`learn`] | update rules: Q-learning, exploration schedules, policy iteration |
 //! | [`trace`] | FNV-1a digests and golden-trajectory fixture records |

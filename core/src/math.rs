@@ -47,6 +47,12 @@ pub fn tanh(x: f32) -> f32 {
     libm::tanhf(x)
 }
 
+/// Four-quadrant arctangent of `y / x` through libm (radians, in [-pi, pi]).
+#[inline]
+pub fn atan2(y: f32, x: f32) -> f32 {
+    libm::atan2f(y, x)
+}
+
 /// Absolute value by clearing the sign bit (no std needed, exact).
 #[inline]
 pub fn abs(x: f32) -> f32 {
@@ -57,6 +63,30 @@ pub fn abs(x: f32) -> f32 {
 #[inline]
 pub fn max(a: f32, b: f32) -> f32 {
     if a >= b { a } else { b }
+}
+
+/// Square root of an `f64` through libm (correctly rounded).
+#[inline]
+pub fn sqrt_f64(x: f64) -> f64 {
+    libm::sqrt(x)
+}
+
+/// The integer square root ⌊√n⌋, exact: a floating-point estimate corrected in integer
+/// arithmetic, so the result is the same on every target (whatever the estimate's rounding)
+/// and several times faster than `u64::isqrt` where the hardware has a square root.
+#[inline]
+pub fn isqrt(n: u64) -> u64 {
+    // √(2⁶⁴ − 1) < 2³², so r + 1 ≤ 2³² and (r + 1)² fits in u128 comfortably; in u64 the
+    // products stay below 2⁶⁴ for r < 2³².
+    let mut r = sqrt_f64(n as f64) as u64;
+    r = r.min(0xFFFF_FFFF);
+    while r * r > n {
+        r -= 1;
+    }
+    while r < 0xFFFF_FFFF && (r + 1) * (r + 1) <= n {
+        r += 1;
+    }
+    r
 }
 
 #[cfg(test)]
@@ -71,6 +101,37 @@ mod tests {
         assert_eq!(pow(2.5, 1.7).to_bits(), 0x4097_ee7b);
         assert_eq!(sqrt(4.0), 2.0);
         assert_eq!(abs(-3.5), 3.5);
+    }
+
+    #[test]
+    fn integer_square_root_is_exact() {
+        for n in [
+            0u64,
+            1,
+            2,
+            3,
+            4,
+            15,
+            16,
+            17,
+            1 << 52,
+            (1 << 53) + 1,
+            u64::MAX,
+            u64::MAX - 1,
+        ] {
+            assert_eq!(isqrt(n), n.isqrt(), "{n}");
+        }
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..10_000 {
+            x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            let n = x >> (x % 40);
+            assert_eq!(isqrt(n), n.isqrt(), "{n}");
+            let k = isqrt(n);
+            assert_eq!(isqrt(k * k), k);
+            if k > 0 {
+                assert_eq!(isqrt(k * k - 1), k - 1);
+            }
+        }
     }
 
     #[test]

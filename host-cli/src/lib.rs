@@ -10,5 +10,6 @@ pub mod fixtures;
 pub mod fsutil;
 pub mod grid;
 pub mod pen;
+pub mod pitch;
 pub mod plot;
 pub mod progress;

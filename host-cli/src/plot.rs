@@ -211,7 +211,7 @@ fn png_chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
 }
 
 /// Encodes a tightly packed 8-bit RGB buffer of `w` x `h` pixels.
-fn encode_png((w, h): (u32, u32), rgb: &[u8]) -> Vec<u8> {
+pub fn encode_png((w, h): (u32, u32), rgb: &[u8]) -> Vec<u8> {
     let stride = w as usize * 3;
     assert_eq!(rgb.len(), stride * h as usize, "RGB buffer size");
     let mut raw = Vec::with_capacity((stride + 1) * h as usize);

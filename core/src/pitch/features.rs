@@ -1,1 +1,377 @@
-//! Relative positional features of Wakabayashi et al. (2025), Table 1 (in progress).
+//! Relative positional features of the seed paper: D. Wakabayashi, T. Yamazaki, K. Ohara,
+//! *Construction of Football Agents by Inverse Reinforcement Learning Using Relative Positional
+//! Information Among Players*, ICAART 2025, **Table 1** (as transcribed in
+//! `reference/pitch-irl.md` §6).
+//!
+//! [`extract`] computes the 26-vector φ(s) of one attacker (the *agent*) from a [`Positions`]
+//! (attacking team's frame: the attacked goal is at x = +1, its centre at (1, 0), posts at
+//! (1, ±[`GOAL_HALF_WIDTH`])). Every entry is in [0, 1], as the projection method of
+//! Abbeel & Ng needs. Distances are Euclidean in pitch units.
+//!
+//! # Layout
+//!
+//! Distance features pass through the Gaussian transform of §6, exactly as printed there:
+//!
+//! ```text
+//! g(x; d) = exp(-(3x - d)^2)                     (see [`gaussian`])
+//! ```
+//!
+//! | index | name | feature | formula / parameter |
+//! |---|---|---|---|
+//! | 0..3 | `d_off1`..`d_off3` | distance to the n-th closest *other* attacker, n = 1..3 | g(x; d), d = 0.16, 0.25, 0.36 |
+//! | 3..11 | `d_def1`..`d_def8` | distance to the n-th closest defender (keeper included), n = 1..8 | g(x; d), d = 0.08, 0.13, 0.16, 0.21, 0.24, 0.28, 0.33, 0.44 |
+//! | 11 | `d_keeper` | distance to the goalkeeper (defender 7) | g(x; 0.35) |
+//! | 12 | `d_ball` | distance to the ball | g(x; 0) (choice, see below) |
+//! | 13 | `d_goal` | distance to the goal centre (1, 0) | g(x; 0) (choice, see below) |
+//! | 14..18 | `p_off_r0.1`..`p_off_r0.4` | share of the 3 other attackers within r of the agent | count(‖o − a‖² ≤ r²) / 3, r = 0.1, 0.2, 0.3, 0.4 |
+//! | 18..22 | `p_def_r0.1`..`p_def_r0.4` | share of the 8 defenders within r of the agent | count(‖q − a‖² ≤ r²) / 8, same r |
+//! | 22 | `p_def_goal_line` | share of the 8 defenders between the agent and the goal line | count(q.x > a.x) / 8 |
+//! | 23 | `p_def_goal` | share of the 8 defenders between the agent and the goal | count(q in triangle agent–post–post, edges included) / 8 |
+//! | 24 | `p_def_ball` | share of the 8 defenders on the direct line from the agent to the ball | count(dist(q, segment agent–ball) ≤ 0.02) / 8 |
+//! | 25 | `angle_goal` | angle to the goal | \|atan2(0 − a.y, 1 − a.x)\| / π |
+//!
+//! One d per distance: §6 lists one d for each n (the n-th closest attacker gets the n-th d),
+//! so each distance yields exactly one feature.
+//!
+//! # Choices where §6 is open
+//!
+//! - **Bracket of the transform**: as printed, `exp(-(3x - d)^2)`, *not* `exp(-(3(x - d))^2)`
+//!   (§6 flags the doubt; the one place to change it is [`gaussian`]).
+//! - **Ball and goal distances** have no d in §6 ("—"); they get d = 0, i.e. `exp(-9x^2)`:
+//!   1 on the ball / at the goal centre, falling off with distance, in [0, 1] like the rest.
+//! - **"The goal"** is its centre (1, 0) for the goal distance and the angle.
+//! - **Density population**: attackers and defenders separately (the paper's Table 6 names
+//!   `P_r^def`); attackers out of the 3 others (the agent excluded), defenders out of all 8
+//!   (keeper included). "Within r" is inclusive, tested as `d² ≤ r²` in f32.
+//! - **Screening and passing lane count defenders only** (Table 6/7 name `P_goal_line^def`,
+//!   `P_goal^def`, `P_ball^def`), out of 8 with the keeper.
+//! - **Between the agent and the goal line**: strictly nearer the goal line in x, `q.x > a.x`
+//!   (no upper bound at x = 1: nobody stands behind the goal line in the environment).
+//! - **Between the agent and the goal**: inside the triangle agent–(1, −0.044)–(1, +0.044),
+//!   boundary included (edge-function signs, either orientation). When the triangle is
+//!   degenerate (the agent on the goal line, x = 1) the feature is 0.
+//! - **On the direct line to the ball**: within [`LANE_TOLERANCE`] = 0.02 pitch units (≈ 1 m on
+//!   a 105 m pitch, about a player's reach) of the *segment* agent→ball, i.e. inside a
+//!   capsule; computed without division (perpendicular test `cross² ≤ tol²·len²` inside the
+//!   segment's span, endpoint distances outside it). With the agent on the ball the capsule
+//!   is a disc of radius 0.02 around the ball.
+//! - **Angle to the goal**: the bearing of the goal centre measured from the goal's normal
+//!   (the +x axis), sign dropped, divided by π: 0 straight in front, 0.5 level with the goal
+//!   line, 1 directly behind it. (Not the angle the goal mouth subtends.)
+//!
+//! # Determinism and cost
+//!
+//! Only `+ − × ÷`, comparisons and libm by name ([`crate::math`]); sums in index order; no
+//! `mul_add`, so the vector is bit-identical on every target (the golden-vector test pins it).
+//! Densities compare squared distances with r². Each distance gets exactly one `sqrt`
+//! (13 per agent: 3 attackers, 8 defenders — the keeper's is reused —, ball, goal); the
+//! distances are then sorted once per call by fixed sorting networks (3 and 19 comparators,
+//! no data-dependent branches; sqrt is monotone, so the order is that of the squares). Only
+//! sorted *values* come out, so ties need no rule (the result equals a stable sort with ties
+//! by index) and the output does not depend on the order of the other players at all.
+//! Per agent: 13 `exp`, 13 `sqrt`, one `atan2`, no allocation.
+//!
+//! Cost: [`extract_all`] (4 agents) measured ≈ 0.85–1.1 µs on a 2-core Xeon VM (x86_64,
+//! release, random scenes), about 60 % of it inside `libm::expf` (52 calls). It is the floor
+//! of this design: every Gaussian needs its own `exp`.
+
+use super::{ATTACKERS, DEFENDERS, GOAL_HALF_WIDTH, Positions, Vec2};
+use crate::math::{abs, atan2, exp, sqrt};
+
+/// Length of the feature vector.
+pub const FEATURES: usize = 26;
+
+/// Index of the goalkeeper among the defenders.
+pub const KEEPER: usize = DEFENDERS - 1;
+/// Other attackers of an agent.
+const OTHERS: usize = ATTACKERS - 1;
+
+/// First index of the n-th-closest-other-attacker distances (3 entries).
+pub const OFFENCE: usize = 0;
+/// First index of the n-th-closest-defender distances (8 entries).
+pub const DEFENCE: usize = OFFENCE + OTHERS;
+/// Index of the goalkeeper distance.
+pub const KEEPER_DIST: usize = DEFENCE + DEFENDERS;
+/// Index of the ball distance.
+pub const BALL_DIST: usize = KEEPER_DIST + 1;
+/// Index of the goal distance.
+pub const GOAL_DIST: usize = BALL_DIST + 1;
+/// First index of the attacker densities (one per radius).
+pub const DENSITY_OFF: usize = GOAL_DIST + 1;
+/// First index of the defender densities (one per radius).
+pub const DENSITY_DEF: usize = DENSITY_OFF + RADII.len();
+/// Index of the share of defenders between the agent and the goal line.
+pub const GOAL_LINE: usize = DENSITY_DEF + RADII.len();
+/// Index of the share of defenders between the agent and the goal (triangle).
+pub const GOAL_TRIANGLE: usize = GOAL_LINE + 1;
+/// Index of the share of defenders on the line from the agent to the ball.
+pub const BALL_LANE: usize = GOAL_TRIANGLE + 1;
+/// Index of the normalised angle to the goal.
+pub const ANGLE: usize = BALL_LANE + 1;
+
+const _: () = assert!(ANGLE + 1 == FEATURES);
+
+/// d of the n-th closest other attacker (Table 1).
+pub const OFFENCE_D: [f32; OTHERS] = [0.16, 0.25, 0.36];
+/// d of the n-th closest defender (Table 1).
+pub const DEFENCE_D: [f32; DEFENDERS] = [0.08, 0.13, 0.16, 0.21, 0.24, 0.28, 0.33, 0.44];
+/// d of the goalkeeper distance (Table 1).
+pub const KEEPER_D: f32 = 0.35;
+/// d of the ball distance (none in Table 1; our choice).
+pub const BALL_D: f32 = 0.0;
+/// d of the goal distance (none in Table 1; our choice).
+pub const GOAL_D: f32 = 0.0;
+/// Density radii (Table 1).
+pub const RADII: [f32; 4] = [0.1, 0.2, 0.3, 0.4];
+/// Half width of the passing lane: how far from the agent→ball segment a defender counts as
+/// on it (our choice).
+pub const LANE_TOLERANCE: f32 = 0.02;
+/// The goal centre.
+pub const GOAL_CENTRE: Vec2 = [1.0, 0.0];
+
+const R2: [f32; 4] = [
+    RADII[0] * RADII[0],
+    RADII[1] * RADII[1],
+    RADII[2] * RADII[2],
+    RADII[3] * RADII[3],
+];
+const LANE_TOL2: f32 = LANE_TOLERANCE * LANE_TOLERANCE;
+
+const NAMES: [&str; FEATURES] = [
+    "d_off1",
+    "d_off2",
+    "d_off3",
+    "d_def1",
+    "d_def2",
+    "d_def3",
+    "d_def4",
+    "d_def5",
+    "d_def6",
+    "d_def7",
+    "d_def8",
+    "d_keeper",
+    "d_ball",
+    "d_goal",
+    "p_off_r0.1",
+    "p_off_r0.2",
+    "p_off_r0.3",
+    "p_off_r0.4",
+    "p_def_r0.1",
+    "p_def_r0.2",
+    "p_def_r0.3",
+    "p_def_r0.4",
+    "p_def_goal_line",
+    "p_def_goal",
+    "p_def_ball",
+    "angle_goal",
+];
+
+/// A short name per feature, in layout order (CSV headers, plots).
+pub fn names() -> [&'static str; FEATURES] {
+    NAMES
+}
+
+/// The Gaussian transform of §6: `exp(-(3x - d)^2)`.
+#[inline]
+pub fn gaussian(x: f32, d: f32) -> f32 {
+    let t = 3.0 * x - d;
+    exp(-(t * t))
+}
+
+#[inline]
+fn dist2(a: Vec2, b: Vec2) -> f32 {
+    let dx = b[0] - a[0];
+    let dy = b[1] - a[1];
+    dx * dx + dy * dy
+}
+
+/// `(b - a) × (q - a)`.
+#[inline]
+fn cross(a: Vec2, b: Vec2, q: Vec2) -> f32 {
+    (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])
+}
+
+/// Compare-exchange: afterwards `v[i] <= v[j]` (branch-free: min/max by comparison).
+#[inline(always)]
+fn cswap<const N: usize>(v: &mut [f32; N], i: usize, j: usize) {
+    let (x, y) = (v[i], v[j]);
+    let swap = y < x;
+    v[i] = if swap { y } else { x };
+    v[j] = if swap { x } else { y };
+}
+
+/// The comparators of the sorting network for 3 values.
+const NET3: [(usize, usize); 3] = [(1, 2), (0, 2), (0, 1)];
+/// An optimal sorting network for 8 values (19 comparators, depth 6; Knuth, TAOCP 5.3.4).
+const NET8: [(usize, usize); 19] = [
+    (0, 2),
+    (1, 3),
+    (4, 6),
+    (5, 7),
+    (0, 4),
+    (1, 5),
+    (2, 6),
+    (3, 7),
+    (0, 1),
+    (2, 3),
+    (4, 5),
+    (6, 7),
+    (2, 4),
+    (3, 5),
+    (1, 4),
+    (3, 6),
+    (1, 2),
+    (3, 4),
+    (5, 6),
+];
+
+/// Sorts `v` ascending with a fixed sorting network (no data-dependent branches, the same
+/// comparisons in the same order on every call). Only values come out, so equal values need
+/// no tie rule: the result equals the stable sort of `v` (ties in index order).
+#[inline(always)]
+fn sort<const N: usize>(v: &mut [f32; N], net: &[(usize, usize)]) {
+    let mut k = 0;
+    while k < net.len() {
+        cswap(v, net[k].0, net[k].1);
+        k += 1;
+    }
+}
+
+/// Adds 1 to `count[k]` for every radius k with `d2 <= r_k^2`.
+#[inline]
+fn count_within(d2: f32, count: &mut [u32; 4]) {
+    let mut k = 0;
+    while k < R2.len() {
+        count[k] += (d2 <= R2[k]) as u32;
+        k += 1;
+    }
+}
+
+/// Whether `q` lies within [`LANE_TOLERANCE`] of the segment `a`–`b` (branch-free):
+/// before the segment's span, the distance to `a`; beyond it, the distance to `b`; inside
+/// it, the perpendicular distance, tested as `cross² ≤ tol²·len²` (no division).
+#[inline(always)]
+fn on_lane(a: Vec2, b: Vec2, q: Vec2) -> bool {
+    let ux = b[0] - a[0];
+    let uy = b[1] - a[1];
+    let len2 = ux * ux + uy * uy;
+    let dot = (q[0] - a[0]) * ux + (q[1] - a[1]) * uy;
+    let before = dot <= 0.0;
+    let beyond = dot >= len2;
+    let c = cross(a, b, q);
+    let near_a = dist2(a, q) <= LANE_TOL2;
+    let near_b = dist2(b, q) <= LANE_TOL2;
+    let near_line = c * c <= LANE_TOL2 * len2;
+    (before & near_a) | (!before & beyond & near_b) | (!before & !beyond & near_line)
+}
+
+/// There is no attacker of that index (the scenario has [`ATTACKERS`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NoSuchAttacker {
+    /// The index asked for.
+    pub agent: u32,
+}
+
+impl core::fmt::Display for NoSuchAttacker {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "no attacker {}: the scenario has {ATTACKERS} (0..{ATTACKERS})", self.agent)
+    }
+}
+
+/// The feature vector of attacker `agent` (0..4) in `p`, layout in the module doc; `out` is
+/// untouched when there is no such attacker.
+pub fn extract(p: &Positions, agent: usize, out: &mut [f32; FEATURES]) -> Result<(), NoSuchAttacker> {
+    if agent >= ATTACKERS {
+        return Err(NoSuchAttacker { agent: agent as u32 });
+    }
+    extract_for(p, agent, out);
+    Ok(())
+}
+
+/// [`extract`] for an index known to be in range.
+fn extract_for(p: &Positions, agent: usize, out: &mut [f32; FEATURES]) {
+    let a = p.attackers[agent];
+
+    // Other attackers, in index order: distances and densities.
+    let mut off = [0.0f32; OTHERS];
+    let mut n_off = [0u32; 4];
+    let mut k = 0;
+    let mut j = 0;
+    while j < ATTACKERS {
+        if j != agent {
+            let d2 = dist2(a, p.attackers[j]);
+            count_within(d2, &mut n_off);
+            off[k] = sqrt(d2);
+            k += 1;
+        }
+        j += 1;
+    }
+
+    // Defenders: distances, densities, goal line, goal triangle, passing lane.
+    let post_top: Vec2 = [GOAL_CENTRE[0], -GOAL_HALF_WIDTH];
+    let post_bottom: Vec2 = [GOAL_CENTRE[0], GOAL_HALF_WIDTH];
+    let area = cross(a, post_top, post_bottom);
+    let mut def = [0.0f32; DEFENDERS];
+    let mut n_def = [0u32; 4];
+    let mut n_line = 0u32;
+    let mut n_goal = 0u32;
+    let mut n_lane = 0u32;
+    let mut i = 0;
+    while i < DEFENDERS {
+        let q = p.defenders[i];
+        let d2 = dist2(a, q);
+        def[i] = sqrt(d2);
+        count_within(d2, &mut n_def);
+        n_line += (q[0] > a[0]) as u32;
+        let e1 = cross(a, post_top, q);
+        let e2 = cross(post_top, post_bottom, q);
+        let e3 = cross(post_bottom, a, q);
+        let inside =
+            ((e1 >= 0.0) & (e2 >= 0.0) & (e3 >= 0.0)) | ((e1 <= 0.0) & (e2 <= 0.0) & (e3 <= 0.0));
+        n_goal += ((area != 0.0) & inside) as u32;
+        n_lane += on_lane(a, p.ball, q) as u32;
+        i += 1;
+    }
+    let keeper = def[KEEPER];
+
+    // sqrt is monotone, so sorting the distances orders them as their squares would.
+    sort(&mut off, &NET3);
+    sort(&mut def, &NET8);
+    let mut n = 0;
+    while n < OTHERS {
+        out[OFFENCE + n] = gaussian(off[n], OFFENCE_D[n]);
+        n += 1;
+    }
+    let mut n = 0;
+    while n < DEFENDERS {
+        out[DEFENCE + n] = gaussian(def[n], DEFENCE_D[n]);
+        n += 1;
+    }
+    out[KEEPER_DIST] = gaussian(keeper, KEEPER_D);
+    out[BALL_DIST] = gaussian(sqrt(dist2(a, p.ball)), BALL_D);
+    out[GOAL_DIST] = gaussian(sqrt(dist2(a, GOAL_CENTRE)), GOAL_D);
+
+    let mut r = 0;
+    while r < RADII.len() {
+        out[DENSITY_OFF + r] = n_off[r] as f32 / OTHERS as f32;
+        out[DENSITY_DEF + r] = n_def[r] as f32 / DEFENDERS as f32;
+        r += 1;
+    }
+    out[GOAL_LINE] = n_line as f32 / DEFENDERS as f32;
+    out[GOAL_TRIANGLE] = n_goal as f32 / DEFENDERS as f32;
+    out[BALL_LANE] = n_lane as f32 / DEFENDERS as f32;
+    out[ANGLE] = abs(atan2(GOAL_CENTRE[1] - a[1], GOAL_CENTRE[0] - a[0])) / core::f32::consts::PI;
+}
+
+/// The feature vectors of all four attackers, `out[i]` for attacker `i`.
+pub fn extract_all(p: &Positions, out: &mut [[f32; FEATURES]; ATTACKERS]) {
+    let mut i = 0;
+    while i < ATTACKERS {
+        extract_for(p, i, &mut out[i]);
+        i += 1;
+    }
+}
+
+#[cfg(test)]
+#[path = "features_tests.rs"]
+mod tests;

@@ -2,13 +2,59 @@
 //! of Wakabayashi, Yamazaki and Ohara (ICAART 2025) and its relative positional features
 //! (`reference/pitch-irl.md`, `reference/pitch-calibration.md`).
 //!
-//! Work in progress: this module so far holds the shared vocabulary (geometry, the 12
-//! actions, player positions) and the relative positional features ([`features`]).
+//! This module holds the shared vocabulary (geometry, the 12 actions, player positions),
+//! the relative positional features ([`features`]) and the environment: fixed-point physics
+//! calibrated on GRF's engine ([`physics`]), the rule-based defence ([`defence`]), the basic
+//! reward ([`reward`]) and the 4-vs-8 scenario behind [`crate::Env`] ([`env`](mod@env)).
 //!
 //! Coordinates are GRF's: x in [-1, 1] (the attacked goal at x = +1), y in [-0.42, 0.42]
-//! growing downwards, the goal mouth |y| <= 0.044; 10 environment steps per second.
+//! growing downwards, the goal mouth |y| <= 0.044; 10 environment steps per second. The
+//! physics works in engine metres (x · 54.4, y · 83.6: GRF's frame is not isotropic,
+//! `reference/pitch-calibration.md` §0).
+//!
+//! | module | what it holds |
+//! |---|---|
+//! | [`features`] | relative positional features (Table 1 of the seed paper) |
+//! | [`physics`] | players and ball in fixed point, one call per 0.1 s step |
+//! | [`defence`] | GRF-like built-in defence: formation, pressing, marking, keeper |
+//! | [`reward`] | the basic reward terms and the 5 × 8 shot-rate grid |
+//! | [`env`](mod@env) | the scenario: reset (default or a demonstration frame), step, 61-dim observation, digest, render; the table "GRF measured vs this engine" |
 
+/// A fixed-point literal, evaluated at compile time (`Fx::lit` outside a const context
+/// parses its string at run time).
+macro_rules! fx {
+    ($s:literal) => {
+        const { $crate::math::Fx::lit($s) }
+    };
+}
+
+pub mod defence;
+pub mod env;
 pub mod features;
+pub mod physics;
+pub mod reward;
+
+#[cfg(test)]
+mod tests;
+
+/// Metres per GRF unit along x (`X_FIELD_SCALE`).
+pub const X_SCALE: f32 = 54.4;
+/// Metres per GRF unit along y (`|Y_FIELD_SCALE|`; y keeps GRF's downward orientation).
+pub const Y_SCALE: f32 = 83.6;
+/// Index of the goalkeeper among the defenders.
+pub const KEEPER: usize = 7;
+
+/// Who has the ball.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Owner {
+    /// Nobody (a pass, a shot or a loose ball).
+    #[default]
+    Free,
+    /// An attacker (0..4).
+    Attacker(u8),
+    /// A defender (0..8, 7 the keeper).
+    Defender(u8),
+}
 
 /// Half length of the pitch (x in [-1, 1]).
 pub const HALF_LENGTH: f32 = 1.0;
@@ -76,7 +122,11 @@ impl Action {
 
     /// The action of an index, `None` when out of range.
     pub const fn from_index(i: u32) -> Option<Action> {
-        if i < 12 { Some(Action::ALL[i as usize]) } else { None }
+        if i < 12 {
+            Some(Action::ALL[i as usize])
+        } else {
+            None
+        }
     }
 
     /// The index (0..12).
