@@ -117,8 +117,7 @@ impl Events {
 fn home_cells(cfg: &Config, out: &mut [Cell; MAX_PLAYERS]) {
     let rows = cfg.rows as i8;
     let n = cfg.team_size as usize;
-    let mut taken = 0usize;
-    for u in 1..=n {
+    for (taken, u) in (1..=n).enumerate() {
         let hc = match u {
             1 => Cell::new(2, 2),
             2 => Cell::new(rows - 1, 2),
@@ -138,7 +137,6 @@ fn home_cells(cfg: &Config, out: &mut [Cell; MAX_PLAYERS]) {
             }
         }
         out[taken] = cell;
-        taken += 1;
     }
 }
 

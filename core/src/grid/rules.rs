@@ -642,9 +642,9 @@ impl Rules {
         if dr == 0 || dc == 0 || dr.abs() == dc.abs() {
             // On one of the eight main directions: the nearest player on the segment takes it.
             let mut best = to.dist2(from);
-            for i in 0..n {
-                if i != owner && i != passee && between(from, to, new[i]) {
-                    let d = new[i].dist2(from);
+            for (i, &cell) in new.iter().enumerate().take(n) {
+                if i != owner && i != passee && between(from, to, cell) {
+                    let d = cell.dist2(from);
                     if d < best {
                         best = d;
                         next = i;
