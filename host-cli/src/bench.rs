@@ -216,6 +216,50 @@ pub fn pen_figures(min_time: Duration) -> Result<Vec<Figure>> {
     Ok(out)
 }
 
+/// GRF's speed on the 4-vs-8 scenario (reference/pitch-irl.md §14, one process, 2-core VM).
+pub const PITCH_GRF: f64 = 240.0;
+
+/// The pitch figures: 4-vs-8 steps per second (defence included) and feature extraction.
+pub fn pitch_figures(min_time: Duration) -> Result<Vec<Figure>> {
+    use soccerlab_core::pitch::{Positions, env, features};
+    let mut out = Vec::new();
+    let mut e = env::Env::new(env::Config::default()).map_err(|e| anyhow!("{e}"))?;
+    let (rate, steps) = env_steps(&mut e, min_time)?;
+    out.push(Figure {
+        name: "pitch 4-vs-8 env steps/s (rule-based defence)".into(),
+        value: rate,
+        unit: "steps/s",
+        note: format!("{steps} steps, random actions; {:.0}x GRF's ~240", rate / PITCH_GRF),
+    });
+    let mut rng = Rng::from_seed(11);
+    let mut frames = vec![Positions::default(); 1024];
+    for p in frames.iter_mut() {
+        for a in p.attackers.iter_mut().chain(p.defenders.iter_mut()).chain(core::iter::once(&mut p.ball)) {
+            *a = [rng.unit_f32() * 2.0 - 1.0, (rng.unit_f32() * 2.0 - 1.0) * 0.42];
+        }
+    }
+    let mut phi = [[0f32; features::FEATURES]; 4];
+    let mut calls = 0u64;
+    let t0 = Instant::now();
+    loop {
+        for p in &frames {
+            features::extract_all(black_box(p), &mut phi);
+            black_box(&phi);
+        }
+        calls += frames.len() as u64;
+        if t0.elapsed() >= min_time {
+            break;
+        }
+    }
+    out.push(Figure {
+        name: "pitch features, all 4 attackers per call".into(),
+        value: t0.elapsed().as_secs_f64() * 1e9 / calls as f64,
+        unit: "ns/call",
+        note: format!("{calls} calls, random positions; {} features per attacker", features::FEATURES),
+    });
+    Ok(out)
+}
+
 /// Runs every benchmark and returns the figures.
 pub fn run_all(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
     let mut out = Vec::new();
@@ -276,6 +320,7 @@ pub fn run_all(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
         ),
     });
     out.extend(pen_figures(min_time)?);
+    out.extend(pitch_figures(min_time)?);
     Ok(out)
 }
 
