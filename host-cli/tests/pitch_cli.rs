@@ -4,53 +4,20 @@
 //! index or from three explicit files; the set, the summary, the figures, the shot grid and
 //! the feature expectations are written; bad input is refused with a message naming it.
 
+mod common;
+
+use common::{fails_with, s, succeeds};
 use soccerlab_cli::pitch::demos;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 const GAME: u32 = 2;
-
-fn soccerlab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_soccerlab"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
-
-fn succeeds(args: &[&str]) -> String {
-    let out = soccerlab(args);
-    assert!(
-        out.status.success(),
-        "{args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
-fn fails_with(args: &[&str], needles: &[&str]) {
-    let out = soccerlab(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{args:?} should fail");
-    assert!(matches!(out.status.code(), Some(1 | 2)), "{args:?}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: expected {n:?} in:\n{err}");
-    }
-    assert!(!err.contains("panicked"), "{args:?} panicked:\n{err}");
-}
 
 fn shared() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/grf-builtin")
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("soccerlab-pitch-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    common::scratch("pitch", name)
 }
 
 /// Copies the game's folder into `dir/Game_N`; with `index`, also its rows of sequences.csv
