@@ -427,18 +427,6 @@ impl Scenario {
         }
     }
 
-    /// The scenario's environment, freshly reset (for play scenarios).
-    pub fn game(&self) -> Option<Game> {
-        match self.kind {
-            Kind::Play { cfg, .. } => {
-                let mut g = Game::new(cfg).ok()?;
-                g.reset(self.seed);
-                Some(g)
-            }
-            Kind::TrainVsHandCoded { .. } | Kind::PenPlay { .. } | Kind::PitchPlay { .. } => None,
-        }
-    }
-
     /// Plays the scenario, handing the header and then every record to `sink`, and every
     /// `render_every` steps the game to `on_render` (before the step's record). `table` is
     /// scratch storage for training scenarios (at least [`MAX_TABLE`] values).
@@ -455,51 +443,30 @@ impl Scenario {
                 right,
                 every,
             } => {
-                let Ok(mut game) = Game::new(cfg) else { return };
-                game.reset(self.seed);
-                sink(Record::Header(self.header(game.digest())));
-                let mut rng = Rng::stream(self.seed, 0, Purpose::SCRIPT);
-                let n = game.agents();
-                let half = n / 2;
-                let mut actions = [0u32; grid::rules::MAX_PLAYERS];
-                let mut rewards = [0.0f32; grid::rules::MAX_PLAYERS];
-                let mut episode = 0u64;
-                for t in 0..self.length {
-                    if every > 0 && t % every == 0 {
-                        on_render(t, &game);
-                    }
-                    for (i, a) in actions[..n].iter_mut().enumerate() {
+                let Ok(mut game) = Game::new(cfg) else {
+                    return;
+                };
+                let half = game.agents() / 2;
+                self.play(
+                    &mut game,
+                    every,
+                    &mut sink,
+                    &mut on_render,
+                    |game, i, rng| {
                         let actor = if i < half { left } else { right };
-                        *a = match actor {
-                            Actor::Random => Agent::Random.act(&game, i, &mut rng),
-                            Actor::HandCoded => Agent::HandCoded.act(&game, i, &mut rng),
+                        match actor {
+                            Actor::Random => Agent::Random.act(game, i, rng),
+                            Actor::HandCoded => Agent::HandCoded.act(game, i, rng),
                             Actor::NoisyHandCoded => {
                                 if rng.below(5) == 0 {
-                                    Agent::Random.act(&game, i, &mut rng)
+                                    Agent::Random.act(game, i, rng)
                                 } else {
-                                    Agent::HandCoded.act(&game, i, &mut rng)
+                                    Agent::HandCoded.act(game, i, rng)
                                 }
                             }
-                        };
-                    }
-                    let status = game
-                        .step(&actions[..n], &mut rewards[..n])
-                        .unwrap_or_default();
-                    let mut rec = StepRecord {
-                        t,
-                        actions: actions[..n].iter().map(|&a| a as u16).collect(),
-                        rewards: rewards[..n].iter().map(|r| r.to_bits()).collect(),
-                        status: status.terminated as u8 | (status.truncated as u8) << 1,
-                        digest: game.digest(),
-                        reset_seed: 0,
-                    };
-                    if status.done() {
-                        episode += 1;
-                        rec.reset_seed = Rng::derive_seed(self.seed, episode);
-                        game.reset(rec.reset_seed);
-                    }
-                    sink(Record::Step(&rec));
-                }
+                        }
+                    },
+                );
             }
             Kind::TrainVsHandCoded { cfg } => {
                 use grid::experiment::{GameResult, Learner, Opponent, Trainer};
@@ -552,74 +519,63 @@ impl Scenario {
                 let Ok(mut env) = pen::env::Env::new(cfg) else {
                     return;
                 };
-                env.reset(self.seed);
-                sink(Record::Header(self.header(env.digest())));
-                let mut rng = Rng::stream(self.seed, 0, Purpose::SCRIPT);
-                let n = env.agents();
-                let mut actions = [0u32; 2];
-                let mut rewards = [0.0f32; 2];
-                let mut episode = 0u64;
-                for t in 0..self.length {
-                    if every > 0 && t % every == 0 {
-                        on_render(t, &env);
-                    }
-                    for (i, a) in actions[..n].iter_mut().enumerate() {
-                        let actor = if i == 0 { red } else { blue };
-                        *a = pen_action(actor, &env, i, &mut rng);
-                    }
-                    let status = env
-                        .step(&actions[..n], &mut rewards[..n])
-                        .unwrap_or_default();
-                    let mut rec = StepRecord {
-                        t,
-                        actions: actions[..n].iter().map(|&a| a as u16).collect(),
-                        rewards: rewards[..n].iter().map(|r| r.to_bits()).collect(),
-                        status: status.terminated as u8 | (status.truncated as u8) << 1,
-                        digest: env.digest(),
-                        reset_seed: 0,
-                    };
-                    if status.done() {
-                        episode += 1;
-                        rec.reset_seed = Rng::derive_seed(self.seed, episode);
-                        env.reset(rec.reset_seed);
-                    }
-                    sink(Record::Step(&rec));
-                }
+                self.play(&mut env, every, &mut sink, &mut on_render, |env, i, rng| {
+                    pen_action(if i == 0 { red } else { blue }, env, i, rng)
+                });
             }
             Kind::PitchPlay { cfg, actor, every } => {
                 let Ok(mut env) = pitch::env::Env::new(cfg) else {
                     return;
                 };
-                env.reset(self.seed);
-                sink(Record::Header(self.header(env.digest())));
-                let mut rng = Rng::stream(self.seed, 0, Purpose::SCRIPT);
-                let mut actions = [0u32; pitch::ATTACKERS];
-                let mut rewards = [0.0f32; pitch::ATTACKERS];
-                let mut episode = 0u64;
-                for t in 0..self.length {
-                    if every > 0 && t % every == 0 {
-                        on_render(t, &env);
-                    }
-                    for a in actions.iter_mut() {
-                        *a = pitch_action(actor, &mut rng);
-                    }
-                    let status = env.step(&actions, &mut rewards).unwrap_or_default();
-                    let mut rec = StepRecord {
-                        t,
-                        actions: actions.iter().map(|&a| a as u16).collect(),
-                        rewards: rewards.iter().map(|r| r.to_bits()).collect(),
-                        status: status.terminated as u8 | (status.truncated as u8) << 1,
-                        digest: env.digest(),
-                        reset_seed: 0,
-                    };
-                    if status.done() {
-                        episode += 1;
-                        rec.reset_seed = Rng::derive_seed(self.seed, episode);
-                        env.reset(rec.reset_seed);
-                    }
-                    sink(Record::Step(&rec));
-                }
+                self.play(&mut env, every, &mut sink, &mut on_render, |_, _, rng| {
+                    pitch_action(actor, rng)
+                });
             }
+        }
+    }
+
+    /// Resets `env` with the scenario's seed, emits the header, then plays `length` steps:
+    /// every agent's action from `choose` (in agent order, one shared script RNG), one record
+    /// per step, a reset with a derived seed after every episode, a render every `every` steps.
+    fn play<E: Env>(
+        &self,
+        env: &mut E,
+        every: u32,
+        sink: &mut impl FnMut(Record<'_>),
+        on_render: &mut impl FnMut(u32, &dyn Env),
+        mut choose: impl FnMut(&E, usize, &mut Rng) -> u32,
+    ) {
+        env.reset(self.seed);
+        sink(Record::Header(self.header(env.digest())));
+        let mut rng = Rng::stream(self.seed, 0, Purpose::SCRIPT);
+        let n = env.agents().min(trace::MAX_AGENTS);
+        let mut actions = [0u32; trace::MAX_AGENTS];
+        let mut rewards = [0.0f32; trace::MAX_AGENTS];
+        let mut episode = 0u64;
+        for t in 0..self.length {
+            if every > 0 && t % every == 0 {
+                on_render(t, env);
+            }
+            for (i, a) in actions[..n].iter_mut().enumerate() {
+                *a = choose(env, i, &mut rng);
+            }
+            let status = env
+                .step(&actions[..n], &mut rewards[..n])
+                .unwrap_or_default();
+            let mut rec = StepRecord {
+                t,
+                actions: actions[..n].iter().map(|&a| a as u16).collect(),
+                rewards: rewards[..n].iter().map(|r| r.to_bits()).collect(),
+                status: status.terminated as u8 | (status.truncated as u8) << 1,
+                digest: env.digest(),
+                reset_seed: 0,
+            };
+            if status.done() {
+                episode += 1;
+                rec.reset_seed = Rng::derive_seed(self.seed, episode);
+                env.reset(rec.reset_seed);
+            }
+            sink(Record::Step(&rec));
         }
     }
 
