@@ -461,6 +461,22 @@ enum PitchCommand {
         #[arg(long, default_value_t = soccerlab_cli::pitch::features::GAMMA)]
         gamma: f64,
     },
+    /// Episodes of the 4-vs-8 environment started from the demonstrations' reception frames,
+    /// played by `replay` (the demonstrated actions) or `random`, with the outcomes tallied.
+    Rollout {
+        /// A demonstration set (demos.sldm from `pitch demos`).
+        #[arg(long)]
+        demos: PathBuf,
+        /// Which sequences: train, test or all.
+        #[arg(long, default_value = "all")]
+        split: soccerlab_cli::pitch::rollout::Split,
+        /// The policy: replay or random.
+        #[arg(long, default_value = "replay")]
+        policy: soccerlab_cli::pitch::rollout::Policy,
+        /// Base seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 fn run_pitch(cmd: PitchCommand) -> Result<()> {
@@ -536,6 +552,17 @@ fn run_pitch(cmd: PitchCommand) -> Result<()> {
                 soccerlab_cli::fsutil::write_text(&p, &g.to_csv(prior))?;
                 println!("wrote {}", p.display());
             }
+            Ok(())
+        }
+        PitchCommand::Rollout {
+            demos,
+            split,
+            policy,
+            seed,
+        } => {
+            let set = pitch::demos::load(&demos)?;
+            let t = pitch::rollout::run(&set, split, policy, seed)?;
+            print!("{}", pitch::rollout::report(&t, policy));
             Ok(())
         }
         PitchCommand::Features { demos, out, gamma } => {

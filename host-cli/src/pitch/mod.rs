@@ -16,6 +16,7 @@ pub mod features;
 pub mod figures;
 pub mod metrica;
 pub mod prep;
+pub mod rollout;
 pub mod shotgrid;
 
 use anyhow::{Context, Result, bail};
