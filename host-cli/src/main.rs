@@ -476,6 +476,15 @@ enum PitchCommand {
         /// Base seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Attackers' running speed, m/s (environment default 5; GRF's sprint is 8).
+        #[arg(long)]
+        attacker_speed: Option<f32>,
+        /// Factor on the defenders' tackle hazard (environment default 1).
+        #[arg(long)]
+        tackle_scale: Option<f32>,
+        /// GRF opponent difficulty in [0, 1] (environment default 0.6).
+        #[arg(long)]
+        difficulty: Option<f32>,
     },
 }
 
@@ -559,9 +568,16 @@ fn run_pitch(cmd: PitchCommand) -> Result<()> {
             split,
             policy,
             seed,
+            attacker_speed,
+            tackle_scale,
+            difficulty,
         } => {
+            let mut cfg = soccerlab_core::pitch::env::Config::default();
+            cfg.attacker_speed = attacker_speed.unwrap_or(cfg.attacker_speed);
+            cfg.tackle_scale = tackle_scale.unwrap_or(cfg.tackle_scale);
+            cfg.difficulty = difficulty.unwrap_or(cfg.difficulty);
             let set = pitch::demos::load(&demos)?;
-            let t = pitch::rollout::run(&set, split, policy, seed)?;
+            let t = pitch::rollout::run(&set, split, policy, seed, cfg)?;
             print!("{}", pitch::rollout::report(&t, policy));
             Ok(())
         }

@@ -70,8 +70,9 @@ pub struct Tally {
     pub demo_goals: u32,
 }
 
-/// Plays one episode from each selected sequence (the shooter, attacker 1, has the ball).
-pub fn run(set: &DemoSet, split: Split, policy: Policy, seed: u64) -> Result<Tally> {
+/// Plays one episode from each selected sequence (the shooter, attacker 1, has the ball)
+/// under the environment configuration `cfg`.
+pub fn run(set: &DemoSet, split: Split, policy: Policy, seed: u64, cfg: env::Config) -> Result<Tally> {
     let chosen: Vec<_> = set
         .sequences
         .iter()
@@ -84,7 +85,7 @@ pub fn run(set: &DemoSet, split: Split, policy: Policy, seed: u64) -> Result<Tal
     if chosen.is_empty() {
         bail!("the demonstration set has no sequences in that split");
     }
-    let mut e = env::Env::new(env::Config::default()).map_err(|e| anyhow!("{e}"))?;
+    let mut e = env::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
     let mut t = Tally::default();
     let mut rewards = [0f32; ATTACKERS];
     for (k, d) in chosen.iter().enumerate() {
