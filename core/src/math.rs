@@ -78,7 +78,14 @@ pub fn sqrt_f64(x: f64) -> f64 {
 pub fn isqrt(n: u64) -> u64 {
     // √(2⁶⁴ − 1) < 2³², so r + 1 ≤ 2³² and (r + 1)² fits in u128 comfortably; in u64 the
     // products stay below 2⁶⁴ for r < 2³².
-    let mut r = sqrt_f64(n as f64) as u64;
+    // Below 2⁶³ the estimate goes through the signed conversions, one instruction each way
+    // on x86_64 (the unsigned ones are branchy sequences); the corrections below make the
+    // result exact whatever the estimate, so this changes speed only.
+    let mut r = if n < 1 << 63 {
+        sqrt_f64(n as i64 as f64) as i64 as u64
+    } else {
+        sqrt_f64(n as f64) as u64
+    };
     r = r.min(0xFFFF_FFFF);
     while r * r > n {
         r -= 1;
