@@ -165,3 +165,52 @@ pub fn check_actions<E: Env + ?Sized>(env: &E, actions: &[u32]) -> Result<(), St
     }
     Ok(())
 }
+
+/// The checks every step makes before it changes anything: the episode is not over and the
+/// reward slice holds one value per agent.
+pub fn check_step(over: bool, agents: usize, rewards: &[f32]) -> Result<(), StepError> {
+    if over {
+        return Err(StepError::EpisodeOver);
+    }
+    if rewards.len() < agents {
+        return Err(StepError::RewardBufferTooSmall {
+            needed: agents as u32,
+            got: rewards.len() as u32,
+        });
+    }
+    Ok(())
+}
+
+/// The checks every `observe` makes: `agent` exists and `out` holds `len` values; returns the
+/// part of `out` to fill.
+pub fn observation_slot(
+    out: &mut [f32],
+    agent: usize,
+    agents: usize,
+    len: usize,
+) -> Result<&mut [f32], ObserveError> {
+    if agent >= agents {
+        return Err(ObserveError::NoSuchAgent {
+            agent: agent as u32,
+            agents: agents as u32,
+        });
+    }
+    let got = out.len() as u32;
+    out.get_mut(..len).ok_or(ObserveError::BufferTooSmall {
+        needed: len as u32,
+        got,
+    })
+}
+
+/// Writes a character picture, one row per line between `|` borders (the renders of the
+/// continuous environments).
+pub fn write_rows<const C: usize>(w: &mut dyn fmt::Write, rows: &[[u8; C]]) -> fmt::Result {
+    for row in rows {
+        w.write_char('|')?;
+        for &b in row {
+            w.write_char(b as char)?;
+        }
+        w.write_str("|\n")?;
+    }
+    Ok(())
+}

@@ -229,13 +229,24 @@ pub fn pitch_figures(min_time: Duration) -> Result<Vec<Figure>> {
         name: "pitch 4-vs-8 env steps/s (rule-based defence)".into(),
         value: rate,
         unit: "steps/s",
-        note: format!("{steps} steps, random actions; {:.0}x GRF's ~240", rate / PITCH_GRF),
+        note: format!(
+            "{steps} steps, random actions; {:.0}x GRF's ~240",
+            rate / PITCH_GRF
+        ),
     });
     let mut rng = Rng::from_seed(11);
     let mut frames = vec![Positions::default(); 1024];
     for p in frames.iter_mut() {
-        for a in p.attackers.iter_mut().chain(p.defenders.iter_mut()).chain(core::iter::once(&mut p.ball)) {
-            *a = [rng.unit_f32() * 2.0 - 1.0, (rng.unit_f32() * 2.0 - 1.0) * 0.42];
+        for a in p
+            .attackers
+            .iter_mut()
+            .chain(p.defenders.iter_mut())
+            .chain(core::iter::once(&mut p.ball))
+        {
+            *a = [
+                rng.unit_f32() * 2.0 - 1.0,
+                (rng.unit_f32() * 2.0 - 1.0) * 0.42,
+            ];
         }
     }
     let mut phi = [[0f32; features::FEATURES]; 4];
@@ -255,7 +266,10 @@ pub fn pitch_figures(min_time: Duration) -> Result<Vec<Figure>> {
         name: "pitch features, all 4 attackers per call".into(),
         value: t0.elapsed().as_secs_f64() * 1e9 / calls as f64,
         unit: "ns/call",
-        note: format!("{calls} calls, random positions; {} features per attacker", features::FEATURES),
+        note: format!(
+            "{calls} calls, random positions; {} features per attacker",
+            features::FEATURES
+        ),
     });
     Ok(out)
 }

@@ -332,17 +332,43 @@ fn rollouts_start_from_every_demonstration_and_are_reproducible() {
     let data = dir.join("data");
     copy_game(&data, false);
     let out = dir.join("out");
-    succeeds(&["pitch", "demos", "--data", s(&data), "--out", s(&out), "--mapping", "grf", "--trajectories", "0"]);
+    succeeds(&[
+        "pitch",
+        "demos",
+        "--data",
+        s(&data),
+        "--out",
+        s(&out),
+        "--mapping",
+        "grf",
+        "--trajectories",
+        "0",
+    ]);
     let set = out.join("demos.sldm");
     let text = succeeds(&["pitch", "rollout", "--demos", s(&set), "--policy", "replay"]);
-    assert!(text.starts_with(&format!("{n} episodes from demonstration starts")), "{text}");
+    assert!(
+        text.starts_with(&format!("{n} episodes from demonstration starts")),
+        "{text}"
+    );
     let counted: u32 = text
         .lines()
         .skip(1)
         .filter_map(|l| l.split_whitespace().nth(1)?.parse::<u32>().ok())
         .sum();
-    assert_eq!(counted as usize, n, "every episode has one outcome:\n{text}");
-    assert_eq!(text, succeeds(&["pitch", "rollout", "--demos", s(&set), "--policy", "replay"]));
-    fails_with(&["pitch", "rollout", "--demos", s(&set), "--policy", "wizard"], &["unknown rollout policy"]);
-    fails_with(&["pitch", "rollout", "--demos", s(&dir.join("missing.sldm"))], &["missing.sldm"]);
+    assert_eq!(
+        counted as usize, n,
+        "every episode has one outcome:\n{text}"
+    );
+    assert_eq!(
+        text,
+        succeeds(&["pitch", "rollout", "--demos", s(&set), "--policy", "replay"])
+    );
+    fails_with(
+        &["pitch", "rollout", "--demos", s(&set), "--policy", "wizard"],
+        &["unknown rollout policy"],
+    );
+    fails_with(
+        &["pitch", "rollout", "--demos", s(&dir.join("missing.sldm"))],
+        &["missing.sldm"],
+    );
 }

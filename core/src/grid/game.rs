@@ -366,15 +366,7 @@ impl Game {
     /// One step with actions already in the absolute frame (checked by the caller).
     fn step_absolute(&mut self, abs: &[Action], rewards: &mut [f32]) -> Result<Outcome, StepError> {
         let n = self.board.players();
-        if self.over {
-            return Err(StepError::EpisodeOver);
-        }
-        if rewards.len() < n {
-            return Err(StepError::RewardBufferTooSmall {
-                needed: n as u32,
-                got: rewards.len() as u32,
-            });
-        }
+        env::check_step(self.over, n, rewards)?;
         let res = self.rules.resolve(&self.board, abs, &mut self.rng);
         let table = self.rules.cfg.rewards;
         for (i, r) in rewards[..n].iter_mut().enumerate() {
@@ -519,20 +511,7 @@ impl env::Env for Game {
     }
 
     fn observe(&self, agent: usize, out: &mut [f32]) -> Result<(), ObserveError> {
-        let n = self.board.players();
-        if agent >= n {
-            return Err(ObserveError::NoSuchAgent {
-                agent: agent as u32,
-                agents: n as u32,
-            });
-        }
-        let len = self.observation_len();
-        if out.len() < len {
-            return Err(ObserveError::BufferTooSmall {
-                needed: len as u32,
-                got: out.len() as u32,
-            });
-        }
+        let out = env::observation_slot(out, agent, self.board.players(), self.observation_len())?;
         let size = self.rules.cfg.team_size as usize;
         let (rows, cols) = (
             (self.rules.cfg.rows - 1) as f32,

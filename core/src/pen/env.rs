@@ -432,15 +432,7 @@ impl Env {
         rewards: &mut [f32],
     ) -> Result<Status, StepError> {
         let n = self.cfg.agents();
-        if self.over {
-            return Err(StepError::EpisodeOver);
-        }
-        if rewards.len() < n {
-            return Err(StepError::RewardBufferTooSmall {
-                needed: n as u32,
-                got: rewards.len() as u32,
-            });
-        }
+        envtrait::check_step(self.over, n, rewards)?;
         let red_keys = red;
         let blue_keys = match self.cfg.mode {
             Mode::TwoPlayer => blue.mirrored(),
@@ -568,14 +560,7 @@ impl Env {
         put(f(g.red.x), f(g.red.y), b'R');
         put(f(g.blue.x), f(g.blue.y), b'B');
         put(f(g.ball.x), f(g.ball.y), b'o');
-        for line in grid.iter() {
-            w.write_char('|')?;
-            for &b in line.iter() {
-                w.write_char(b as char)?;
-            }
-            w.write_str("|\n")?;
-        }
-        Ok(())
+        envtrait::write_rows(w, &grid)
     }
 }
 
@@ -625,19 +610,7 @@ impl envtrait::Env for Env {
     }
 
     fn observe(&self, agent: usize, out: &mut [f32]) -> Result<(), ObserveError> {
-        let n = self.cfg.agents();
-        if agent >= n {
-            return Err(ObserveError::NoSuchAgent {
-                agent: agent as u32,
-                agents: n as u32,
-            });
-        }
-        let Some(out) = out.get_mut(..OBS_LEN) else {
-            return Err(ObserveError::BufferTooSmall {
-                needed: OBS_LEN as u32,
-                got: out.len() as u32,
-            });
-        };
+        let out = envtrait::observation_slot(out, agent, self.cfg.agents(), OBS_LEN)?;
         let side = if agent == 0 { Side::Red } else { Side::Blue };
         let mut o = [0.0f32; OBS_LEN];
         self.game.observation_for(side, &mut o);

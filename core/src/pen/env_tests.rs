@@ -84,7 +84,7 @@ fn every_drill_start_respects_its_ranges() {
             assert!((0.03..0.07).contains(&p), "{}: floor share {p}", d.name());
             // N(0, 3/20).
             let mean = sum_vx / n as f64;
-            let sd = (sum_vx2 / n as f64 - mean * mean).sqrt();
+            let sd = crate::math::sqrt_f64(sum_vx2 / n as f64 - mean * mean);
             assert!(mean.abs() < 0.015, "{}: mean {mean}", d.name());
             assert!((sd - 0.15).abs() < 0.01, "{}: sd {sd}", d.name());
         }

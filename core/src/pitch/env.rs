@@ -1100,15 +1100,7 @@ impl Env {
         actions: &[Action; ATTACKERS],
         rewards: &mut [f32],
     ) -> Result<Status, StepError> {
-        if self.over {
-            return Err(StepError::EpisodeOver);
-        }
-        if rewards.len() < ATTACKERS {
-            return Err(StepError::RewardBufferTooSmall {
-                needed: ATTACKERS as u32,
-                got: rewards.len() as u32,
-            });
-        }
+        envtrait::check_step(self.over, ATTACKERS, rewards)?;
         Ok(self.advance(actions, rewards))
     }
 
@@ -1168,14 +1160,7 @@ impl Env {
         }
         let (r, c) = cell(self.ball.xy());
         grid[r][c] = b'o';
-        for line in grid.iter() {
-            w.write_char('|')?;
-            for &b in line.iter() {
-                w.write_char(b as char)?;
-            }
-            w.write_str("|\n")?;
-        }
-        Ok(())
+        envtrait::write_rows(w, &grid)
     }
 }
 
@@ -1216,18 +1201,7 @@ impl envtrait::Env for Env {
     }
 
     fn observe(&self, agent: usize, out: &mut [f32]) -> Result<(), ObserveError> {
-        if agent >= ATTACKERS {
-            return Err(ObserveError::NoSuchAgent {
-                agent: agent as u32,
-                agents: ATTACKERS as u32,
-            });
-        }
-        let Some(out) = out.get_mut(..OBS_LEN) else {
-            return Err(ObserveError::BufferTooSmall {
-                needed: OBS_LEN as u32,
-                got: out.len() as u32,
-            });
-        };
+        let out = envtrait::observation_slot(out, agent, ATTACKERS, OBS_LEN)?;
         out.fill(-1.0);
         for (i, b) in self.att.iter().enumerate() {
             let u = to_u(b.pos);

@@ -274,15 +274,25 @@ pub struct NoSuchAttacker {
 
 impl core::fmt::Display for NoSuchAttacker {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "no attacker {}: the scenario has {ATTACKERS} (0..{ATTACKERS})", self.agent)
+        write!(
+            f,
+            "no attacker {}: the scenario has {ATTACKERS} (0..{ATTACKERS})",
+            self.agent
+        )
     }
 }
 
 /// The feature vector of attacker `agent` (0..4) in `p`, layout in the module doc; `out` is
 /// untouched when there is no such attacker.
-pub fn extract(p: &Positions, agent: usize, out: &mut [f32; FEATURES]) -> Result<(), NoSuchAttacker> {
+pub fn extract(
+    p: &Positions,
+    agent: usize,
+    out: &mut [f32; FEATURES],
+) -> Result<(), NoSuchAttacker> {
     if agent >= ATTACKERS {
-        return Err(NoSuchAttacker { agent: agent as u32 });
+        return Err(NoSuchAttacker {
+            agent: agent as u32,
+        });
     }
     extract_for(p, agent, out);
     Ok(())

@@ -366,7 +366,12 @@ fn features_are_finite_and_in_range_for_random_positions() {
 #[test]
 fn extract_refuses_an_agent_index_out_of_range_and_leaves_the_output_alone() {
     let mut out = [7.0f32; FEATURES];
-    assert_eq!(extract(&empty_scene(), ATTACKERS, &mut out), Err(NoSuchAttacker { agent: ATTACKERS as u32 }));
+    assert_eq!(
+        extract(&empty_scene(), ATTACKERS, &mut out),
+        Err(NoSuchAttacker {
+            agent: ATTACKERS as u32
+        })
+    );
     assert!(out.iter().all(|&x| x == 7.0));
 }
 

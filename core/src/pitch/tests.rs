@@ -779,4 +779,3 @@ fn calibration_dribble_distance_grows_with_speed() {
     }
     assert!(abs(gap(&e) - 0.70) < 0.1, "{}", gap(&e));
 }
-

@@ -246,7 +246,12 @@ mod tests {
             .map(|n| dir.join(format!("Game_{n}/Game_{n}_RawEventsData.csv.gz")))
             .collect();
         files.retain(|p| p.is_file());
-        assert_eq!(files.len(), 260, "the GRF built-in data set at {}", dir.display());
+        assert_eq!(
+            files.len(),
+            260,
+            "the GRF built-in data set at {}",
+            dir.display()
+        );
         let g = shot_grid_of_files(&files, &Mapping::Grf).unwrap();
         assert_eq!(g.totals(), (1573, 526));
         let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/pitch/shot_grid.csv");

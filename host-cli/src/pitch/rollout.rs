@@ -29,7 +29,9 @@ impl std::str::FromStr for Policy {
         match s {
             "replay" => Ok(Policy::Replay),
             "random" => Ok(Policy::Random),
-            _ => Err(format!("unknown rollout policy {s:?} (known: replay, random)")),
+            _ => Err(format!(
+                "unknown rollout policy {s:?} (known: replay, random)"
+            )),
         }
     }
 }
@@ -72,7 +74,13 @@ pub struct Tally {
 
 /// Plays one episode from each selected sequence (the shooter, attacker 1, has the ball)
 /// under the environment configuration `cfg`.
-pub fn run(set: &DemoSet, split: Split, policy: Policy, seed: u64, cfg: env::Config) -> Result<Tally> {
+pub fn run(
+    set: &DemoSet,
+    split: Split,
+    policy: Policy,
+    seed: u64,
+    cfg: env::Config,
+) -> Result<Tally> {
     let chosen: Vec<_> = set
         .sequences
         .iter()
@@ -103,7 +111,9 @@ pub fn run(set: &DemoSet, split: Split, policy: Policy, seed: u64, cfg: env::Con
                     Policy::Random => rng.below(e.action_count(i)),
                 };
             }
-            let s = e.step(&actions, &mut rewards).map_err(|err| anyhow!("{err}"))?;
+            let s = e
+                .step(&actions, &mut rewards)
+                .map_err(|err| anyhow!("{err}"))?;
             step += 1;
             if s.done() {
                 let name = e.outcome().map_or("unknown", |o| o.name());
@@ -128,7 +138,10 @@ pub fn report(t: &Tally, policy: Policy) -> String {
         t.steps as f64 / t.episodes.max(1) as f64
     );
     for (name, n) in &t.outcomes {
-        s.push_str(&format!("  {name:<10} {n:>6} ({:.1} %)\n", 100.0 * *n as f64 / t.episodes.max(1) as f64));
+        s.push_str(&format!(
+            "  {name:<10} {n:>6} ({:.1} %)\n",
+            100.0 * *n as f64 / t.episodes.max(1) as f64
+        ));
     }
     s
 }
