@@ -479,58 +479,32 @@ fn blue_actions_and_observations_are_mirrored() {
 #[test]
 fn schedule_a_through_the_environment_matches_the_golden_observations() {
     // §17 gives keys in game key space; blue's own-frame action is the mirrored bits.
-    let golden: [(u32, [f64; 12]); 3] = [
-        (
-            1,
-            [
-                -0.86522, -0.87333, 0.045, -0.05, 0.87391, -0.87333, 0.045, -0.05, 0.0, -0.00667,
-                0.0, -0.05,
-            ],
-        ),
-        (
-            50,
-            [
-                -0.20887, -0.17333, 0.2402, -0.05, 0.14349, -0.63333, -0.11501, 0.25, 0.0,
-                -0.85533, 0.0, -0.1115,
-            ],
-        ),
-        (
-            100,
-            [
-                0.91771, -0.53333, 0.09463, 0.55, -0.79966, -0.16667, -0.08039, 0.0, 0.0, -1.00667,
-                0.0, 0.02059,
-            ],
-        ),
-    ];
     let mut env = Env::new(Config::two_player(Preset::Classic)).unwrap();
     env.reset(0);
     let mut r = [0.0; 2];
+    let mut checked = 0;
     for t in 1..=100u32 {
-        let red = if (t / 15) % 2 == 0 {
-            (7 * t + 3) % 8
-        } else {
-            2
-        };
-        let blue = if (t / 20) % 2 == 0 {
-            (5 * t + 1) % 8
-        } else {
-            1
-        };
-        let blue_own = Keys::from_bits(blue as u8).mirrored().bits() as u32;
-        env.step(&[red, blue_own], &mut r).unwrap();
-        if let Some((_, want)) = golden.iter().find(|(gt, _)| *gt == t) {
+        let (red, blue) = super::tests::schedule_a(t);
+        let blue_own = blue.mirrored().bits() as u32;
+        env.step(&[red.bits() as u32, blue_own], &mut r).unwrap();
+        if let Some((_, want)) = super::tests::SCHEDULE_A_GOLDEN
+            .iter()
+            .find(|(gt, _)| *gt == t)
+        {
             let mut o = [0.0f32; 12];
             env.game().observation(&mut o);
             for i in 0..12 {
                 assert!(
-                    (o[i] as f64 - want[i]).abs() < 1e-4,
+                    crate::math::abs(o[i] - want[i]) <= 1e-4,
                     "t {t} [{i}] {} vs {}",
                     o[i],
                     want[i]
                 );
             }
+            checked += 1;
         }
     }
+    assert_eq!(checked, 5, "every golden tick was reached");
 }
 
 #[test]

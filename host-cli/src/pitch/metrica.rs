@@ -528,6 +528,48 @@ pub struct Events {
     pub rows: Vec<Event>,
 }
 
+/// One data row of a CSV text: its line number (from 1) and its fields.
+pub type CsvRow = Result<(usize, Vec<String>)>;
+
+/// A CSV text with a header row: where the `want`ed columns are, and every non-empty data row
+/// with its line number (from 1, the header being line 1). A missing header or column, and a
+/// row shorter than the header, are errors naming the file and the line.
+pub fn csv_table<'t>(
+    name: &str,
+    text: &'t str,
+    want: &[&str],
+) -> Result<(Vec<usize>, impl Iterator<Item = CsvRow> + 't)> {
+    let mut lines = text.lines();
+    let header = split_csv(
+        lines
+            .next()
+            .with_context(|| format!("{name} line 1: empty file (no header row)"))?,
+    );
+    let col = want
+        .iter()
+        .map(|w| {
+            header
+                .iter()
+                .position(|h| h.trim() == *w)
+                .with_context(|| format!("{name} line 1: missing column {w:?}"))
+        })
+        .collect::<Result<Vec<usize>>>()?;
+    let width = header.len();
+    let name = name.to_string();
+    let rows = lines
+        .enumerate()
+        .filter(|(_, raw)| !raw.trim().is_empty())
+        .map(move |(idx, raw)| {
+            let line = idx + 2;
+            let f = split_csv(raw);
+            if f.len() < width {
+                bail!("{name} line {line}: {} fields, expected {width}", f.len());
+            }
+            Ok((line, f))
+        });
+    Ok((col, rows))
+}
+
 /// Reads an events file.
 pub fn read_events(path: &Path) -> Result<Events> {
     let text = read_text(path)?;
@@ -537,33 +579,11 @@ pub fn read_events(path: &Path) -> Result<Events> {
 /// Parses an events file from text (`path` names it in errors).
 pub fn parse_events(text: &str, path: &Path) -> Result<Events> {
     let name = path.display();
-    let mut lines = text.lines();
-    let header = split_csv(
-        lines
-            .next()
-            .with_context(|| format!("{name} line 1: empty file (no header row)"))?,
-    );
-    let mut col = [0usize; 14];
-    for (k, want) in EVENT_COLUMNS.iter().enumerate() {
-        col[k] = header
-            .iter()
-            .position(|h| h.trim() == *want)
-            .with_context(|| format!("{name} line 1: missing column {want:?}"))?;
-    }
+    let (col, table) = csv_table(&name.to_string(), text, &EVENT_COLUMNS)?;
     let mut rows: Vec<Event> = Vec::new();
-    for (idx, raw) in lines.enumerate() {
-        let line = idx as u32 + 2;
-        if raw.trim().is_empty() {
-            continue;
-        }
-        let f = split_csv(raw);
-        if f.len() < header.len() {
-            bail!(
-                "{name} line {line}: {} fields, expected {}",
-                f.len(),
-                header.len()
-            );
-        }
+    for row in table {
+        let (line, f) = row?;
+        let line = line as u32;
         let get = |k: usize| f[col[k]].trim();
         let err =
             |k: usize, e: String| anyhow::anyhow!("{name} line {line}: {}: {e}", EVENT_COLUMNS[k]);

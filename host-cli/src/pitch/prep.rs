@@ -283,12 +283,6 @@ pub fn sequences_from_events(ev: &Events, game: &str, relaxed: bool) -> Vec<SeqS
 pub fn read_sequence_index(path: &Path) -> Result<Vec<SeqSpec>> {
     let name = path.display();
     let text = super::metrica::read_text(path)?;
-    let mut lines = text.lines();
-    let header = super::metrica::split_csv(
-        lines
-            .next()
-            .with_context(|| format!("{name} line 1: empty file"))?,
-    );
     let want = [
         "game",
         "team",
@@ -302,27 +296,10 @@ pub fn read_sequence_index(path: &Path) -> Result<Vec<SeqSpec>> {
         "shot_subtype",
         "set_piece_pass",
     ];
-    let mut col = [0usize; 11];
-    for (k, w) in want.iter().enumerate() {
-        col[k] = header
-            .iter()
-            .position(|h| h.trim() == *w)
-            .with_context(|| format!("{name} line 1: missing column {w:?}"))?;
-    }
+    let (col, table) = super::metrica::csv_table(&name.to_string(), &text, &want)?;
     let mut out = Vec::new();
-    for (idx, raw) in lines.enumerate() {
-        let line = idx + 2;
-        if raw.trim().is_empty() {
-            continue;
-        }
-        let f = super::metrica::split_csv(raw);
-        if f.len() < header.len() {
-            bail!(
-                "{name} line {line}: {} fields, expected {}",
-                f.len(),
-                header.len()
-            );
-        }
+    for row in table {
+        let (line, f) = row?;
         let get = |k: usize| f[col[k]].trim();
         let int = |k: usize| {
             get(k).parse::<u32>().map_err(|_| {
