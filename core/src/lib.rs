@@ -12,7 +12,7 @@
 //! |---|---|
 //! | [`math`] | the fixed-point scalar and the libm wrappers every float formula goes through |
 //! | [`rng`] | the one seeded PRNG, streams derived from (seed, worker, purpose) |
-//! | [`env`] | the environment trait every system implements |
+//! | [`env`](mod@env) | the environment trait every system implements |
 //! | [`grid`] | Grid Soccer: rules (`gss`, `paper` presets), agents, experiments |
 //! | [`pen`] | Pen Football: fixed-point physics (`classic`, `default` presets), the `atul` bot |
 //! | [`pitch`] | top-down football on the GRF geometry: calibrated fixed-point physics, GRF-like defence, the 4-v-8 scenario, basic reward, relative positional features |

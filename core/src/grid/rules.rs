@@ -16,7 +16,7 @@
 //! equal doubles, and `d < 1.5` is `4 cross^2 < 9 len^2`).
 //!
 //! Chance enters only through [`Chance`], so the same code drives the live environment (a
-//! seeded [`Rng`](crate::rng::Rng)) and the exact enumeration of outcomes behind the
+//! seeded [`Rng`]) and the exact enumeration of outcomes behind the
 //! dynamic-programming agent's model ([`crate::grid::dp`]).
 
 use super::config::{Config, Ownership};

@@ -363,6 +363,40 @@ fn features_are_finite_and_in_range_for_random_positions() {
     }
 }
 
+/// Scenes on a coarse lattice, so that distances tie, defenders sit exactly on radii,
+/// lane ends and triangle edges, agents stand on the goal line (degenerate triangle), on
+/// the ball and on each other: the four-lane [`extract_all`] must still give the one-agent
+/// [`extract`]'s bits.
+#[test]
+fn extract_all_equals_extract_on_tie_heavy_lattice_scenes() {
+    let mut rng = Rng::stream(19, 0, Purpose::ENV);
+    let lattice = |rng: &mut Rng| -> Vec2 {
+        [
+            1.0 - rng.below(9) as f32 * 0.1,
+            (rng.below(9) as f32 - 4.0) * 0.011,
+        ]
+    };
+    let mut all = [[0.0f32; FEATURES]; ATTACKERS];
+    for _ in 0..20_000 {
+        let mut p = Positions::default();
+        for a in p.attackers.iter_mut() {
+            *a = lattice(&mut rng);
+        }
+        for d in p.defenders.iter_mut() {
+            *d = lattice(&mut rng);
+        }
+        p.ball = lattice(&mut rng);
+        extract_all(&p, &mut all);
+        for (agent, f) in all.iter().enumerate() {
+            assert_eq!(
+                f.map(f32::to_bits),
+                features(&p, agent).map(f32::to_bits),
+                "agent {agent} in {p:?}"
+            );
+        }
+    }
+}
+
 #[test]
 fn extract_refuses_an_agent_index_out_of_range_and_leaves_the_output_alone() {
     let mut out = [7.0f32; FEATURES];
@@ -395,8 +429,12 @@ const GOLDEN_SCENE: Positions = Positions {
 /// The feature vector of attacker 0 in [`GOLDEN_SCENE`], as f32 bits. Produced by this
 /// implementation on x86_64; every entry agrees with an independent f64 evaluation of the
 /// formulas to within 1e-6 (checked below), and the bits must be the same on every target.
+///
+/// Regenerated once, deliberately: when the Gaussian moved from libm's `expf` to
+/// `math::exp_neg` (for speed), d_off1 moved by one ulp (0x3f5b_c119 -> 0x3f5b_c118); the
+/// other 25 entries kept their bits.
 const GOLDEN_BITS: [u32; FEATURES] = [
-    0x3f5b_c119, // d_off1 = 0.8584151864051819
+    0x3f5b_c118, // d_off1 = 0.8584151269996185
     0x3f61_e3c1, // d_off2 = 0.8823814988136292
     0x3f1f_7f8f, // d_off3 = 0.6230401396751404
     0x3f7e_6399, // d_def1 = 0.9937072396278381
