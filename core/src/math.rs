@@ -32,8 +32,8 @@ pub fn exp(x: f32) -> f32 {
 pub fn exp_neg(y: f32) -> f32 {
     const LOG2E: f32 = core::f32::consts::LOG2_E;
     // ln 2 split so that n·LN2_HI is exact for n < 2⁸ (LN2_HI has 16 significant bits).
-    const LN2_HI: f32 = 0.693_145_751_953_125;
-    const LN2_LO: f32 = 1.428_606_765_330_187e-6;
+    const LN2_HI: f32 = f32::from_bits(0x3f31_7200); // 0.693145751953125
+    const LN2_LO: f32 = f32::from_bits(0x35bf_be8e); // 1.4286068e-6
     const CUTOFF: f32 = 87.0;
     // Adding 1.5·2²³ rounds to an integer (to nearest, ties to even) in the low mantissa
     // bits: n = round(y·log₂e) ∈ 0..=126 without a float-to-int conversion (Rust's is
