@@ -470,6 +470,10 @@ enum PitchCommand {
         /// Which sequences: train, test or all.
         #[arg(long, default_value = "all")]
         split: soccerlab_cli::pitch::rollout::Split,
+        /// Where episodes start: `reception` (of the assist pass, the paper's initial
+        /// state) or `shot` (one step before the shot: the shot, keeper and blocks alone).
+        #[arg(long, default_value = "reception")]
+        start: soccerlab_cli::pitch::rollout::Start,
         /// The policy: replay or random.
         #[arg(long, default_value = "replay")]
         policy: soccerlab_cli::pitch::rollout::Policy,
@@ -566,6 +570,7 @@ fn run_pitch(cmd: PitchCommand) -> Result<()> {
         PitchCommand::Rollout {
             demos,
             split,
+            start,
             policy,
             seed,
             attacker_speed,
@@ -577,7 +582,7 @@ fn run_pitch(cmd: PitchCommand) -> Result<()> {
             cfg.tackle_scale = tackle_scale.unwrap_or(cfg.tackle_scale);
             cfg.difficulty = difficulty.unwrap_or(cfg.difficulty);
             let set = pitch::demos::load(&demos)?;
-            let t = pitch::rollout::run(&set, split, policy, seed, cfg)?;
+            let t = pitch::rollout::run(&set, split, start, policy, seed, cfg)?;
             print!("{}", pitch::rollout::report(&t, policy));
             Ok(())
         }

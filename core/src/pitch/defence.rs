@@ -6,8 +6,8 @@
 //!
 //! | role | who | target | speed |
 //! |---|---|---|---|
-//! | first presser (GRF's "designated possession player") | the outfield defender nearest the carrier | 1 m goal-side of the carrier's position 0.3 s ahead | sprint |
-//! | second presser | the next nearest, when the carrier is within the press radius of him | `GetDefendPosition`: the point of the carrier → goal line equidistant from carrier and defender (1 m to 15 m from the carrier) | sprint |
+//! | first presser (GRF's "designated possession player") | the outfield defender nearest the carrier | [`PRESS_GAP`] (4 m) goal-side of the carrier's position 0.3 s ahead: he jockeys, the tackle hazard does the rest | sprint |
+//! | second presser | the next nearest, when the carrier is within the press radius of him | `GetDefendPosition`: the point of the carrier → goal line equidistant from carrier and defender ([`PRESS_GAP`] to 15 m from the carrier) | sprint |
 //! | ball chaser (free ball) | the outfield defender nearest the ball's position 0.4 s ahead | that point | sprint |
 //! | man-marker | for each other attacker within 30 m of goal, nearest to goal first: the nearest free outfield defender within 20 m | 10 % of the way from the attacker to the goal centre | by distance |
 //! | formation slot | everyone else | line − depth, slot y + 0.4 · focal y | by distance |
@@ -45,6 +45,13 @@ pub const RUN: Fx = Fx::const_from_int(5);
 pub const JOG: Fx = Fx::lit("3.5");
 
 const OUTFIELD: usize = DEFENDERS - 1;
+
+/// How close to the carrier the pressers' targets come, m. Fitted to GRF: with 1 m (the
+/// first version) the demonstrations replayed in the environment had their nearest
+/// defender at a median 1.2 m from the carrier against GRF's 3.2 m on the same steps, and
+/// lost 27 % of the sequences to tackles; with 4 m, 2.6 m and 10 %
+/// (`soccerlab pitch rollout`, grf-builtin).
+pub const PRESS_GAP: Fx = Fx::lit("4.0");
 
 /// The defending shape, fixed at reset (module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -243,7 +250,7 @@ pub fn plan(v: &View<'_>) -> [V2; DEFENDERS] {
             assigned[i] = true;
             let ahead = add(cpos, scale(cb.vel, fx!("0.3")));
             let t = match to_goal {
-                Some((u, _)) => add(ahead, u),
+                Some((u, _)) => add(ahead, scale(u, PRESS_GAP)),
                 None => ahead,
             };
             out[i] = towards(v.def[i].pos, t, sprint);
@@ -257,12 +264,12 @@ pub fn plan(v: &View<'_>) -> [V2; DEFENDERS] {
                 Some((u, goal_d)) => {
                     let rel = sub(v.def[i].pos, cpos);
                     let along = rel[0] * u[0] + rel[1] * u[1];
-                    let one = Fx::ONE;
-                    let cap = (goal_d * fx!("0.8")).min(Fx::const_from_int(15)).max(one);
+                    let near = PRESS_GAP;
+                    let cap = (goal_d * fx!("0.8")).min(Fx::const_from_int(15)).max(near);
                     let t = if along <= fx!("0.05") {
-                        one
+                        near
                     } else {
-                        div(len2(rel), along + along).clamp(one, cap)
+                        div(len2(rel), along + along).clamp(near, cap)
                     };
                     add(cpos, scale(u, t))
                 }

@@ -25,7 +25,7 @@
 //! |---|---|---|
 //! | short pass | the teammate best aligned with the movement direction (sticky direction, else facing): maximum cos(angle) − 0.01 · distance in m (GRF: receiver chosen from the direction); aimed at his position led by his velocity over d / (0.7 v₀) s (at most 2 s) | ground: v₀ = 7.5 + 0.68 · d m/s (§2.1 fit), launch vz 2.0 m/s (the hop, apex 0.31 m) |
 //! | high pass | as the short pass | v₀,h = 8.2 + 0.42 · d m/s at 23° elevation (§2.1–2.2) |
-//! | shot | the attacked goal line at y = 0, or ±2.5 m when the sticky direction points up / down, plus a uniform aim error of ±(0.5 + 0.06 · distance) m | 34.7 m/s horizontal launch (33 m/s over the first step after drag, §2.3), vz 3.0 ± 1.5 m/s |
+//! | shot | the attacked goal line 2.5 m off the centre towards the sticky direction's vertical component (up / down), else towards the near post (the centre when the shooter is within 1 m of the centre line), plus a uniform aim error of ±4.5 m at the line whatever the distance (GRF's shots from the demonstrations' shot frames cross the line nearly uniformly over 9 m around the near post, 61 % inside the posts) | 34.7 m/s horizontal launch (33 m/s over the first step after drag, §2.3), vz = 1.5 + 6u² m/s, u uniform in [0, 1) (p50 3.0, p90 6.4; GRF 2.9 / 6.5) |
 //!
 //! Offside (when [`Config::offside`]): when a pass is played, teammates of the passer in the
 //! opponent half beyond max(second-last defender incl. the keeper, ball) are flagged; if a
@@ -38,10 +38,15 @@
 //!   (closest approach, earliest along the path first, then distance, then index): a player
 //!   controls a loose ball with its centre at most 1.5 m high (the keeper 2.5 m) moving at
 //!   most 16 m/s (the reception p99). A faster ball passes attackers by; an outfield
-//!   defender **deflects** it (speed × 0.3, reversed: GRF scales deflections by 0.7 of a
-//!   collision, here most of the energy is absorbed) and a shot so deflected is a block; the
-//!   keeper **catches** any ball within 1.0 m and **dives** for a shot or a fast ball within
-//!   2.2 m with probability 0.5.
+//!   defender whose body (0.5 m) is on its path **deflects** it (speed × 0.3, reversed:
+//!   GRF scales deflections by 0.7 of a collision, here most of the energy is absorbed)
+//!   and a shot so deflected is a block; the keeper collects a slow ball within 1.0 m, and
+//!   stops a shot or fast ball with probability 0.6 when it passes within 1.0 m of him and
+//!   0.35 within 2.2 m (a dive), once per kick: beaten once, he is beaten for the rest of
+//!   that flight. These three numbers were fitted so that the demonstrations' own shots,
+//!   replayed in the environment (`soccerlab pitch rollout --start shot`), end like GRF's:
+//!   goal / saved / off target / blocked 35.8 / 27.2 / 34.7 / 2.3 % against GRF's
+//!   32.6 / 24.4 / 40.4 / 2.6 % (1,192 sequences of `grf-builtin`).
 //! - The kicker cannot control his own kick for 3 steps.
 //! - **Tackles**: each step the defender nearest the carrier wins the ball with the
 //!   calibrated per-step hazard: 4.4 % (< 0.75 m), 3.3 % (0.75–1), 2.3 % (1–1.5),
@@ -76,8 +81,8 @@
 //! The digest is FNV-1a over little-endian bytes, in this order: steps, the over flag, the
 //! outcome code, every attacker's and defender's position and velocity bits (i64, x then
 //! y), the ball's position and velocity bits (x, y, z), the owner code, the sticky
-//! directions, the attackers' facing bits, kicker, kick age, the shot-live and pass-live
-//! flags, the offside flags, the last toucher code, the focal point, the shape (depths,
+//! directions, the attackers' facing bits, kicker, kick age, the shot-live, pass-live and
+//! keeper-beaten flags, the offside flags, the last toucher code, the focal point, the shape (depths,
 //! slots), the events bits of the last step, the episode seed and the RNG state.
 //!
 //! The render is a 63 × 21 top view of the whole pitch (1/30 u per column, 0.04 u per row)
@@ -421,6 +426,24 @@ const KEEPER_Z: Fx = Fx::lit("2.5");
 const CONTROL_SPEED2: Fx = Fx::const_from_int(256);
 /// Steps during which the kicker cannot control his own kick.
 const KICK_COOLDOWN: u8 = 3;
+/// Squared radius (m²) within which an outfield defender's body deflects a ball too fast
+/// to control: 0.5 m, about a body's half width plus the ball's radius.
+const BODY2: Fx = Fx::lit("0.25");
+/// Shots aim this far off the goal centre, m: towards the sticky direction's vertical
+/// component, else towards the near post.
+const SHOT_AIM_Y: Fx = Fx::lit("2.5");
+/// Shooters more than this far off the centre line (m) with no vertical intent aim at the
+/// near post; nearer, at the centre.
+const SHOT_NEAR_POST_FROM: Fx = Fx::ONE;
+/// Half width of the uniform aim error at the goal line, m, whatever the distance.
+const SHOT_SPREAD: Fx = Fx::lit("4.5");
+/// Launch vz of a shot: `SHOT_VZ_MIN + SHOT_VZ_RANGE · u²`, u uniform in [0, 1), m/s.
+const SHOT_VZ_MIN: Fx = Fx::lit("1.5");
+const SHOT_VZ_RANGE: Fx = Fx::lit("6");
+/// Probability that the keeper holds a shot (or any fast ball) passing within 1 m of him.
+const KEEPER_SAVE_NEAR: f32 = 0.6;
+/// The same for one passing 1–2.2 m from him (a dive).
+const KEEPER_SAVE_DIVE: f32 = 0.35;
 const NONE: u8 = 255;
 
 /// Tackle hazard by nearest-defender distance: (squared upper bound in m², probability).
@@ -431,6 +454,16 @@ const TACKLE: [(Fx, f32); 5] = [
     (Fx::const_from_int(4), 0.0094),
     (Fx::const_from_int(9), 0.0011),
 ];
+
+/// The per-step probability that a defender at squared distance `d2` (m²) from the carrier
+/// (the nearest defender) wins the ball, before [`Config::tackle_scale`]: the calibrated
+/// hazard table (module docs, "Possession").
+pub fn tackle_hazard(d2: Fx) -> f32 {
+    TACKLE
+        .iter()
+        .find(|(r2, _)| d2 < *r2)
+        .map_or(0.0, |(_, q)| *q)
+}
 
 /// The pitch environment (see the [module docs](self)).
 ///
@@ -457,6 +490,8 @@ pub struct Env {
     kick_age: u8,
     shot_live: bool,
     pass_live: bool,
+    /// The keeper has tried for the ball in flight and missed: one attempt per kick.
+    keeper_beaten: bool,
     offside_flags: u8,
     /// Last toucher: 0..4 attackers, 4..12 defenders, 255 nobody.
     last_touch: u8,
@@ -525,6 +560,7 @@ impl Env {
             kick_age: 0,
             shot_live: false,
             pass_live: false,
+            keeper_beaten: false,
             offside_flags: 0,
             last_touch: NONE,
             focal: [ZERO; 2],
@@ -615,6 +651,7 @@ impl Env {
         self.kick_age = 0;
         self.shot_live = false;
         self.pass_live = false;
+        self.keeper_beaten = false;
         self.offside_flags = 0;
         self.steps = 0;
         self.over = false;
@@ -738,18 +775,24 @@ impl Env {
         self.kick_age = 0;
         self.last_touch = i as u8;
         self.offside_flags = 0;
+        self.keeper_beaten = false;
         match a {
             Action::Shot => {
+                let y = self.att[i].pos[1];
                 let aim_y = match self.sticky[i] {
-                    2..=4 => fx!("-2.5"),
-                    6..=8 => fx!("2.5"),
+                    2..=4 => -SHOT_AIM_Y,
+                    6..=8 => SHOT_AIM_Y,
+                    // No vertical intent: the near post, as GRF's shooters mostly do.
+                    _ if y < -SHOT_NEAR_POST_FROM => -SHOT_AIM_Y,
+                    _ if y > SHOT_NEAR_POST_FROM => SHOT_AIM_Y,
                     _ => ZERO,
                 };
-                let goal = [Fx::const_from_int(55), aim_y];
-                let dist = physics::len(sub(goal, from));
-                let amp = fx!("0.5") + dist * fx!("0.06");
-                let target = [goal[0], aim_y + uniform_pm1(&mut self.rng) * amp];
-                let vz = Fx::const_from_int(3) + uniform_pm1(&mut self.rng) * fx!("1.5");
+                let target = [
+                    Fx::const_from_int(55),
+                    aim_y + uniform_pm1(&mut self.rng) * SHOT_SPREAD,
+                ];
+                let u = (uniform_pm1(&mut self.rng) + Fx::ONE) / 2;
+                let vz = SHOT_VZ_MIN + SHOT_VZ_RANGE * u * u;
                 let v = physics::with_len(sub(target, from), self.p.shot_speed);
                 self.ball.vel = [v[0], v[1], vz];
                 self.shot_live = true;
@@ -911,10 +954,10 @@ impl Env {
                 best = (i, d2);
             }
         }
-        let prob = TACKLE
-            .iter()
-            .find(|(r2, _)| best.1 < *r2)
-            .map(|(_, q)| *q)?;
+        let prob = tackle_hazard(best.1);
+        if prob == 0.0 {
+            return None;
+        }
         if self.rng.chance(prob * self.cfg.tackle_scale) {
             Some(best.0)
         } else {
@@ -1002,6 +1045,8 @@ impl Env {
             let zc = a[2] + (b[2] - a[2]) * t;
             let ok = if keeper {
                 zc <= KEEPER_Z && (d2 <= CONTROL2 || (d2 <= DIVE2 && (fast || shot)))
+            } else if fast {
+                zc <= CONTROL_Z && d2 <= BODY2 // a fast ball must hit the body
             } else {
                 zc <= CONTROL_Z && d2 <= CONTROL2
             };
@@ -1026,8 +1071,18 @@ impl Env {
             }
             let d = j - ATTACKERS;
             if d == KEEPER {
-                if d2 > CONTROL2 && !self.rng.chance(0.5) {
-                    continue; // the dive misses
+                let p = if !(fast || shot) {
+                    1.0 // a slow ball within reach: collected
+                } else if d2 <= CONTROL2 {
+                    KEEPER_SAVE_NEAR
+                } else {
+                    KEEPER_SAVE_DIVE
+                };
+                if p < 1.0 {
+                    if self.keeper_beaten || !self.rng.chance(p) {
+                        self.keeper_beaten = true;
+                        continue; // beaten (once beaten, for the rest of the flight)
+                    }
                 }
             } else if fast {
                 // Deflection.
@@ -1251,7 +1306,7 @@ impl envtrait::Env for Env {
         }
         h.u8(self.kicker);
         h.u8(self.kick_age);
-        h.u8(self.shot_live as u8 | (self.pass_live as u8) << 1);
+        h.u8(self.shot_live as u8 | (self.pass_live as u8) << 1 | (self.keeper_beaten as u8) << 2);
         h.u8(self.offside_flags);
         h.u8(self.last_touch);
         h.u64(self.focal[0].to_bits() as u64);

@@ -246,7 +246,10 @@ fn open_goal() -> Positions {
 
 #[test]
 fn episode_ends_on_a_goal() {
-    for seed in 0..20 {
+    // From 6 m, centre aim with the ±4.5 m spread of GRF's shots: most go in, the rest
+    // wide (out); every goal is flagged.
+    let mut goals = 0;
+    for seed in 0..40 {
         let mut e = env_with(Config::DEFAULT, &open_goal(), Some(0), seed);
         let mut r = [0.0; 4];
         let s = e.step(&[11, 0, 0, 0], &mut r).unwrap();
@@ -257,9 +260,16 @@ fn episode_ends_on_a_goal() {
         } else {
             run_until_done(&mut e, IDLE, 10)
         };
-        assert_eq!(o, Some(Outcome::Goal), "seed {seed}");
-        assert!(e.events().goal);
+        match o {
+            Some(Outcome::Goal) => {
+                assert!(e.events().goal);
+                goals += 1;
+            }
+            Some(Outcome::Out) => assert!(e.events().out),
+            other => panic!("seed {seed}: {other:?}"),
+        }
     }
+    assert!((26..=38).contains(&goals), "{goals} of 40 from 6 m");
 }
 
 #[test]
@@ -364,22 +374,28 @@ fn a_pass_to_a_free_teammate_is_received() {
 
 #[test]
 fn a_shot_into_a_defender_is_blocked() {
+    // A defender 1.6 m in front of the shooter, on the line to goal: his body (0.5 m)
+    // stops most shots; whatever gets past him does not count as a block.
     let mut p = open_goal();
     p.attackers[0] = [0.8, 0.0];
     p.ball = [0.8, 0.0];
-    p.defenders[0] = [0.86, 0.0];
-    let mut e = env_with(Config::DEFAULT, &p, Some(0), 4);
-    let a = [Action::Shot, Action::Idle, Action::Idle, Action::Idle];
-    act(&mut e, a);
-    let mut blocked = e.events().block;
-    for _ in 0..3 {
-        if blocked {
-            break;
+    p.defenders[0] = [0.83, 0.0];
+    let mut blocks = 0;
+    for seed in 0..20 {
+        let mut e = env_with(Config::DEFAULT, &p, Some(0), seed);
+        let a = [Action::Shot, Action::Idle, Action::Idle, Action::Idle];
+        act(&mut e, a);
+        let mut blocked = e.events().block;
+        for _ in 0..3 {
+            if blocked || e.is_over() {
+                break;
+            }
+            act(&mut e, IDLE);
+            blocked = e.events().block;
         }
-        act(&mut e, IDLE);
-        blocked = e.events().block;
+        blocks += blocked as u32;
     }
-    assert!(blocked);
+    assert!(blocks >= 12, "{blocks} of 20 blocked");
 }
 
 // ---- observation ------------------------------------------------------------------------

@@ -36,6 +36,31 @@ impl std::str::FromStr for Policy {
     }
 }
 
+/// Where an episode starts in its demonstration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// At the reception of the assist pass (the seed paper's initial state), replaying
+    /// the whole sequence.
+    Reception,
+    /// One step before the shot, replaying the last two steps (the shooter's run-up
+    /// direction, then the shot): isolates the shot, keeper and block model from the
+    /// approach play, to compare with GRF's own outcomes of the same shots.
+    Shot,
+}
+
+impl std::str::FromStr for Start {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Start, String> {
+        match s {
+            "reception" => Ok(Start::Reception),
+            "shot" => Ok(Start::Shot),
+            _ => Err(format!(
+                "unknown rollout start {s:?} (known: reception, shot)"
+            )),
+        }
+    }
+}
+
 /// Which sequences to start from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Split {
@@ -68,8 +93,123 @@ pub struct Tally {
     pub episodes: u32,
     /// Steps over all episodes.
     pub steps: u64,
+    /// GRF's own outcome of the same sequences' shots (from the shot subtype).
+    pub demo_outcomes: BTreeMap<&'static str, u32>,
+    /// Sum over episodes of the probability that the calibrated tackle hazard takes the
+    /// ball on the demonstration's own path before its shot (see [`path_tackle_risk`]).
+    pub demo_tackle_risk: f64,
+    /// Distance (m) from the carrier to the nearest defender, per step with a carrier: in
+    /// the environment and on the demonstrations' own paths (the same steps of the same
+    /// sequences, before the shot).
+    pub pressure_env_m: Vec<f32>,
+    pub pressure_demo_m: Vec<f32>,
     /// Goals among the demonstrations the episodes started from.
     pub demo_goals: u32,
+    /// How the episodes that ended in `lost` lost the ball: `tackle` (taken from the
+    /// carrier), `save` (a shot held by the keeper), `block` (a shot controlled by an
+    /// outfield defender), `interception` (a pass or loose
+    /// ball controlled by a defender).
+    pub lost_by: BTreeMap<&'static str, u32>,
+    /// Episodes in which a shot was taken.
+    pub shots: u32,
+    /// Episodes that ended (any outcome) before the demonstration's own shot step.
+    pub ended_before_demo_shot: u32,
+    /// Sum over episodes and over the first [`DRIFT_STEPS`] steps of the mean distance (m)
+    /// between the environment's attackers / defenders and the demonstration's, and the
+    /// number of (episode, step) pairs summed.
+    pub drift_att_m: f64,
+    pub drift_def_m: f64,
+    pub drift_n: u64,
+}
+
+/// The environment's outcome name that corresponds to a GRF shot subtype.
+fn grf_outcome(subtype: &str) -> &'static str {
+    match subtype {
+        "ON TARGET-GOAL" => "goal",
+        "ON TARGET-SAVED" => "save",
+        "BLOCKED" => "block",
+        s if s.starts_with("OFF TARGET") => "out",
+        _ => "other",
+    }
+}
+
+/// The probability that the environment's tackle hazard ([`env::tackle_hazard`]) takes the
+/// ball from the carrier on the demonstration's own positions, from step `first` to the
+/// step before the shot: 1 − Π(1 − h(nearest defender)) over the steps where an attacker
+/// is within 1.5 m of the ball (the carrier). The demonstrations never lose the ball (they
+/// are selected for reaching a shot), so this is how much of a replay's tackle losses the
+/// selection alone explains.
+pub fn path_tackle_risk(d: &super::prep::Demo, first: usize) -> f64 {
+    use soccerlab_core::math::Fx;
+    use soccerlab_core::pitch::{X_SCALE, Y_SCALE};
+    let m = |a: [f32; 2], b: [f32; 2]| -> f64 {
+        let dx = (a[0] - b[0]) as f64 * X_SCALE as f64;
+        let dy = (a[1] - b[1]) as f64 * Y_SCALE as f64;
+        dx * dx + dy * dy
+    };
+    let mut survive = 1.0f64;
+    let end = d.steps.len().saturating_sub(1);
+    for st in d.steps.iter().take(end).skip(first) {
+        let p = &st.pos;
+        let Some(carrier) = p
+            .attackers
+            .iter()
+            .map(|a| (m(*a, p.ball), *a))
+            .filter(|(d2, _)| *d2 <= 1.5 * 1.5)
+            .min_by(|x, y| x.0.total_cmp(&y.0))
+            .map(|(_, a)| a)
+        else {
+            continue;
+        };
+        let nearest = p
+            .defenders
+            .iter()
+            .map(|q| m(*q, carrier))
+            .fold(f64::INFINITY, f64::min);
+        let h = env::tackle_hazard(Fx::from_num(nearest.min(1e6))) as f64;
+        survive *= 1.0 - h;
+    }
+    1.0 - survive
+}
+
+/// The distance in metres between two points in GRF units.
+fn metres(a: [f32; 2], b: [f32; 2]) -> f32 {
+    let dx = (a[0] - b[0]) * soccerlab_core::pitch::X_SCALE;
+    let dy = (a[1] - b[1]) * soccerlab_core::pitch::Y_SCALE;
+    soccerlab_core::math::sqrt(dx * dx + dy * dy)
+}
+
+/// The carrier (the attacker nearest the ball, if within 1.5 m) and the distance from him
+/// to the nearest defender, m.
+fn pressure(p: &Positions) -> Option<f32> {
+    let (d, carrier) = p
+        .attackers
+        .iter()
+        .map(|a| (metres(*a, p.ball), *a))
+        .min_by(|x, y| x.0.total_cmp(&y.0))?;
+    (d <= 1.5).then(|| {
+        p.defenders
+            .iter()
+            .map(|q| metres(*q, carrier))
+            .fold(f32::INFINITY, f32::min)
+    })
+}
+
+/// Steps over which the drift from the demonstration is averaged.
+pub const DRIFT_STEPS: usize = 10;
+
+/// Mean distance in metres between two sets of points in GRF units.
+fn mean_dist_m(a: &[[f32; 2]], b: &[[f32; 2]]) -> f64 {
+    let sum: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| {
+            let dx = (p[0] - q[0]) as f64 * soccerlab_core::pitch::X_SCALE as f64;
+            let dy = (p[1] - q[1]) as f64 * soccerlab_core::pitch::Y_SCALE as f64;
+            (dx * dx + dy * dy).sqrt()
+        })
+        .sum();
+    sum / a.len() as f64
 }
 
 /// Plays one episode from each selected sequence (the shooter, attacker 1, has the ball)
@@ -77,6 +217,7 @@ pub struct Tally {
 pub fn run(
     set: &DemoSet,
     split: Split,
+    start: Start,
     policy: Policy,
     seed: u64,
     cfg: env::Config,
@@ -98,11 +239,25 @@ pub fn run(
     let mut rewards = [0f32; ATTACKERS];
     for (k, d) in chosen.iter().enumerate() {
         let ep_seed = Rng::derive_seed(seed, k as u64);
-        let start: Positions = d.start.into();
-        e.reset_to(ep_seed, &start, Some(1))
+        // The first replayed step, its positions and holder (the shooter's run-up step
+        // for shot starts: the attacker nearest the ball).
+        let (first, at, holder) = match start {
+            Start::Reception => (0, d.start, Some(1)),
+            Start::Shot => {
+                let first = d.steps.len().saturating_sub(2);
+                (first, d.steps[first].pos, None)
+            }
+        };
+        let at: Positions = at.into();
+        e.reset_to(ep_seed, &at, holder)
             .map_err(|err| anyhow!("sequence {} of {}: {err}", k, d.game))?;
+        *t.demo_outcomes
+            .entry(grf_outcome(&d.shot_subtype))
+            .or_default() += 1;
+        t.demo_tackle_risk += path_tackle_risk(d, first);
         let mut rng = Rng::stream(ep_seed, 0, Purpose::OPPONENT);
-        let mut step = 0usize;
+        let mut step = first;
+        let mut shot = false;
         loop {
             let mut actions = [0u32; ATTACKERS];
             for (i, a) in actions.iter_mut().enumerate() {
@@ -111,18 +266,62 @@ pub fn run(
                     Policy::Random => rng.below(e.action_count(i)),
                 };
             }
+            // Whether an attacker had the ball at his feet and kept it (no kick) this step.
+            let dribbling = match e.owner() {
+                soccerlab_core::pitch::Owner::Attacker(c) => {
+                    !(9..=11).contains(&actions[c as usize]) // high pass, short pass, shot
+                }
+                _ => false,
+            };
             let s = e
                 .step(&actions, &mut rewards)
                 .map_err(|err| anyhow!("{err}"))?;
+            let ev = *e.events();
+            if step + 1 < d.steps.len() && e.owner() != soccerlab_core::pitch::Owner::Free {
+                if let soccerlab_core::pitch::Owner::Attacker(_) = e.owner()
+                    && let Some(pe) = pressure(&e.positions())
+                    && let Some(pd) = pressure(&d.steps[step + 1].pos.into())
+                {
+                    t.pressure_env_m.push(pe);
+                    t.pressure_demo_m.push(pd);
+                }
+            }
+            shot |= ev.shot.is_some();
             step += 1;
+            if step - first < DRIFT_STEPS && step < d.steps.len() {
+                let now = e.positions();
+                let demo = &d.steps[step].pos;
+                t.drift_att_m += mean_dist_m(&now.attackers, &demo.attackers);
+                t.drift_def_m += mean_dist_m(&now.defenders, &demo.defenders);
+                t.drift_n += 1;
+            }
             if s.done() {
-                let name = e.outcome().map_or("unknown", |o| o.name());
+                let outcome = e.outcome();
+                let name = outcome.map_or("unknown", |o| o.name());
                 *t.outcomes.entry(name).or_default() += 1;
+                if outcome == Some(env::Outcome::Lost) {
+                    let keeper =
+                        soccerlab_core::pitch::Owner::Defender(soccerlab_core::pitch::KEEPER as u8);
+                    let how = if ev.block && e.owner() == keeper {
+                        "save"
+                    } else if ev.block {
+                        "block"
+                    } else if dribbling {
+                        "tackle"
+                    } else {
+                        "interception"
+                    };
+                    *t.lost_by.entry(how).or_default() += 1;
+                }
+                if step < d.steps.len() {
+                    t.ended_before_demo_shot += 1;
+                }
                 break;
             }
         }
+        t.shots += shot as u32;
         t.episodes += 1;
-        t.steps += step as u64;
+        t.steps += (step - first) as u64;
         t.demo_goals += d.goal as u32;
     }
     Ok(t)
@@ -137,10 +336,72 @@ pub fn report(t: &Tally, policy: Policy) -> String {
         policy,
         t.steps as f64 / t.episodes.max(1) as f64
     );
-    for (name, n) in &t.outcomes {
+    let pct = |n: u32| 100.0 * n as f64 / t.episodes.max(1) as f64;
+    for (name, &n) in &t.outcomes {
+        s.push_str(&format!("  {name:<10} {n:>6} ({:.1} %)\n", pct(n)));
+        if name == &"lost" {
+            for (how, &m) in &t.lost_by {
+                s.push_str(&format!("    by {how:<13} {m:>6} ({:.1} %)\n", pct(m)));
+            }
+        }
+    }
+    s.push_str(&format!(
+        "  a shot taken in {} episodes ({:.1} %); {} ({:.1} %) ended before the demonstration's shot step\n",
+        t.shots,
+        pct(t.shots),
+        t.ended_before_demo_shot,
+        pct(t.ended_before_demo_shot)
+    ));
+    s.push_str(&format!(
+        "  the tackle hazard on the demonstrations' own paths would take the ball before the shot in {:.1} % of them (they never lose it: they are selected for reaching a shot)\n",
+        100.0 * t.demo_tackle_risk / t.episodes.max(1) as f64
+    ));
+    if !t.pressure_env_m.is_empty() {
+        let q = |v: &[f32]| -> [f32; 3] {
+            let mut v = v.to_vec();
+            v.sort_by(f32::total_cmp);
+            [0.1, 0.5, 0.9].map(|f| v[((v.len() - 1) as f32 * f) as usize])
+        };
+        let (a, b) = (q(&t.pressure_env_m), q(&t.pressure_demo_m));
         s.push_str(&format!(
-            "  {name:<10} {n:>6} ({:.1} %)\n",
-            100.0 * *n as f64 / t.episodes.max(1) as f64
+            "  nearest defender to the carrier, p10/p50/p90 m: this env {:.2} / {:.2} / {:.2}, demonstrations (same steps) {:.2} / {:.2} / {:.2} ({} steps)\n",
+            a[0], a[1], a[2], b[0], b[1], b[2], t.pressure_env_m.len()
+        ));
+    }
+    // Side by side with GRF's outcomes of the same shots.
+    let ours = |name: &str| -> u32 {
+        match name {
+            "goal" | "out" => t.outcomes.get(name).copied().unwrap_or(0),
+            "save" | "block" => t.lost_by.get(name).copied().unwrap_or(0),
+            _ => {
+                t.episodes
+                    - ["goal", "out"]
+                        .iter()
+                        .map(|n| t.outcomes.get(n).copied().unwrap_or(0))
+                        .sum::<u32>()
+                    - ["save", "block"]
+                        .iter()
+                        .map(|n| t.lost_by.get(n).copied().unwrap_or(0))
+                        .sum::<u32>()
+            }
+        }
+    };
+    let ends: Vec<String> = ["goal", "save", "block", "out", "other"]
+        .iter()
+        .map(|name| {
+            let g = t.demo_outcomes.get(*name).copied().unwrap_or(0);
+            format!("{name} {:.1} / {:.1} %", pct(ours(name)), pct(g))
+        })
+        .collect();
+    s.push_str(&format!(
+        "  ends, this env / GRF on the same sequences: {}\n",
+        ends.join(", ")
+    ));
+    if t.drift_n > 0 {
+        s.push_str(&format!(
+            "  drift from the demonstration over its first {DRIFT_STEPS} steps: attackers {:.2} m, defenders {:.2} m (mean distance to the demonstrated positions)\n",
+            t.drift_att_m / t.drift_n as f64,
+            t.drift_def_m / t.drift_n as f64
         ));
     }
     s
