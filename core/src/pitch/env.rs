@@ -1078,11 +1078,10 @@ impl Env {
                 } else {
                     KEEPER_SAVE_DIVE
                 };
-                if p < 1.0 {
-                    if self.keeper_beaten || !self.rng.chance(p) {
-                        self.keeper_beaten = true;
-                        continue; // beaten (once beaten, for the rest of the flight)
-                    }
+                // Once beaten, beaten for the rest of the flight (no second draw).
+                if p < 1.0 && (self.keeper_beaten || !self.rng.chance(p)) {
+                    self.keeper_beaten = true;
+                    continue;
                 }
             } else if fast {
                 // Deflection.

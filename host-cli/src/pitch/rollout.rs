@@ -277,14 +277,13 @@ pub fn run(
                 .step(&actions, &mut rewards)
                 .map_err(|err| anyhow!("{err}"))?;
             let ev = *e.events();
-            if step + 1 < d.steps.len() && e.owner() != soccerlab_core::pitch::Owner::Free {
-                if let soccerlab_core::pitch::Owner::Attacker(_) = e.owner()
-                    && let Some(pe) = pressure(&e.positions())
-                    && let Some(pd) = pressure(&d.steps[step + 1].pos.into())
-                {
-                    t.pressure_env_m.push(pe);
-                    t.pressure_demo_m.push(pd);
-                }
+            if step + 1 < d.steps.len()
+                && let soccerlab_core::pitch::Owner::Attacker(_) = e.owner()
+                && let Some(pe) = pressure(&e.positions())
+                && let Some(pd) = pressure(&d.steps[step + 1].pos.into())
+            {
+                t.pressure_env_m.push(pe);
+                t.pressure_demo_m.push(pd);
             }
             shot |= ev.shot.is_some();
             step += 1;
