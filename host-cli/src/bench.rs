@@ -274,8 +274,41 @@ pub fn pitch_figures(min_time: Duration) -> Result<Vec<Figure>> {
     Ok(out)
 }
 
+/// Which systems a benchmark run measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Systems {
+    /// Every figure.
+    All,
+    /// Grid Soccer (environment, Q-learning runs, the DP solve).
+    Grid,
+    /// Pen Football.
+    Pen,
+    /// The pitch (4-vs-8 environment, features).
+    Pitch,
+}
+
 /// Runs every benchmark and returns the figures.
 pub fn run_all(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
+    run(Systems::All, min_time, games)
+}
+
+/// Runs the benchmarks of `which` and returns the figures.
+pub fn run(which: Systems, min_time: Duration, games: u64) -> Result<Vec<Figure>> {
+    let mut out = Vec::new();
+    if matches!(which, Systems::All | Systems::Grid) {
+        out.extend(grid_figures(min_time, games)?);
+    }
+    if matches!(which, Systems::All | Systems::Pen) {
+        out.extend(pen_figures(min_time)?);
+    }
+    if matches!(which, Systems::All | Systems::Pitch) {
+        out.extend(pitch_figures(min_time)?);
+    }
+    Ok(out)
+}
+
+/// The Grid Soccer figures.
+fn grid_figures(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
     let mut out = Vec::new();
     for (label, cfg) in [
         ("paper 1v1", Config::preset(Preset::Paper)),
@@ -333,8 +366,6 @@ pub fn run_all(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
             solved.transitions, solved.report.rounds, solved.report.sweeps
         ),
     });
-    out.extend(pen_figures(min_time)?);
-    out.extend(pitch_figures(min_time)?);
     Ok(out)
 }
 

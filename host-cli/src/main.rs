@@ -57,6 +57,9 @@ enum Command {
         /// Also write the figures as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Measure only one system's figures.
+        #[arg(long, value_enum, default_value = "all")]
+        only: bench::Systems,
     },
 }
 
@@ -870,11 +873,12 @@ fn run(cli: Cli) -> Result<()> {
             seconds,
             games,
             json,
+            only,
         } => {
             if !(seconds > 0.0 && seconds.is_finite()) {
                 bail!("--seconds must be a positive number");
             }
-            let figures = bench::run_all(Duration::from_secs_f64(seconds), games)?;
+            let figures = bench::run(only, Duration::from_secs_f64(seconds), games)?;
             bench::print(&figures);
             if let Some(p) = json {
                 soccerlab_cli::fsutil::write_text(&p, &serde_json::to_string_pretty(&figures)?)?;

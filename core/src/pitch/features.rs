@@ -618,7 +618,13 @@ pub fn extract_all(p: &Positions, out: &mut [[f32; FEATURES]; ATTACKERS]) {
     x[BALL_DIST] = sqrt(len2);
     x[GOAL_DIST] = sqrt(dist2_from(ax, ay, GOAL_CENTRE));
     for (n, xn) in x.iter().enumerate().take(GAUSSIANS) {
-        let g = xn.map(|v| gaussian(v, GAUSSIAN_D[n]));
+        let d = GAUSSIAN_D[n];
+        let g = [
+            gaussian(xn[0], d),
+            gaussian(xn[1], d),
+            gaussian(xn[2], d),
+            gaussian(xn[3], d),
+        ];
         for l in 0..ATTACKERS {
             out[l][n] = g[l];
         }
