@@ -6,8 +6,8 @@
 //!
 //! | role | who | target | speed |
 //! |---|---|---|---|
-//! | first presser (GRF's "designated possession player") | the outfield defender nearest the carrier | [`PRESS_GAP`] (4 m) goal-side of the carrier's position 0.3 s ahead: he jockeys, the tackle hazard does the rest | sprint |
-//! | second presser | the next nearest, when the carrier is within the press radius of him | `GetDefendPosition`: the point of the carrier → goal line equidistant from carrier and defender ([`PRESS_GAP`] to 15 m from the carrier) | sprint |
+//! | first presser (GRF's "designated possession player") | the outfield defender nearest the carrier | [`FIRST_PRESS_GAP`] (2 m) from the carrier's position 0.3 s ahead, on the presser's side: he closes in and jockeys, the tackle hazard does the rest | sprint |
+//! | second presser | the next nearest, when the carrier is within the press radius of him | `GetDefendPosition`: the point of the carrier → goal line equidistant from carrier and defender ([`SECOND_PRESS_GAP`] to 15 m from the carrier) | sprint |
 //! | ball chaser (free ball) | the outfield defender nearest the ball's position 0.4 s ahead | that point | sprint |
 //! | man-marker | for each other attacker within 30 m of goal, nearest to goal first: the nearest free outfield defender within 20 m | 10 % of the way from the attacker to the goal centre | by distance |
 //! | formation slot | everyone else | line − depth, slot y + 0.4 · focal y | by distance |
@@ -46,12 +46,29 @@ pub const JOG: Fx = Fx::lit("3.5");
 
 const OUTFIELD: usize = DEFENDERS - 1;
 
-/// How close to the carrier the pressers' targets come, m. Fitted to GRF: with 1 m (the
-/// first version) the demonstrations replayed in the environment had their nearest
-/// defender at a median 1.2 m from the carrier against GRF's 3.2 m on the same steps, and
-/// lost 27 % of the sequences to tackles; with 4 m, 2.6 m and 10 %
-/// (`soccerlab pitch rollout`, grf-builtin).
-pub const PRESS_GAP: Fx = Fx::lit("4.0");
+/// How close to the carrier the first presser's target comes, m, on the presser's side of
+/// the carrier (he closes in from where he is, not goal-side).
+///
+/// Fitted with [`SECOND_PRESS_GAP`] to GRF on the demonstrations (`soccerlab pitch rollout`,
+/// grf-builtin, whole-sequence replays; carrier's nearest defender p10 / p50 / p90, share of
+/// replays lost to tackles, goals):
+///
+/// | pressers' targets | nearest defender, m | tackles | goals |
+/// |---|---|---|---|
+/// | GRF, the same steps | 1.36 / 3.12 / 5.6 | (6.0 % predicted by the hazard on the demonstrations' paths) | 32.6 % |
+/// | first version: 1 m goal-side, second ≥ 1 m | 0.40 / 1.21 / 4.20 | 27.3 % | 21.8 % |
+/// | 4 m goal-side, second ≥ 4 m | 1.13 / 2.61 / 4.26 | 9.8 % | 26.1 % |
+/// | **2 m on his side, second ≥ 4 m (these values)** | 1.53 / 2.34 / 3.96 | 6.6 % | 34.6 % |
+/// | 2.5 m on his side | 1.83 / 2.59 / 4.06 | 3.0 % | 38.3 % |
+/// | 3 m on his side | 2.11 / 2.90 / 4.28 | 2.0 % | 37.2 % |
+///
+/// Two goal-side pressers stacked on the shot line blocked and collected 18 % of the shots;
+/// GRF's distribution is wider than any fixed gap gives (its pressers engage and hold off).
+pub const FIRST_PRESS_GAP: Fx = Fx::lit("2.0");
+
+/// How close to the carrier the second presser's target comes, m (goal-side, on the
+/// carrier → goal line).
+pub const SECOND_PRESS_GAP: Fx = Fx::lit("4.0");
 
 /// The defending shape, fixed at reset (module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -249,8 +266,8 @@ pub fn plan(v: &View<'_>) -> [V2; DEFENDERS] {
         if let Some((i, _)) = nearest_free(v.def, &assigned, cpos) {
             assigned[i] = true;
             let ahead = add(cpos, scale(cb.vel, fx!("0.3")));
-            let t = match to_goal {
-                Some((u, _)) => add(ahead, scale(u, PRESS_GAP)),
+            let t = match unit(sub(v.def[i].pos, ahead)) {
+                Some((u, _)) => add(ahead, scale(u, FIRST_PRESS_GAP)),
                 None => ahead,
             };
             out[i] = towards(v.def[i].pos, t, sprint);
@@ -264,7 +281,7 @@ pub fn plan(v: &View<'_>) -> [V2; DEFENDERS] {
                 Some((u, goal_d)) => {
                     let rel = sub(v.def[i].pos, cpos);
                     let along = rel[0] * u[0] + rel[1] * u[1];
-                    let near = PRESS_GAP;
+                    let near = SECOND_PRESS_GAP;
                     let cap = (goal_d * fx!("0.8")).min(Fx::const_from_int(15)).max(near);
                     let t = if along <= fx!("0.05") {
                         near

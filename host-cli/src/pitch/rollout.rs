@@ -107,8 +107,9 @@ pub struct Tally {
     pub demo_goals: u32,
     /// How the episodes that ended in `lost` lost the ball: `tackle` (taken from the
     /// carrier), `save` (a shot held by the keeper), `block` (a shot controlled by an
-    /// outfield defender), `interception` (a pass or loose
-    /// ball controlled by a defender).
+    /// outfield defender), `interception of a pass` / `of a shot` (a loose ball after
+    /// the episode's last kick, a pass or a deflected shot, controlled by a defender),
+    /// `interception` (the same with no kick in the episode).
     pub lost_by: BTreeMap<&'static str, u32>,
     /// Episodes in which a shot was taken.
     pub shots: u32,
@@ -258,6 +259,8 @@ pub fn run(
         let mut rng = Rng::stream(ep_seed, 0, Purpose::OPPONENT);
         let mut step = first;
         let mut shot = false;
+        // The last kick of the episode, for naming interceptions.
+        let mut last_kick = "none";
         loop {
             let mut actions = [0u32; ATTACKERS];
             for (i, a) in actions.iter_mut().enumerate() {
@@ -269,7 +272,12 @@ pub fn run(
             // Whether an attacker had the ball at his feet and kept it (no kick) this step.
             let dribbling = match e.owner() {
                 soccerlab_core::pitch::Owner::Attacker(c) => {
-                    !(9..=11).contains(&actions[c as usize]) // high pass, short pass, shot
+                    let a = actions[c as usize];
+                    // 9 high pass, 10 short pass, 11 shot.
+                    if (9..=11).contains(&a) {
+                        last_kick = if a == 11 { "shot" } else { "pass" };
+                    }
+                    !(9..=11).contains(&a)
                 }
                 _ => false,
             };
@@ -308,7 +316,11 @@ pub fn run(
                     } else if dribbling {
                         "tackle"
                     } else {
-                        "interception"
+                        match last_kick {
+                            "pass" => "interception of a pass",
+                            "shot" => "interception of a shot",
+                            _ => "interception",
+                        }
                     };
                     *t.lost_by.entry(how).or_default() += 1;
                 }
@@ -340,7 +352,7 @@ pub fn report(t: &Tally, policy: Policy) -> String {
         s.push_str(&format!("  {name:<10} {n:>6} ({:.1} %)\n", pct(n)));
         if name == &"lost" {
             for (how, &m) in &t.lost_by {
-                s.push_str(&format!("    by {how:<13} {m:>6} ({:.1} %)\n", pct(m)));
+                s.push_str(&format!("    by {how:<24} {m:>6} ({:.1} %)\n", pct(m)));
             }
         }
     }
