@@ -55,6 +55,46 @@ pub fn exp_neg(y: f32) -> f32 {
     f32::from_bits((p * scale).to_bits() & live)
 }
 
+/// [`exp_neg`] of four values at once, the same bits lane for lane, written as whole-array
+/// steps so that the compiler emits 4-wide vector instructions for it (it does not find
+/// them in four inlined scalar calls).
+#[inline(always)]
+pub fn exp_neg4(y: [f32; 4]) -> [f32; 4] {
+    const LOG2E: f32 = core::f32::consts::LOG2_E;
+    const LN2_HI: f32 = f32::from_bits(0x3f31_7200);
+    const LN2_LO: f32 = f32::from_bits(0x35bf_be8e);
+    const CUTOFF: f32 = 87.0;
+    const ROUND: f32 = 12_582_912.0;
+    macro_rules! lanes {
+        (|$l:ident| $e:expr) => {{
+            let f = |$l: usize| $e;
+            [f(0), f(1), f(2), f(3)]
+        }};
+    }
+    let live: [u32; 4] = lanes!(|l| ((y[l] < CUTOFF) as u32).wrapping_neg());
+    let y: [f32; 4] = lanes!(|l| if y[l] < CUTOFF { y[l] } else { CUTOFF });
+    let z: [f32; 4] = lanes!(|l| y[l] * LOG2E + ROUND);
+    let n: [u32; 4] = lanes!(|l| z[l].to_bits().wrapping_sub(ROUND.to_bits()));
+    let nf: [f32; 4] = lanes!(|l| z[l] - ROUND);
+    let s: [f32; 4] = lanes!(|l| (nf[l] * LN2_HI - y[l]) + nf[l] * LN2_LO);
+    let mut p = [1.0 / 5040.0f32; 4];
+    for c in [
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        p = lanes!(|l| c + s[l] * p[l]);
+    }
+    lanes!(|l| {
+        let scale = f32::from_bits((127u32.wrapping_sub(n[l])) << 23);
+        f32::from_bits((p[l] * scale).to_bits() & live[l])
+    })
+}
+
 /// Natural logarithm through libm.
 #[inline]
 pub fn ln(x: f32) -> f32 {
@@ -175,6 +215,19 @@ mod tests {
             }
         }
         assert!(worst <= 2, "worst error {worst} ulp");
+    }
+
+    #[test]
+    fn exp_neg4_is_exp_neg_lane_for_lane() {
+        let mut bits = 0u32;
+        while bits < 90.0f32.to_bits() {
+            let y = [0, 1, 2, 3].map(|k| f32::from_bits(bits + k * 7919));
+            let got = exp_neg4(y);
+            for k in 0..4 {
+                assert_eq!(got[k].to_bits(), exp_neg(y[k]).to_bits(), "{}", y[k]);
+            }
+            bits += 40_009;
+        }
     }
 
     #[test]

@@ -249,27 +249,47 @@ pub fn pitch_figures(min_time: Duration) -> Result<Vec<Figure>> {
             ];
         }
     }
-    let mut phi = [[0f32; features::FEATURES]; 4];
-    let mut calls = 0u64;
-    let t0 = Instant::now();
-    loop {
-        for p in &frames {
-            features::extract_all(black_box(p), &mut phi);
-            black_box(&phi);
+    // The four-lane `extract_all` against its baseline in the same run: four calls of the
+    // one-agent `extract` (the readable reference, the same bits).
+    let time_per_call = |four_lanes: bool| -> (f64, u64) {
+        let mut phi = [[0f32; features::FEATURES]; 4];
+        let mut calls = 0u64;
+        let t0 = Instant::now();
+        loop {
+            for p in &frames {
+                if four_lanes {
+                    features::extract_all(black_box(p), &mut phi);
+                } else {
+                    for (agent, f) in phi.iter_mut().enumerate() {
+                        let _ = features::extract(black_box(p), agent, f);
+                    }
+                }
+                black_box(&phi);
+            }
+            calls += frames.len() as u64;
+            if t0.elapsed() >= min_time {
+                break;
+            }
         }
-        calls += frames.len() as u64;
-        if t0.elapsed() >= min_time {
-            break;
-        }
-    }
+        (t0.elapsed().as_secs_f64() * 1e9 / calls as f64, calls)
+    };
+    let (one_agent, one_calls) = time_per_call(false);
+    let (lanes, calls) = time_per_call(true);
     out.push(Figure {
         name: "pitch features, all 4 attackers per call".into(),
-        value: t0.elapsed().as_secs_f64() * 1e9 / calls as f64,
+        value: lanes,
         unit: "ns/call",
         note: format!(
-            "{calls} calls, random positions; {} features per attacker",
-            features::FEATURES
+            "{calls} calls, random positions; {} features per attacker; {:.2}x the one-agent code of the same run",
+            features::FEATURES,
+            one_agent / lanes
         ),
+    });
+    out.push(Figure {
+        name: "pitch features, 4 one-agent calls (baseline)".into(),
+        value: one_agent,
+        unit: "ns/call",
+        note: format!("{one_calls} calls, the same positions"),
     });
     Ok(out)
 }

@@ -78,7 +78,7 @@
 //! 1.13 µs; with [`exp_neg`] 1.05 µs; four lanes 0.64–0.87 µs.
 
 use super::{ATTACKERS, DEFENDERS, GOAL_HALF_WIDTH, Positions, Vec2};
-use crate::math::{abs, atan2, exp_neg, sqrt};
+use crate::math::{abs, atan2, exp_neg, exp_neg4, sqrt};
 
 /// Length of the feature vector.
 pub const FEATURES: usize = 26;
@@ -179,6 +179,18 @@ pub fn names() -> [&'static str; FEATURES] {
 pub fn gaussian(x: f32, d: f32) -> f32 {
     let t = 3.0 * x - d;
     exp_neg(t * t)
+}
+
+/// [`gaussian`] of four (x, d) pairs, the same bits, as 4-wide vector code.
+#[inline(always)]
+fn gaussian4(x: [f32; 4], d: [f32; 4]) -> [f32; 4] {
+    let t = [
+        3.0 * x[0] - d[0],
+        3.0 * x[1] - d[1],
+        3.0 * x[2] - d[2],
+        3.0 * x[3] - d[3],
+    ];
+    exp_neg4([t[0] * t[0], t[1] * t[1], t[2] * t[2], t[3] * t[3]])
 }
 
 /// The distance features come first in the layout: indices `0..GAUSSIANS`.
@@ -385,8 +397,15 @@ fn extract_for(p: &Positions, agent: usize, out: &mut [f32; FEATURES]) {
     x[BALL_DIST] = sqrt(dist2(a, p.ball));
     x[GOAL_DIST] = sqrt(dist2(a, GOAL_CENTRE));
     let mut g = [0.0f32; PADDED];
-    for n in 0..PADDED {
-        g[n] = gaussian(x[n], GAUSSIAN_D[n]);
+    for c in 0..PADDED / 4 {
+        let xs = [x[4 * c], x[4 * c + 1], x[4 * c + 2], x[4 * c + 3]];
+        let ds = [
+            GAUSSIAN_D[4 * c],
+            GAUSSIAN_D[4 * c + 1],
+            GAUSSIAN_D[4 * c + 2],
+            GAUSSIAN_D[4 * c + 3],
+        ];
+        g[4 * c..4 * c + 4].copy_from_slice(&gaussian4(xs, ds));
     }
     out[..GAUSSIANS].copy_from_slice(&g[..GAUSSIANS]);
 
@@ -618,13 +637,7 @@ pub fn extract_all(p: &Positions, out: &mut [[f32; FEATURES]; ATTACKERS]) {
     x[BALL_DIST] = sqrt(len2);
     x[GOAL_DIST] = sqrt(dist2_from(ax, ay, GOAL_CENTRE));
     for (n, xn) in x.iter().enumerate().take(GAUSSIANS) {
-        let d = GAUSSIAN_D[n];
-        let g = [
-            gaussian(xn[0], d),
-            gaussian(xn[1], d),
-            gaussian(xn[2], d),
-            gaussian(xn[3], d),
-        ];
+        let g = gaussian4(*xn, [GAUSSIAN_D[n]; 4]);
         for l in 0..ATTACKERS {
             out[l][n] = g[l];
         }
