@@ -123,7 +123,9 @@
 //! | defensive line | 0.585 · ball_x + 0.271 u, level with the ball past 0.5 | the same (on the smoothed ball) |
 //! | dribble distance standing / 5 m/s / 7.5 m/s | 0.37 / 0.70 / 0.92 m | 0.37 / 0.72 / 0.895 m |
 //! | player separation | ≥ 0.66 m | not modelled |
-//! | steps per second | ≈ 183–543 (`reference/pitch-irl.md` §14, Python loop) | ≈ 0.8 M steps/s on one core (2.1 GHz Xeon VM, default start, random actions, resets included) |
+//! | the demonstrations' shots, replayed (`pitch rollout --start shot`): goal / saved / off target | 32.6 / 24.4 / 40.4 % | 36.3 / 27.1 / 34.6 % (host test `pitch_calibration`) |
+//! | carrier's nearest defender in replays, p10 / p50 / p90 | 1.36 / 3.12 / 5.59 m | 1.53 / 2.34 / 3.96 m (same test) |
+//! | steps per second | ≈ 183–543 (`reference/pitch-irl.md` §14, Python loop) | 1.07–1.36 M steps/s on one core of a quiet 2.1 GHz Xeon VM (default start, random actions, resets included; `soccerlab bench --only pitch`) |
 
 use super::defence::{self, Shape, View};
 use super::physics::{
