@@ -417,6 +417,18 @@ pub fn find(name: &str) -> Option<&'static Scenario> {
 pub const MAX_TABLE: usize = 4_608 * 4;
 
 impl Scenario {
+    /// A fresh environment of the scenario (not yet reset), for replaying its recorded
+    /// actions from outside (the Python host's conformance test); `None` for training
+    /// scenarios, whose records are games, not steps.
+    pub fn env(&self) -> Option<crate::systems::AnyEnv> {
+        match self.kind {
+            Kind::Play { cfg, .. } => Game::new(cfg).ok().map(Into::into),
+            Kind::TrainVsHandCoded { .. } => None,
+            Kind::PenPlay { cfg, .. } => pen::env::Env::new(cfg).ok().map(Into::into),
+            Kind::PitchPlay { cfg, .. } => pitch::env::Env::new(cfg).ok().map(Into::into),
+        }
+    }
+
     /// How often (in steps) the text form shows a render; 0 for never.
     pub fn render_every(&self) -> u32 {
         match self.kind {

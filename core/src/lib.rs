@@ -18,6 +18,7 @@
 //! | [`pitch`] | top-down football on the GRF geometry: calibrated fixed-point physics, GRF-like defence, the 4-v-8 scenario, basic reward, relative positional features |
 //! | [`policy`] | tabular policies over caller storage |
 //! | [`learn`] | update rules: Q-learning, exploration schedules, policy iteration |
+//! | [`systems`] | [`systems::AnyEnv`]: an environment of any system, chosen at run time |
 //! | [`trace`] | FNV-1a digests and golden-trajectory fixture records |
 //! | [`fixture`] | the named fixture scenarios, their generation and their replay |
 #![no_std]
@@ -32,6 +33,7 @@ pub mod pen;
 pub mod pitch;
 pub mod policy;
 pub mod rng;
+pub mod systems;
 pub mod trace;
 
 pub use env::{Env, Status, StepError};

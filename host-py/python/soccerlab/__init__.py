@@ -1,0 +1,37 @@
+"""soccerlab: soccer environments for reinforcement learning on a deterministic Rust core.
+
+Three systems, one engine (see the repository's README):
+
+- ``grid``  — Grid Soccer (Desai 2015; Grid Soccer Simulator rules),
+- ``pen``   — Pen Football (the 2-player side-view physics game, its bots and drills),
+- ``pitch`` — the 4-vs-8 attack on the Google Research Football geometry.
+
+``soccerlab.Env`` and ``soccerlab.VecEnv`` are the core's environments as they are (every
+agent's action each step, NumPy rewards and observations). ``soccerlab.gym`` has Gymnasium
+environments for the single-agent settings and ``soccerlab.pettingzoo`` PettingZoo parallel
+environments for the multi-agent ones; both are imported lazily, so NumPy is the only
+required dependency. Importing ``soccerlab`` registers the Gymnasium ids (``soccerlab/...``)
+when Gymnasium is installed.
+
+Same seed, same actions: the same states, bit for bit, on every platform — the digests of
+``Env.digest()`` are those of the golden fixtures.
+"""
+
+from ._core import Env, VecEnv, __version__, derive_seed, fixtures
+
+__all__ = ["Env", "VecEnv", "__version__", "derive_seed", "fixtures"]
+
+
+def _register() -> None:
+    try:
+        import gymnasium
+    except ImportError:
+        return
+    from .gym import IDS
+
+    for env_id, kwargs in IDS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(env_id, entry_point="soccerlab.gym:SoccerEnv", kwargs=kwargs)
+
+
+_register()

@@ -1,0 +1,121 @@
+"""PettingZoo parallel environments for the multi-agent settings of soccerlab.
+
+``SoccerParallelEnv`` wraps any core environment; agents are named by system:
+
+- Grid Soccer: ``left_0 … left_{n-1}``, ``right_0 …`` (``soccerlab.pettingzoo.grid(preset=...,
+  team_size=...)``),
+- Pen Football two-player: ``red``, ``blue`` (``soccerlab.pettingzoo.pen()``),
+- the pitch: ``attacker_0 … attacker_3`` against the rule-based defence
+  (``soccerlab.pettingzoo.pitch(...)``).
+
+All agents act every step and the episode ends for all at once (the core's ``terminated`` /
+``truncated``), so ``agents`` empties after the last step. Seeding as in ``soccerlab.gym``.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from ._core import Env, derive_seed
+
+
+def _names(core: Env) -> list[str]:
+    n = core.agents
+    if core.system == "grid":
+        return [f"left_{i}" for i in range(n // 2)] + [f"right_{i}" for i in range(n // 2)]
+    if core.system == "pen" and n == 2:
+        return ["red", "blue"]
+    if core.system == "pitch":
+        return [f"attacker_{i}" for i in range(n)]
+    return [f"agent_{i}" for i in range(n)]
+
+
+class SoccerParallelEnv(ParallelEnv):
+    """A soccerlab environment as a PettingZoo ``ParallelEnv``."""
+
+    metadata = {"render_modes": ["ansi"], "name": "soccerlab_v0"}
+
+    def __init__(self, core: Env, render_mode: str | None = None):
+        if render_mode not in (None, "ansi"):
+            raise ValueError(f"render_mode {render_mode!r} not supported (known: ansi)")
+        self.core = core
+        self.render_mode = render_mode
+        self.possible_agents = _names(core)
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        self._counts = core.action_counts
+        self._seed = 0
+        self._episode = 0
+
+    @functools.lru_cache(maxsize=None)
+    def observation_space(self, agent: str) -> spaces.Space:
+        n = self.core.observation_len
+        return spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
+
+    @functools.lru_cache(maxsize=None)
+    def action_space(self, agent: str) -> spaces.Space:
+        return spaces.Discrete(self._counts[self._index[agent]])
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        all_obs = self.core.observe_all()
+        return {a: all_obs[i] for a, i in self._index.items()}
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._seed, self._episode = int(seed), 0
+        else:
+            self._episode += 1
+        core_seed = derive_seed(self._seed, self._episode) if self._episode else self._seed
+        self.core.reset(core_seed)
+        self.agents = list(self.possible_agents)
+        digest = self.core.digest()
+        return self._observations(), {a: {"digest": digest} for a in self.agents}
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise ValueError("the episode is over: call reset()")
+        missing = [a for a in self.possible_agents if a not in actions]
+        if missing:
+            raise ValueError(f"no action for {missing}: every agent acts every step")
+        rewards, terminated, truncated = self.core.step(
+            [int(actions[a]) for a in self.possible_agents]
+        )
+        obs = self._observations()
+        digest = self.core.digest()
+        agents = self.agents
+        rew = {a: float(rewards[self._index[a]]) for a in agents}
+        term = {a: bool(terminated) for a in agents}
+        trunc = {a: bool(truncated) for a in agents}
+        infos = {a: {"digest": digest} for a in agents}
+        if terminated or truncated:
+            self.agents = []
+        return obs, rew, term, trunc, infos
+
+    def render(self):
+        if self.render_mode == "ansi":
+            return self.core.render()
+        return None
+
+    def close(self):
+        pass
+
+
+def grid(render_mode: str | None = None, **kwargs: Any) -> SoccerParallelEnv:
+    """Grid Soccer (keyword arguments of ``soccerlab.Env.grid``)."""
+    return SoccerParallelEnv(Env.grid(**kwargs), render_mode)
+
+
+def pen(render_mode: str | None = None, **kwargs: Any) -> SoccerParallelEnv:
+    """Two-player Pen Football (keyword arguments of ``soccerlab.Env.pen``)."""
+    kwargs.setdefault("mode", "two_player")
+    return SoccerParallelEnv(Env.pen(**kwargs), render_mode)
+
+
+def pitch(render_mode: str | None = None, **kwargs: Any) -> SoccerParallelEnv:
+    """The pitch's 4 attackers (keyword arguments of ``soccerlab.Env.pitch``)."""
+    return SoccerParallelEnv(Env.pitch(**kwargs), render_mode)

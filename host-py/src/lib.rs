@@ -1,0 +1,435 @@
+//! `soccerlab._core`: the pyo3 module under the `soccerlab` Python package (DESIGN.md,
+//! "Hosts"). Thin: it builds environments of the core ([`soccerlab_core::systems::AnyEnv`])
+//! from names and a few keyword arguments, steps them, and copies rewards and observations
+//! into NumPy arrays. The Gymnasium and PettingZoo classes are Python (`python/soccerlab/`).
+//!
+//! - [`PyEnv`] (`Env` in Python): one environment, any system, every agent's action per step.
+//! - [`PyVecEnv`] (`VecEnv`): `n` copies stepped inside Rust, with automatic resets, filling
+//!   `(n, agents, observation_len)` observations in one call.
+//!
+//! Errors of the core (an action out of range, a wrong number of actions, a bad
+//! configuration) become `ValueError` with the core's message; nothing panics on user input.
+
+#![forbid(unsafe_code)]
+
+use numpy::{
+    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use soccerlab_core::env::Env as _;
+use soccerlab_core::rng::Rng;
+use soccerlab_core::systems::AnyEnv;
+use soccerlab_core::{fixture, grid, pen, pitch};
+
+fn value_error(e: impl core::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// One environment of any system (Python: `soccerlab._core.Env`).
+#[pyclass(name = "Env", module = "soccerlab._core")]
+#[derive(Clone)]
+pub struct PyEnv {
+    env: AnyEnv,
+    rewards: Vec<f32>,
+}
+
+impl PyEnv {
+    fn new(env: AnyEnv) -> PyEnv {
+        let agents = env.agents();
+        PyEnv {
+            env,
+            rewards: vec![0.0; agents],
+        }
+    }
+
+    fn actions_u32(&self, actions: &[i64]) -> PyResult<Vec<u32>> {
+        actions
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| {
+                u32::try_from(a).map_err(|_| {
+                    value_error(format!("action {a} of agent {i} is negative or too large"))
+                })
+            })
+            .collect()
+    }
+}
+
+#[pymethods]
+impl PyEnv {
+    /// Grid Soccer: `preset` "paper" (Desai 2015) or "gss" (Grid Soccer Simulator);
+    /// `team_size` players a side (1-11); optional field size.
+    #[staticmethod]
+    #[pyo3(signature = (preset = "paper", team_size = 1, rows = None, cols = None))]
+    fn grid(preset: &str, team_size: u8, rows: Option<u8>, cols: Option<u8>) -> PyResult<PyEnv> {
+        let mut cfg = grid::Config::preset(grid::Preset::from_name(preset).map_err(value_error)?);
+        cfg.team_size = team_size;
+        cfg.rows = rows.unwrap_or(cfg.rows);
+        cfg.cols = cols.unwrap_or(cfg.cols);
+        let game = grid::Game::new(cfg).map_err(value_error)?;
+        Ok(PyEnv::new(game.into()))
+    }
+
+    /// Pen Football: `mode` "two_player" (red and blue both agents), "versus" (red against
+    /// the `opponent` bot: dummy, random, atul), "drill" (`drill` by name, `par` its
+    /// parameter, default the middle of its range) or "curriculum"; `preset` "default" or
+    /// "classic".
+    #[staticmethod]
+    #[pyo3(signature = (mode = "two_player", preset = "default", opponent = "atul", drill = "shoot_left", par = None))]
+    fn pen(
+        mode: &str,
+        preset: &str,
+        opponent: &str,
+        drill: &str,
+        par: Option<f32>,
+    ) -> PyResult<PyEnv> {
+        let preset = match preset {
+            "default" => pen::Preset::Default,
+            "classic" => pen::Preset::Classic,
+            p => {
+                return Err(value_error(format!(
+                    "unknown pen preset {p:?} (known: default, classic)"
+                )));
+            }
+        };
+        let cfg = match mode {
+            "two_player" => pen::env::Config::two_player(preset),
+            "versus" => {
+                let bot = pen::env::Bot::from_name(opponent).ok_or_else(|| {
+                    value_error(format!(
+                        "unknown pen opponent {opponent:?} (known: dummy, random, atul)"
+                    ))
+                })?;
+                pen::env::Config::versus(preset, bot)
+            }
+            "drill" => {
+                let d = pen::drill::Drill::from_name(drill).map_err(value_error)?;
+                let (lo, hi) = d.par_range();
+                pen::env::Config::drill_named(preset, drill, par.unwrap_or(0.5 * (lo + hi)))
+                    .map_err(value_error)?
+            }
+            "curriculum" => pen::env::Config::curriculum(preset),
+            m => {
+                return Err(value_error(format!(
+                    "unknown pen mode {m:?} (known: two_player, versus, drill, curriculum)"
+                )));
+            }
+        };
+        Ok(PyEnv::new(
+            pen::env::Env::new(cfg).map_err(value_error)?.into(),
+        ))
+    }
+
+    /// The pitch: the 4-vs-8 attack of the seed paper from its default start, with the
+    /// environment knobs most often changed.
+    #[staticmethod]
+    #[pyo3(signature = (attacker_speed = 5.0, difficulty = 0.6, offside = true, max_steps = 100, tackle_scale = 1.0))]
+    fn pitch(
+        attacker_speed: f32,
+        difficulty: f32,
+        offside: bool,
+        max_steps: u32,
+        tackle_scale: f32,
+    ) -> PyResult<PyEnv> {
+        let cfg = pitch::env::Config {
+            attacker_speed,
+            difficulty,
+            offside,
+            max_steps,
+            tackle_scale,
+            ..Default::default()
+        };
+        Ok(PyEnv::new(
+            pitch::env::Env::new(cfg).map_err(value_error)?.into(),
+        ))
+    }
+
+    /// The environment of a golden fixture scenario (`soccerlab._core.fixtures()`), not yet
+    /// reset: replaying the fixture's actions must reproduce its digests.
+    #[staticmethod]
+    fn fixture(name: &str) -> PyResult<PyEnv> {
+        let s = fixture::find(name)
+            .ok_or_else(|| value_error(format!("no fixture scenario named {name:?}")))?;
+        let env = s.env().ok_or_else(|| {
+            value_error(format!(
+                "fixture {name:?} is a training scenario, not an environment"
+            ))
+        })?;
+        Ok(PyEnv::new(env))
+    }
+
+    /// `grid`, `pen` or `pitch`.
+    #[getter]
+    fn system(&self) -> &'static str {
+        self.env.system()
+    }
+
+    /// Agents acting each step.
+    #[getter]
+    fn agents(&self) -> usize {
+        self.env.agents()
+    }
+
+    /// Observation length per agent.
+    #[getter]
+    fn observation_len(&self) -> usize {
+        self.env.observation_len()
+    }
+
+    /// Number of actions of each agent.
+    #[getter]
+    fn action_counts(&self) -> Vec<u32> {
+        (0..self.env.agents())
+            .map(|i| self.env.action_count(i))
+            .collect()
+    }
+
+    /// Starts an episode from `seed` (same seed, same episode, on every platform).
+    fn reset(&mut self, seed: u64) {
+        self.env.reset(seed);
+    }
+
+    /// One step with every agent's action: `(rewards, terminated, truncated)`.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: Vec<i64>,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, bool, bool)> {
+        let a = self.actions_u32(&actions)?;
+        let s = self.env.step(&a, &mut self.rewards).map_err(value_error)?;
+        Ok((
+            PyArray1::from_slice(py, &self.rewards),
+            s.terminated,
+            s.truncated,
+        ))
+    }
+
+    /// Agent `agent`'s observation.
+    fn observe<'py>(&self, py: Python<'py>, agent: usize) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let mut out = vec![0.0f32; self.env.observation_len()];
+        self.env.observe(agent, &mut out).map_err(value_error)?;
+        Ok(PyArray1::from_vec(py, out))
+    }
+
+    /// Every agent's observation, `(agents, observation_len)`.
+    fn observe_all<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let (n, len) = (self.env.agents(), self.env.observation_len());
+        let out = PyArray2::<f32>::zeros(py, [n, len], false);
+        {
+            let mut w = out.readwrite();
+            let flat = w.as_slice_mut().map_err(value_error)?;
+            for (i, row) in flat.chunks_mut(len.max(1)).enumerate().take(n) {
+                self.env.observe(i, row).map_err(value_error)?;
+            }
+        }
+        Ok(out)
+    }
+
+    /// The state digest (FNV-1a over the state's bytes, as in the fixtures).
+    fn digest(&self) -> u64 {
+        self.env.digest()
+    }
+
+    /// A text picture of the state.
+    fn render(&self) -> PyResult<String> {
+        let mut s = String::new();
+        self.env.render(&mut s).map_err(value_error)?;
+        Ok(s)
+    }
+
+    /// An independent copy (same state, same RNG).
+    fn copy(&self) -> PyEnv {
+        self.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Env(system={:?}, agents={}, observation_len={})",
+            self.env.system(),
+            self.env.agents(),
+            self.env.observation_len()
+        )
+    }
+}
+
+/// `n` copies of an environment stepped inside Rust (Python: `soccerlab._core.VecEnv`).
+///
+/// Copy `i` is reset with `derive_seed(seed, i)`; when an episode of copy `i` ends, it is
+/// reset at once with `derive_seed(seed_i, episode)` and the returned observation is the new
+/// episode's first (Gymnasium's "same-step" autoreset); `terminated` / `truncated` report the
+/// episode that ended.
+#[pyclass(name = "VecEnv", module = "soccerlab._core")]
+pub struct PyVecEnv {
+    envs: Vec<AnyEnv>,
+    seeds: Vec<u64>,
+    episodes: Vec<u64>,
+    agents: usize,
+    obs_len: usize,
+    rewards: Vec<f32>,
+}
+
+impl PyVecEnv {
+    fn fill_obs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        let out = PyArray3::<f32>::zeros(py, [self.envs.len(), self.agents, self.obs_len], false);
+        {
+            let mut w = out.readwrite();
+            let flat = w.as_slice_mut().map_err(value_error)?;
+            let per_env = self.agents * self.obs_len;
+            for (e, chunk) in self.envs.iter().zip(flat.chunks_mut(per_env.max(1))) {
+                for (i, row) in chunk
+                    .chunks_mut(self.obs_len.max(1))
+                    .enumerate()
+                    .take(self.agents)
+                {
+                    e.observe(i, row).map_err(value_error)?;
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+#[pymethods]
+impl PyVecEnv {
+    #[new]
+    fn new(env: &PyEnv, n: usize) -> PyResult<PyVecEnv> {
+        if n == 0 {
+            return Err(value_error("a VecEnv needs at least one environment"));
+        }
+        let agents = env.env.agents();
+        Ok(PyVecEnv {
+            envs: vec![env.env.clone(); n],
+            seeds: vec![0; n],
+            episodes: vec![0; n],
+            agents,
+            obs_len: env.env.observation_len(),
+            rewards: vec![0.0; agents],
+        })
+    }
+
+    /// Number of copies.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Agents per copy.
+    #[getter]
+    fn agents(&self) -> usize {
+        self.agents
+    }
+
+    /// Observation length per agent.
+    #[getter]
+    fn observation_len(&self) -> usize {
+        self.obs_len
+    }
+
+    /// Resets copy `i` with `derive_seed(seed, i)`; returns the observations.
+    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        for (i, e) in self.envs.iter_mut().enumerate() {
+            self.seeds[i] = Rng::derive_seed(seed, i as u64);
+            self.episodes[i] = 0;
+            e.reset(self.seeds[i]);
+        }
+        self.fill_obs(py)
+    }
+
+    /// One step of every copy with `actions` of shape `(num_envs, agents)` (int64):
+    /// `(observations, rewards, terminated, truncated)`.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, i64>,
+    ) -> PyResult<(
+        Bound<'py, PyArray3<f32>>,
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+    )> {
+        let n = self.envs.len();
+        let shape = actions.shape();
+        if shape != [n, self.agents] {
+            return Err(value_error(format!(
+                "actions have shape {shape:?}, expected ({n}, {})",
+                self.agents
+            )));
+        }
+        let acts = actions.as_array();
+        let rewards = PyArray2::<f32>::zeros(py, [n, self.agents], false);
+        let mut term = vec![false; n];
+        let mut trunc = vec![false; n];
+        let mut a = vec![0u32; self.agents];
+        // Check every action before stepping any copy, so a bad call changes nothing.
+        for (k, &x) in acts.iter().enumerate() {
+            let (e, i) = (k / self.agents, k % self.agents);
+            if x < 0 || x >= self.envs[e].action_count(i) as i64 {
+                return Err(value_error(format!(
+                    "action {x} of agent {i} in environment {e} is out of range (0..{})",
+                    self.envs[e].action_count(i)
+                )));
+            }
+        }
+        {
+            let mut w = rewards.readwrite();
+            let flat = w.as_slice_mut().map_err(value_error)?;
+            for e in 0..n {
+                for (i, slot) in a.iter_mut().enumerate() {
+                    *slot = acts[[e, i]] as u32;
+                }
+                let s = self.envs[e]
+                    .step(&a, &mut self.rewards)
+                    .map_err(value_error)?;
+                flat[e * self.agents..(e + 1) * self.agents].copy_from_slice(&self.rewards);
+                term[e] = s.terminated;
+                trunc[e] = s.truncated;
+                if s.done() {
+                    self.episodes[e] += 1;
+                    let seed = Rng::derive_seed(self.seeds[e], self.episodes[e]);
+                    self.envs[e].reset(seed);
+                }
+            }
+        }
+        let obs = self.fill_obs(py)?;
+        Ok((
+            obs,
+            rewards,
+            PyArray1::from_vec(py, term),
+            PyArray1::from_vec(py, trunc),
+        ))
+    }
+
+    /// The state digest of every copy.
+    fn digests(&self) -> Vec<u64> {
+        self.envs.iter().map(|e| e.digest()).collect()
+    }
+}
+
+/// The names of the fixture scenarios whose environments [`PyEnv::fixture`] builds.
+#[pyfunction]
+fn fixtures() -> Vec<&'static str> {
+    fixture::SCENARIOS
+        .iter()
+        .filter(|s| s.env().is_some())
+        .map(|s| s.name)
+        .collect()
+}
+
+/// `Rng::derive_seed`: the seed of episode or worker `index` under `seed`.
+#[pyfunction]
+fn derive_seed(seed: u64, index: u64) -> u64 {
+    Rng::derive_seed(seed, index)
+}
+
+/// The module.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyEnv>()?;
+    m.add_class::<PyVecEnv>()?;
+    m.add_function(wrap_pyfunction!(fixtures, m)?)?;
+    m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
