@@ -89,32 +89,33 @@ impl From<pitch::env::Env> for AnyEnv {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fixture::{Record, SCENARIOS};
+    use crate::fixture::SCENARIOS;
 
-    /// Every scenario that is an environment yields one whose reset digest is the one its
-    /// fixture records, with the scenario's agent and observation counts.
+    /// Every scenario but the training one is an environment of its own system, and the
+    /// enum dispatches to it (the same digest as the environment built directly). That it
+    /// starts where its fixture does is checked by the conformance crate, which holds the
+    /// fixture files.
     #[test]
-    fn scenario_environments_start_where_their_fixtures_do() {
-        let mut table = [0.0f32; crate::fixture::MAX_TABLE];
+    fn scenario_environments_dispatch_to_their_system() {
         let mut n = 0;
         for s in SCENARIOS {
             let Some(mut env) = s.env() else {
                 continue;
             };
-            let mut initial = None;
-            s.generate(
-                &mut table,
-                |r| {
-                    if let Record::Header(h) = r {
-                        initial = Some(h.initial_digest);
-                    }
-                },
-                |_, _| {},
-            );
+            assert!(s.name.starts_with(env.system()), "{}", s.name);
             env.reset(s.seed);
-            assert_eq!(Some(env.digest()), initial, "{}", s.name);
-            assert!(env.agents() >= 1 && env.observation_len() > 0);
-            assert!(s.name.starts_with(env.system()));
+            let mut twin = env.clone();
+            let a = [0u32; crate::trace::MAX_AGENTS];
+            let mut r = [0.0f32; crate::trace::MAX_AGENTS];
+            let k = env.agents();
+            env.step(&a[..k], &mut r[..k]).unwrap();
+            let d = env.digest();
+            match &mut twin {
+                AnyEnv::Grid(g) => g.step(&a[..k], &mut r[..k]).unwrap(),
+                AnyEnv::Pen(p) => p.step(&a[..k], &mut r[..k]).unwrap(),
+                AnyEnv::Pitch(p) => p.step(&a[..k], &mut r[..k]).unwrap(),
+            };
+            assert_eq!(twin.digest(), d, "{}", s.name);
             n += 1;
         }
         assert_eq!(n, SCENARIOS.len() - 1, "all but the training scenario");

@@ -72,3 +72,19 @@ fn a_corrupted_fixture_is_detected() {
     // Truncation is a decode error, not a panic.
     assert!(s.check(&bytes[..bytes.len() / 2], &mut scratch).is_err());
 }
+
+#[test]
+fn scenario_environments_start_where_their_fixtures_do() {
+    // What the Python host's fixture replay relies on: `Scenario::env`, reset with the
+    // scenario's seed, has the fixture's initial digest.
+    use soccerlab_core::Env as _;
+    for (name, bytes) in FIXTURES {
+        let s = fixture::find(name).unwrap();
+        let Some(mut env) = s.env() else {
+            continue;
+        };
+        let (header, _) = soccerlab_core::trace::read_header(bytes).unwrap();
+        env.reset(s.seed);
+        assert_eq!(env.digest(), header.initial_digest, "{name}");
+    }
+}
