@@ -177,6 +177,18 @@ impl PyEnv {
         self.env.observation_len()
     }
 
+    /// Per-component bounds of the observation, `|obs[i]| <= bound[i]` in every reachable
+    /// state, where the core proves them (Pen Football: `pen::DEFAULT_OBS_BOUND`, derived
+    /// from the physics for both presets; the classic preset's declared `Box(-1.5, 1.5)` is
+    /// the original's and is exceeded by the ball's vx, quirk 9); `None` elsewhere.
+    #[getter]
+    fn observation_bound(&self) -> Option<Vec<f32>> {
+        match &self.env {
+            AnyEnv::Pen(_) => Some(pen::DEFAULT_OBS_BOUND.to_vec()),
+            _ => None,
+        }
+    }
+
     /// Number of actions of each agent.
     #[getter]
     fn action_counts(&self) -> Vec<u32> {

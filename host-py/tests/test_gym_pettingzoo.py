@@ -78,3 +78,22 @@ def test_pettingzoo_names_and_episode_end():
     assert spz.pen().possible_agents == ["red", "blue"]
     assert isinstance(spz.pen(render_mode="ansi").render(), (str, type(None)))
     np.testing.assert_equal(len(spz.grid(team_size=2).possible_agents), 4)
+
+
+def test_pen_observations_stay_inside_the_declared_bounds():
+    # The bounds come from the core's derivation; random play of both presets (drills
+    # included, whose starts are fast shots) must never leave them.
+    for kwargs in [
+        {"mode": "versus", "opponent": "random"},
+        {"mode": "versus", "opponent": "atul", "preset": "classic"},
+        {"mode": "curriculum"},
+    ]:
+        env = soccerlab.Env.pen(**kwargs)
+        high = np.asarray(env.observation_bound, dtype=np.float32)
+        rng = np.random.default_rng(5)
+        env.reset(9)
+        for t in range(20_000):
+            _, term, trunc = env.step([int(rng.integers(0, env.action_counts[0]))])
+            assert np.all(np.abs(env.observe(0)) <= high), (kwargs, t, env.observe(0))
+            if term or trunc:
+                env.reset(t)

@@ -48,8 +48,9 @@ def make_core(system: str, **kwargs: Any) -> Env:
 class SoccerEnv(gymnasium.Env):
     """A one-agent soccerlab environment as a Gymnasium ``Env``.
 
-    Observations are the core's float32 vector (``Box(-inf, inf)``: the exact bounds are
-    per environment and documented in the core), actions ``Discrete(n)``.
+    Observations are the core's float32 vector, in a ``Box`` of the core's proven bounds
+    where it has them (Pen Football) and ``Box(-inf, inf)`` otherwise; actions
+    ``Discrete(n)``.
     """
 
     metadata = {"render_modes": ["ansi"]}
@@ -65,7 +66,12 @@ class SoccerEnv(gymnasium.Env):
             raise ValueError(f"render_mode {render_mode!r} not supported (known: ansi)")
         self.render_mode = render_mode
         n = self.core.observation_len
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
+        bound = self.core.observation_bound
+        if bound is None:
+            self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
+        else:
+            high = np.asarray(bound, dtype=np.float32)
+            self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = spaces.Discrete(self.core.action_counts[0])
         self._seed = 0
         self._episode = 0

@@ -55,7 +55,11 @@ class SoccerParallelEnv(ParallelEnv):
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Space:
         n = self.core.observation_len
-        return spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
+        bound = self.core.observation_bound
+        if bound is None:
+            return spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
+        high = np.asarray(bound, dtype=np.float32)
+        return spaces.Box(-high, high, dtype=np.float32)
 
     @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> spaces.Space:
