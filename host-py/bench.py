@@ -4,7 +4,8 @@ driven from Python, one environment at a time and through VecEnv, on one core.
     python host-py/bench.py [--seconds S] [--envs N]
 
 Each figure steps random actions for at least S seconds; the VecEnv ratio is against the
-one-at-a-time loop measured in the same run.
+one-at-a-time loop measured in the same run, the all-cores one (`threads=0`) against one
+thread.
 """
 
 import argparse
@@ -31,8 +32,8 @@ def single(make, seconds):
     return steps / (time.perf_counter() - t0)
 
 
-def vectorised(make, seconds, n):
-    vec = soccerlab.VecEnv(make(), n)
+def vectorised(make, seconds, n, threads=1):
+    vec = soccerlab.VecEnv(make(), n, threads=threads)
     vec.reset(1)
     env = make()
     rng = np.random.default_rng(0)
@@ -58,9 +59,11 @@ def main():
     for name, make in systems.items():
         one = single(make, args.seconds)
         many = vectorised(make, args.seconds, args.envs)
+        par = vectorised(make, args.seconds, args.envs, threads=0)
         print(
             f"{name:<18} Env.step from Python {one / 1e3:8.1f} k steps/s   "
-            f"VecEnv({args.envs}) {many / 1e6:6.2f} M env-steps/s   ({many / one:5.1f}x)"
+            f"VecEnv({args.envs}) {many / 1e6:6.2f} M env-steps/s ({many / one:4.1f}x)   "
+            f"all cores {par / 1e6:6.2f} M ({par / many:4.2f}x one thread)"
         )
 
 

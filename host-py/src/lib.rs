@@ -271,59 +271,240 @@ impl PyEnv {
 /// reset at once with `derive_seed(seed_i, episode)` and the returned observation is the new
 /// episode's first (Gymnasium's "same-step" autoreset); `terminated` / `truncated` report the
 /// episode that ended.
+///
+/// With `threads` > 1 (0: one per core) each worker thread owns a contiguous block of the
+/// copies for the VecEnv's lifetime and steps it with the GIL released; replies are gathered
+/// in block order. The copies never interact, so every result is the same, bit for bit,
+/// whatever the number of threads (tested).
 #[pyclass(name = "VecEnv", module = "soccerlab._core")]
 pub struct PyVecEnv {
+    /// The copies, when stepped on the calling thread.
+    local: Option<Block>,
+    /// The worker threads, in block order, when there are several.
+    workers: Vec<Worker>,
+    n: usize,
+    agents: usize,
+    obs_len: usize,
+    /// Each copy's action counts, per agent (to check actions before any copy steps).
+    counts: Vec<u32>,
+}
+
+/// A contiguous block of copies: `first` is the global index of `envs[0]`.
+struct Block {
+    first: usize,
     envs: Vec<AnyEnv>,
     seeds: Vec<u64>,
     episodes: Vec<u64>,
     agents: usize,
     obs_len: usize,
-    rewards: Vec<f32>,
+}
+
+/// What one block returns from a step: observations, rewards, terminated, truncated.
+type StepOut = (Vec<f32>, Vec<f32>, Vec<bool>, Vec<bool>);
+
+impl Block {
+    fn observe(&self) -> Result<Vec<f32>, String> {
+        let per = self.agents * self.obs_len;
+        let mut obs = vec![0.0f32; self.envs.len() * per];
+        for (env, out) in self.envs.iter().zip(obs.chunks_mut(per.max(1))) {
+            for (i, row) in out.chunks_mut(self.obs_len.max(1)).enumerate() {
+                env.observe(i, row).map_err(|e| e.to_string())?;
+            }
+        }
+        Ok(obs)
+    }
+
+    fn reset(&mut self, seed: u64) -> Result<Vec<f32>, String> {
+        for (k, env) in self.envs.iter_mut().enumerate() {
+            self.seeds[k] = Rng::derive_seed(seed, (self.first + k) as u64);
+            self.episodes[k] = 0;
+            env.reset(self.seeds[k]);
+        }
+        self.observe()
+    }
+
+    /// Steps every copy (actions already checked: `agents` per copy), resetting the
+    /// finished ones.
+    fn step(&mut self, actions: &[u32]) -> Result<StepOut, String> {
+        let a = self.agents;
+        let mut rewards = vec![0.0f32; self.envs.len() * a];
+        let mut term = vec![false; self.envs.len()];
+        let mut trunc = vec![false; self.envs.len()];
+        for (k, env) in self.envs.iter_mut().enumerate() {
+            let s = env
+                .step(
+                    &actions[k * a..(k + 1) * a],
+                    &mut rewards[k * a..(k + 1) * a],
+                )
+                .map_err(|e| e.to_string())?;
+            term[k] = s.terminated;
+            trunc[k] = s.truncated;
+            if s.done() {
+                self.episodes[k] += 1;
+                env.reset(Rng::derive_seed(self.seeds[k], self.episodes[k]));
+            }
+        }
+        Ok((self.observe()?, rewards, term, trunc))
+    }
+
+    fn digests(&self) -> Vec<u64> {
+        self.envs.iter().map(|e| e.digest()).collect()
+    }
+}
+
+enum Job {
+    Reset(u64),
+    Step(Vec<u32>),
+    Digests,
+}
+
+enum Reply {
+    Obs(Result<Vec<f32>, String>),
+    Step(Result<StepOut, String>),
+    Digests(Vec<u64>),
+}
+
+/// A thread that owns one block.
+struct Worker {
+    /// `None` once shut down.
+    jobs: Option<std::sync::mpsc::Sender<Job>>,
+    replies: std::sync::Mutex<std::sync::mpsc::Receiver<Reply>>,
+    handle: Option<std::thread::JoinHandle<()>>,
+    len: usize,
+}
+
+impl Worker {
+    fn spawn(mut block: Block) -> Worker {
+        let (jtx, jrx) = std::sync::mpsc::channel::<Job>();
+        let (rtx, rrx) = std::sync::mpsc::channel::<Reply>();
+        let len = block.envs.len();
+        let handle = std::thread::spawn(move || {
+            // Ends when the VecEnv drops its sender.
+            while let Ok(job) = jrx.recv() {
+                let reply = match job {
+                    Job::Reset(seed) => Reply::Obs(block.reset(seed)),
+                    Job::Step(actions) => Reply::Step(block.step(&actions)),
+                    Job::Digests => Reply::Digests(block.digests()),
+                };
+                if rtx.send(reply).is_err() {
+                    break;
+                }
+            }
+        });
+        Worker {
+            jobs: Some(jtx),
+            replies: std::sync::Mutex::new(rrx),
+            handle: Some(handle),
+            len,
+        }
+    }
+
+    fn send(&self, job: Job) -> Result<(), String> {
+        self.jobs
+            .as_ref()
+            .and_then(|j| j.send(job).ok())
+            .ok_or_else(|| "a VecEnv worker thread has stopped".to_string())
+    }
+
+    fn receive(&self) -> Result<Reply, String> {
+        self.replies
+            .lock()
+            .map_err(|_| "a VecEnv worker thread panicked".to_string())?
+            .recv()
+            .map_err(|_| "a VecEnv worker thread has stopped".to_string())
+    }
+}
+
+impl Drop for PyVecEnv {
+    fn drop(&mut self) {
+        for w in &mut self.workers {
+            w.jobs = None; // the worker's recv fails: it returns
+        }
+        for w in &mut self.workers {
+            if let Some(h) = w.handle.take() {
+                let _ = h.join();
+            }
+        }
+    }
 }
 
 impl PyVecEnv {
-    fn fill_obs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
-        let out = PyArray3::<f32>::zeros(py, [self.envs.len(), self.agents, self.obs_len], false);
-        {
-            let mut w = out.readwrite();
-            let flat = w.as_slice_mut().map_err(value_error)?;
-            let per_env = self.agents * self.obs_len;
-            for (e, chunk) in self.envs.iter().zip(flat.chunks_mut(per_env.max(1))) {
-                for (i, row) in chunk
-                    .chunks_mut(self.obs_len.max(1))
-                    .enumerate()
-                    .take(self.agents)
-                {
-                    e.observe(i, row).map_err(value_error)?;
-                }
-            }
+    /// Sends `job(block)` to every worker, then gathers the replies in block order with the
+    /// GIL released.
+    fn round(
+        &self,
+        py: Python<'_>,
+        job: impl Fn(usize, usize) -> Job,
+    ) -> Result<Vec<Reply>, String> {
+        let mut start = 0;
+        for w in &self.workers {
+            w.send(job(start, w.len))?;
+            start += w.len;
         }
-        Ok(out)
+        py.detach(|| self.workers.iter().map(Worker::receive).collect())
+    }
+
+    fn obs_array<'py>(
+        &self,
+        py: Python<'py>,
+        obs: Vec<f32>,
+    ) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        PyArray1::from_vec(py, obs)
+            .reshape([self.n, self.agents, self.obs_len])
+            .map_err(value_error)
     }
 }
 
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    fn new(env: &PyEnv, n: usize) -> PyResult<PyVecEnv> {
+    #[pyo3(signature = (env, n, threads = 1))]
+    fn new(env: &PyEnv, n: usize, threads: usize) -> PyResult<PyVecEnv> {
         if n == 0 {
             return Err(value_error("a VecEnv needs at least one environment"));
         }
-        let agents = env.env.agents();
-        Ok(PyVecEnv {
-            envs: vec![env.env.clone(); n],
-            seeds: vec![0; n],
-            episodes: vec![0; n],
+        let threads = if threads == 0 {
+            std::thread::available_parallelism().map_or(1, |t| t.get())
+        } else {
+            threads
+        }
+        .min(n);
+        let (agents, obs_len) = (env.env.agents(), env.env.observation_len());
+        let block = |first: usize, len: usize| Block {
+            first,
+            envs: vec![env.env.clone(); len],
+            seeds: vec![0; len],
+            episodes: vec![0; len],
             agents,
-            obs_len: env.env.observation_len(),
-            rewards: vec![0.0; agents],
-        })
+            obs_len,
+        };
+        let counts = (0..agents).map(|i| env.env.action_count(i)).collect();
+        let mut v = PyVecEnv {
+            local: None,
+            workers: Vec::new(),
+            n,
+            agents,
+            obs_len,
+            counts,
+        };
+        if threads <= 1 {
+            v.local = Some(block(0, n));
+        } else {
+            let per = n.div_ceil(threads);
+            let mut first = 0;
+            while first < n {
+                let len = per.min(n - first);
+                v.workers.push(Worker::spawn(block(first, len)));
+                first += len;
+            }
+        }
+        Ok(v)
     }
 
     /// Number of copies.
     #[getter]
     fn num_envs(&self) -> usize {
-        self.envs.len()
+        self.n
     }
 
     /// Agents per copy.
@@ -338,18 +519,36 @@ impl PyVecEnv {
         self.obs_len
     }
 
+    /// Worker threads stepping the copies (1: the calling thread).
+    #[getter]
+    fn threads(&self) -> usize {
+        self.workers.len().max(1)
+    }
+
     /// Resets copy `i` with `derive_seed(seed, i)`; returns the observations.
     fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray3<f32>>> {
-        for (i, e) in self.envs.iter_mut().enumerate() {
-            self.seeds[i] = Rng::derive_seed(seed, i as u64);
-            self.episodes[i] = 0;
-            e.reset(self.seeds[i]);
-        }
-        self.fill_obs(py)
+        let obs = match &mut self.local {
+            Some(b) => b.reset(seed).map_err(value_error)?,
+            None => {
+                let mut obs = Vec::with_capacity(self.n * self.agents * self.obs_len);
+                for r in self
+                    .round(py, |_, _| Job::Reset(seed))
+                    .map_err(value_error)?
+                {
+                    match r {
+                        Reply::Obs(o) => obs.extend(o.map_err(value_error)?),
+                        _ => return Err(value_error("a VecEnv worker replied out of turn")),
+                    }
+                }
+                obs
+            }
+        };
+        self.obs_array(py, obs)
     }
 
     /// One step of every copy with `actions` of shape `(num_envs, agents)` (int64):
-    /// `(observations, rewards, terminated, truncated)`.
+    /// `(observations, rewards, terminated, truncated)`. Every action is checked before any
+    /// copy steps, so a bad call changes nothing.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
@@ -361,52 +560,53 @@ impl PyVecEnv {
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyArray1<bool>>,
     )> {
-        let n = self.envs.len();
+        let (n, agents) = (self.n, self.agents);
         let shape = actions.shape();
-        if shape != [n, self.agents] {
+        if shape != [n, agents] {
             return Err(value_error(format!(
-                "actions have shape {shape:?}, expected ({n}, {})",
-                self.agents
+                "actions have shape {shape:?}, expected ({n}, {agents})"
             )));
         }
-        let acts = actions.as_array();
-        let rewards = PyArray2::<f32>::zeros(py, [n, self.agents], false);
-        let mut term = vec![false; n];
-        let mut trunc = vec![false; n];
-        let mut a = vec![0u32; self.agents];
-        // Check every action before stepping any copy, so a bad call changes nothing.
-        for (k, &x) in acts.iter().enumerate() {
-            let (e, i) = (k / self.agents, k % self.agents);
-            if x < 0 || x >= self.envs[e].action_count(i) as i64 {
+        let mut acts = Vec::with_capacity(n * agents);
+        for (k, &x) in actions.as_array().iter().enumerate() {
+            let (e, i) = (k / agents, k % agents);
+            let count = self.counts[i];
+            if x < 0 || x >= count as i64 {
                 return Err(value_error(format!(
-                    "action {x} of agent {i} in environment {e} is out of range (0..{})",
-                    self.envs[e].action_count(i)
+                    "action {x} of agent {i} in environment {e} is out of range (0..{count})"
                 )));
             }
+            acts.push(x as u32);
         }
-        {
-            let mut w = rewards.readwrite();
-            let flat = w.as_slice_mut().map_err(value_error)?;
-            for e in 0..n {
-                for (i, slot) in a.iter_mut().enumerate() {
-                    *slot = acts[[e, i]] as u32;
-                }
-                let s = self.envs[e]
-                    .step(&a, &mut self.rewards)
+        let (obs, rewards, term, trunc) = match &mut self.local {
+            Some(b) => b.step(&acts).map_err(value_error)?,
+            None => {
+                let replies = self
+                    .round(py, |first, len| {
+                        Job::Step(acts[first * agents..(first + len) * agents].to_vec())
+                    })
                     .map_err(value_error)?;
-                flat[e * self.agents..(e + 1) * self.agents].copy_from_slice(&self.rewards);
-                term[e] = s.terminated;
-                trunc[e] = s.truncated;
-                if s.done() {
-                    self.episodes[e] += 1;
-                    let seed = Rng::derive_seed(self.seeds[e], self.episodes[e]);
-                    self.envs[e].reset(seed);
+                let mut all: StepOut = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+                for r in replies {
+                    match r {
+                        Reply::Step(s) => {
+                            let (o, rw, te, tr) = s.map_err(value_error)?;
+                            all.0.extend(o);
+                            all.1.extend(rw);
+                            all.2.extend(te);
+                            all.3.extend(tr);
+                        }
+                        _ => return Err(value_error("a VecEnv worker replied out of turn")),
+                    }
                 }
+                all
             }
-        }
-        let obs = self.fill_obs(py)?;
+        };
+        let rewards = PyArray1::from_vec(py, rewards)
+            .reshape([n, agents])
+            .map_err(value_error)?;
         Ok((
-            obs,
+            self.obs_array(py, obs)?,
             rewards,
             PyArray1::from_vec(py, term),
             PyArray1::from_vec(py, trunc),
@@ -414,8 +614,20 @@ impl PyVecEnv {
     }
 
     /// The state digest of every copy.
-    fn digests(&self) -> Vec<u64> {
-        self.envs.iter().map(|e| e.digest()).collect()
+    fn digests(&self, py: Python<'_>) -> PyResult<Vec<u64>> {
+        match &self.local {
+            Some(b) => Ok(b.digests()),
+            None => {
+                let mut out = Vec::with_capacity(self.n);
+                for r in self.round(py, |_, _| Job::Digests).map_err(value_error)? {
+                    match r {
+                        Reply::Digests(d) => out.extend(d),
+                        _ => return Err(value_error("a VecEnv worker replied out of turn")),
+                    }
+                }
+                Ok(out)
+            }
+        }
     }
 }
 

@@ -161,3 +161,19 @@ def test_vec_env_refuses_bad_actions_before_stepping():
     assert vec.digests() == before
     with pytest.raises(ValueError):
         VecEnv(Env.grid(), 0)
+
+
+@pytest.mark.parametrize("threads", [2, 3, 0])
+def test_vec_env_results_do_not_depend_on_the_thread_count(threads):
+    for base in [Env.pitch(), Env.pen(mode="drill", drill="volley"), Env.grid(preset="gss")]:
+        one = VecEnv(base, 7, threads=1)
+        many = VecEnv(base, 7, threads=threads)
+        assert many.threads >= 1
+        assert np.array_equal(one.reset(21), many.reset(21))
+        rng = np.random.default_rng(2)
+        for _ in range(150):
+            acts = rng.integers(0, min(base.action_counts), size=(7, base.agents))
+            a, b = one.step(acts), many.step(acts)
+            for x, y in zip(a, b):
+                assert np.array_equal(x, y)
+            assert one.digests() == many.digests()
