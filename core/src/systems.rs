@@ -14,6 +14,8 @@ use crate::{grid, pen, pitch};
 pub enum AnyEnv {
     /// Grid Soccer ([`grid::Game`]).
     Grid(grid::Game),
+    /// Grid Soccer's left team against a built-in right team ([`grid::versus::Versus`]).
+    GridVersus(grid::versus::Versus),
     /// Pen Football ([`pen::env::Env`]).
     Pen(pen::env::Env),
     /// The pitch ([`pitch::env::Env`]).
@@ -24,7 +26,7 @@ impl AnyEnv {
     /// The system's name: `grid`, `pen` or `pitch`.
     pub fn system(&self) -> &'static str {
         match self {
-            AnyEnv::Grid(_) => "grid",
+            AnyEnv::Grid(_) | AnyEnv::GridVersus(_) => "grid",
             AnyEnv::Pen(_) => "pen",
             AnyEnv::Pitch(_) => "pitch",
         }
@@ -35,6 +37,7 @@ macro_rules! each {
     ($self:expr, $e:ident => $body:expr) => {
         match $self {
             AnyEnv::Grid($e) => $body,
+            AnyEnv::GridVersus($e) => $body,
             AnyEnv::Pen($e) => $body,
             AnyEnv::Pitch($e) => $body,
         }
@@ -71,6 +74,12 @@ impl Env for AnyEnv {
 impl From<grid::Game> for AnyEnv {
     fn from(g: grid::Game) -> Self {
         AnyEnv::Grid(g)
+    }
+}
+
+impl From<grid::versus::Versus> for AnyEnv {
+    fn from(v: grid::versus::Versus) -> Self {
+        AnyEnv::GridVersus(v)
     }
 }
 
@@ -112,6 +121,7 @@ mod tests {
             let d = env.digest();
             match &mut twin {
                 AnyEnv::Grid(g) => g.step(&a[..k], &mut r[..k]).unwrap(),
+                AnyEnv::GridVersus(g) => g.step(&a[..k], &mut r[..k]).unwrap(),
                 AnyEnv::Pen(p) => p.step(&a[..k], &mut r[..k]).unwrap(),
                 AnyEnv::Pitch(p) => p.step(&a[..k], &mut r[..k]).unwrap(),
             };

@@ -59,16 +59,34 @@ impl PyEnv {
 #[pymethods]
 impl PyEnv {
     /// Grid Soccer: `preset` "paper" (Desai 2015) or "gss" (Grid Soccer Simulator);
-    /// `team_size` players a side (1-11); optional field size.
+    /// `team_size` players a side (1-11); optional field size. With `opponent` ("random" or
+    /// "hc", GSS's hand-coded agent) the right team is played by it and only the left
+    /// team's players are agents.
     #[staticmethod]
-    #[pyo3(signature = (preset = "paper", team_size = 1, rows = None, cols = None))]
-    fn grid(preset: &str, team_size: u8, rows: Option<u8>, cols: Option<u8>) -> PyResult<PyEnv> {
+    #[pyo3(signature = (preset = "paper", team_size = 1, rows = None, cols = None, opponent = None))]
+    fn grid(
+        preset: &str,
+        team_size: u8,
+        rows: Option<u8>,
+        cols: Option<u8>,
+        opponent: Option<&str>,
+    ) -> PyResult<PyEnv> {
         let mut cfg = grid::Config::preset(grid::Preset::from_name(preset).map_err(value_error)?);
         cfg.team_size = team_size;
         cfg.rows = rows.unwrap_or(cfg.rows);
         cfg.cols = cols.unwrap_or(cfg.cols);
         let game = grid::Game::new(cfg).map_err(value_error)?;
-        Ok(PyEnv::new(game.into()))
+        Ok(PyEnv::new(match opponent {
+            None => game.into(),
+            Some(name) => {
+                let o = grid::versus::Opponent::from_name(name).ok_or_else(|| {
+                    value_error(format!(
+                        "unknown grid opponent {name:?} (known: random, hc)"
+                    ))
+                })?;
+                grid::versus::Versus::new(game, o).into()
+            }
+        }))
     }
 
     /// Pen Football: `mode` "two_player" (red and blue both agents), "versus" (red against
@@ -163,6 +181,15 @@ impl PyEnv {
     #[getter]
     fn system(&self) -> &'static str {
         self.env.system()
+    }
+
+    /// The built-in grid team the agents play against (`random`, `hc`), if any.
+    #[getter]
+    fn opponent(&self) -> Option<&'static str> {
+        match &self.env {
+            AnyEnv::GridVersus(v) => Some(v.opponent().name()),
+            _ => None,
+        }
     }
 
     /// Agents acting each step.

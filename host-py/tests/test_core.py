@@ -77,6 +77,7 @@ def test_same_seed_same_episode_and_copies_are_independent():
 def test_shapes_and_dtypes():
     for env, agents, obs_len in [
         (Env.grid(), 2, None),
+        (Env.grid(opponent="hc"), 1, None),
         (Env.pen(), 2, None),
         (Env.pen(mode="versus"), 1, None),
         (Env.pitch(), 4, 61),
@@ -116,6 +117,8 @@ def test_bad_input_is_refused_with_a_message_and_changes_nothing():
         Env.pen(mode="drill", drill="nonesuch")
     with pytest.raises(ValueError):
         Env.grid(preset="nonesuch")
+    with pytest.raises(ValueError, match="unknown grid opponent"):
+        Env.grid(opponent="dp")
     with pytest.raises(ValueError):
         Env.grid(team_size=0)
     with pytest.raises(ValueError):

@@ -13,6 +13,8 @@ import soccerlab.pettingzoo as spz
 @pytest.mark.parametrize(
     "env_id, kwargs",
     [
+        ("soccerlab/GridSoccer-v0", {}),
+        ("soccerlab/GridSoccer-v0", {"opponent": "random", "preset": "gss"}),
         ("soccerlab/PenVersus-v0", {}),
         ("soccerlab/PenVersus-v0", {"opponent": "random", "preset": "classic"}),
         ("soccerlab/PenDrill-v0", {"drill": "block"}),
@@ -54,6 +56,7 @@ def test_multi_agent_settings_are_refused_by_the_gymnasium_face():
     [
         lambda: spz.grid(),
         lambda: spz.grid(preset="gss", team_size=3, rows=10, cols=18),
+        lambda: spz.grid(preset="gss", team_size=2, opponent="hc"),
         lambda: spz.pen(),
         lambda: spz.pitch(),
     ],
@@ -75,6 +78,7 @@ def test_pettingzoo_names_and_episode_end():
     with pytest.raises(ValueError, match="reset"):
         env.step({})
     assert spz.grid().possible_agents == ["left_0", "right_0"]
+    assert spz.grid(team_size=2, opponent="hc").possible_agents == ["left_0", "left_1"]
     assert spz.pen().possible_agents == ["red", "blue"]
     assert isinstance(spz.pen(render_mode="ansi").render(), (str, type(None)))
     np.testing.assert_equal(len(spz.grid(team_size=2).possible_agents), 4)

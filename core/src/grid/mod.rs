@@ -70,6 +70,7 @@ pub mod rules;
 pub mod state;
 #[cfg(test)]
 mod tests;
+pub mod versus;
 
 pub use agents::Agent;
 pub use config::{Config, ConfigError, MoveSet, Ownership, Preset, Rewards};

@@ -10,7 +10,11 @@ __version__: str
 class Env:
     @staticmethod
     def grid(
-        preset: str = "paper", team_size: int = 1, rows: int | None = None, cols: int | None = None
+        preset: str = "paper",
+        team_size: int = 1,
+        rows: int | None = None,
+        cols: int | None = None,
+        opponent: str | None = None,
     ) -> Env: ...
     @staticmethod
     def pen(
@@ -32,6 +36,8 @@ class Env:
     def fixture(name: str) -> Env: ...
     @property
     def system(self) -> str: ...
+    @property
+    def opponent(self) -> str | None: ...
     @property
     def agents(self) -> int: ...
     @property

@@ -1,8 +1,11 @@
 """Gymnasium environments for the single-agent settings of soccerlab.
 
-``SoccerEnv`` wraps any core environment with exactly one agent: Pen Football against a bot
-(``mode="versus"``), its drills and curriculum. Registered ids:
+``SoccerEnv`` wraps any core environment with exactly one agent: Grid Soccer 1 v 1 against a
+built-in player, Pen Football against a bot (``mode="versus"``), its drills and curriculum.
+Registered ids:
 
+- ``soccerlab/GridSoccer-v0`` (1 v 1 against ``opponent``: ``hc``, GSS's hand-coded agent, by
+  default, or ``random``; ``preset`` ``paper`` (Desai 2015) by default, or ``gss``)
 - ``soccerlab/PenVersus-v0``  (red against ``opponent``: ``atul`` by default, ``random``, ``dummy``)
 - ``soccerlab/PenDrill-v0``   (``drill`` by name: block, block_nobounce, shoot_left, shoot_right,
   hit_left_wall, hit_right_wall, volley, prepare)
@@ -28,6 +31,7 @@ from gymnasium import spaces
 from ._core import Env, derive_seed
 
 IDS: dict[str, dict[str, Any]] = {
+    "soccerlab/GridSoccer-v0": {"system": "grid", "opponent": "hc"},
     "soccerlab/PenVersus-v0": {"system": "pen", "mode": "versus"},
     "soccerlab/PenDrill-v0": {"system": "pen", "mode": "drill"},
     "soccerlab/PenCurriculum-v0": {"system": "pen", "mode": "curriculum"},

@@ -3,7 +3,7 @@
 ``SoccerParallelEnv`` wraps any core environment; agents are named by system:
 
 - Grid Soccer: ``left_0 … left_{n-1}``, ``right_0 …`` (``soccerlab.pettingzoo.grid(preset=...,
-  team_size=...)``),
+  team_size=...)``); with ``opponent="hc"`` or ``"random"`` only the left team,
 - Pen Football two-player: ``red``, ``blue`` (``soccerlab.pettingzoo.pen()``),
 - the pitch: ``attacker_0 … attacker_3`` against the rule-based defence
   (``soccerlab.pettingzoo.pitch(...)``).
@@ -26,6 +26,8 @@ from ._core import Env, derive_seed
 
 def _names(core: Env) -> list[str]:
     n = core.agents
+    if core.system == "grid" and core.opponent is not None:
+        return [f"left_{i}" for i in range(n)]
     if core.system == "grid":
         return [f"left_{i}" for i in range(n // 2)] + [f"right_{i}" for i in range(n // 2)]
     if core.system == "pen" and n == 2:
