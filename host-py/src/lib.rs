@@ -204,15 +204,23 @@ impl PyEnv {
         self.env.observation_len()
     }
 
-    /// Per-component bounds of the observation, `|obs[i]| <= bound[i]` in every reachable
-    /// state, where the core proves them (Pen Football: `pen::DEFAULT_OBS_BOUND`, derived
-    /// from the physics for both presets; the classic preset's declared `Box(-1.5, 1.5)` is
-    /// the original's and is exceeded by the ball's vx, quirk 9); `None` elsewhere.
+    /// `(low, high)` per observation component, holding in every reachable state, where the
+    /// core proves them: Pen Football `±pen::DEFAULT_OBS_BOUND` (derived from the physics,
+    /// for both presets; the classic preset's declared `Box(-1.5, 1.5)` is the original's and
+    /// is exceeded by the ball's vx, quirk 9); Grid Soccer `[0, 1]` (positions scaled to the
+    /// field, then flags); `None` for the pitch.
     #[getter]
-    fn observation_bound(&self) -> Option<Vec<f32>> {
+    fn observation_bounds(&self) -> Option<(Vec<f32>, Vec<f32>)> {
         match &self.env {
-            AnyEnv::Pen(_) => Some(pen::DEFAULT_OBS_BOUND.to_vec()),
-            _ => None,
+            AnyEnv::Pen(_) => {
+                let high = pen::DEFAULT_OBS_BOUND.to_vec();
+                Some((high.iter().map(|b| -b).collect(), high))
+            }
+            AnyEnv::Grid(_) | AnyEnv::GridVersus(_) => {
+                let n = self.env.observation_len();
+                Some((vec![0.0; n], vec![1.0; n]))
+            }
+            AnyEnv::Pitch(_) => None,
         }
     }
 

@@ -84,20 +84,24 @@ def test_pettingzoo_names_and_episode_end():
     np.testing.assert_equal(len(spz.grid(team_size=2).possible_agents), 4)
 
 
-def test_pen_observations_stay_inside_the_declared_bounds():
-    # The bounds come from the core's derivation; random play of both presets (drills
-    # included, whose starts are fast shots) must never leave them.
-    for kwargs in [
-        {"mode": "versus", "opponent": "random"},
-        {"mode": "versus", "opponent": "atul", "preset": "classic"},
-        {"mode": "curriculum"},
+def test_observations_stay_inside_the_declared_bounds():
+    # The bounds come from the core's derivations; random play (pen drills included, whose
+    # starts are fast shots; grid with passes on the big field) must never leave them.
+    for env in [
+        soccerlab.Env.pen(mode="versus", opponent="random"),
+        soccerlab.Env.pen(mode="versus", opponent="atul", preset="classic"),
+        soccerlab.Env.pen(mode="curriculum"),
+        soccerlab.Env.grid(preset="gss", team_size=3, rows=10, cols=18),
+        soccerlab.Env.grid(opponent="hc"),
     ]:
-        env = soccerlab.Env.pen(**kwargs)
-        high = np.asarray(env.observation_bound, dtype=np.float32)
+        low, high = (np.asarray(b, dtype=np.float32) for b in env.observation_bounds)
         rng = np.random.default_rng(5)
         env.reset(9)
         for t in range(20_000):
-            _, term, trunc = env.step([int(rng.integers(0, env.action_counts[0]))])
-            assert np.all(np.abs(env.observe(0)) <= high), (kwargs, t, env.observe(0))
+            acts = [int(rng.integers(0, c)) for c in env.action_counts]
+            _, term, trunc = env.step(acts)
+            o = env.observe_all()
+            assert np.all((low <= o) & (o <= high)), (env, t, o)
             if term or trunc:
                 env.reset(t)
+    assert soccerlab.Env.pitch().observation_bounds is None

@@ -53,7 +53,7 @@ class SoccerEnv(gymnasium.Env):
     """A one-agent soccerlab environment as a Gymnasium ``Env``.
 
     Observations are the core's float32 vector, in a ``Box`` of the core's proven bounds
-    where it has them (Pen Football) and ``Box(-inf, inf)`` otherwise; actions
+    where it has them (Grid Soccer, Pen Football) and ``Box(-inf, inf)`` otherwise; actions
     ``Discrete(n)``.
     """
 
@@ -70,12 +70,12 @@ class SoccerEnv(gymnasium.Env):
             raise ValueError(f"render_mode {render_mode!r} not supported (known: ansi)")
         self.render_mode = render_mode
         n = self.core.observation_len
-        bound = self.core.observation_bound
-        if bound is None:
+        bounds = self.core.observation_bounds
+        if bounds is None:
             self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
         else:
-            high = np.asarray(bound, dtype=np.float32)
-            self.observation_space = spaces.Box(-high, high, dtype=np.float32)
+            low, high = (np.asarray(b, dtype=np.float32) for b in bounds)
+            self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Discrete(self.core.action_counts[0])
         self._seed = 0
         self._episode = 0

@@ -57,11 +57,11 @@ class SoccerParallelEnv(ParallelEnv):
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Space:
         n = self.core.observation_len
-        bound = self.core.observation_bound
-        if bound is None:
+        bounds = self.core.observation_bounds
+        if bounds is None:
             return spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
-        high = np.asarray(bound, dtype=np.float32)
-        return spaces.Box(-high, high, dtype=np.float32)
+        low, high = (np.asarray(b, dtype=np.float32) for b in bounds)
+        return spaces.Box(low, high, dtype=np.float32)
 
     @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> spaces.Space:
