@@ -262,7 +262,7 @@ pub fn plan(v: &View<'_>) -> [V2; DEFENDERS] {
         let cb = &v.att[c];
         let cpos = cb.pos;
         let to_goal = unit(sub(OWN_GOAL, cpos));
-        // First presser: goal-side of the carrier's position 0.3 s ahead.
+        // First presser: FIRST_PRESS_GAP from the carrier's position 0.3 s ahead, on his side.
         if let Some((i, _)) = nearest_free(v.def, &assigned, cpos) {
             assigned[i] = true;
             let ahead = add(cpos, scale(cb.vel, fx!("0.3")));
