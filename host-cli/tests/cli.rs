@@ -378,3 +378,35 @@ fn a_training_run_writes_every_promised_file() {
     assert_eq!(cfg["alpha"].as_f64(), Some(0.05));
     assert_eq!(cfg["opponent"], "hc");
 }
+
+#[test]
+fn bench_only_measures_the_named_system_and_writes_json() {
+    let dir = scratch("bench-only");
+    let json = dir.join("figures.json");
+    let out = soccerlab(&[
+        "bench",
+        "--only",
+        "pitch",
+        "--seconds",
+        "0.01",
+        "--json",
+        s(&json),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(
+        lines.len(),
+        3,
+        "env, features, the features' baseline:\n{text}"
+    );
+    assert!(lines.iter().all(|l| l.starts_with("pitch ")), "{text}");
+    let figures: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(figures.as_array().map(|a| a.len()), Some(3));
+    fails_with(&["bench", "--only", "chess"], "chess");
+}

@@ -368,6 +368,20 @@ fn rollouts_start_from_every_demonstration_and_are_reproducible() {
         &["unknown rollout policy"],
     );
     fails_with(
+        &["pitch", "rollout", "--demos", s(&set), "--start", "kickoff"],
+        &["unknown rollout start"],
+    );
+    // From one step before each shot, (nearly) every episode takes its shot: on all of
+    // grf-builtin 1,189 of 1,192 do (the others lose the ball in that one step).
+    let shots = succeeds(&["pitch", "rollout", "--demos", s(&set), "--start", "shot"]);
+    let taken: usize = shots
+        .split("a shot taken in ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{shots}"));
+    assert!(10 * taken >= 9 * n, "{taken} of {n} shots taken:\n{shots}");
+    fails_with(
         &["pitch", "rollout", "--demos", s(&dir.join("missing.sldm"))],
         &["missing.sldm"],
     );
