@@ -477,7 +477,8 @@ enum PitchCommand {
         /// state) or `shot` (one step before the shot: the shot, keeper and blocks alone).
         #[arg(long, default_value = "reception")]
         start: soccerlab_cli::pitch::rollout::Start,
-        /// The policy: replay or random.
+        /// The policy: replay (the demonstrated actions), random, or heuristic (a scripted
+        /// attack: shoot when central and within 20 m, cut inside, pass when pressed).
         #[arg(long, default_value = "replay")]
         policy: soccerlab_cli::pitch::rollout::Policy,
         /// Base seed.

@@ -367,6 +367,19 @@ fn rollouts_start_from_every_demonstration_and_are_reproducible() {
         &["pitch", "rollout", "--demos", s(&set), "--policy", "wizard"],
         &["unknown rollout policy"],
     );
+    let scripted = succeeds(&[
+        "pitch",
+        "rollout",
+        "--demos",
+        s(&set),
+        "--policy",
+        "heuristic",
+    ]);
+    assert!(
+        scripted.starts_with(&format!("{n} episodes from demonstration starts"))
+            && scripted.contains("policy Heuristic"),
+        "{scripted}"
+    );
     fails_with(
         &["pitch", "rollout", "--demos", s(&set), "--start", "kickoff"],
         &["unknown rollout start"],

@@ -31,6 +31,7 @@ macro_rules! fx {
 pub mod defence;
 pub mod env;
 pub mod features;
+pub mod heuristic;
 pub mod physics;
 pub mod reward;
 

@@ -21,6 +21,8 @@ pub enum Policy {
     Replay,
     /// Uniformly random actions.
     Random,
+    /// The scripted attack of `pitch::heuristic`.
+    Heuristic,
 }
 
 impl std::str::FromStr for Policy {
@@ -29,8 +31,9 @@ impl std::str::FromStr for Policy {
         match s {
             "replay" => Ok(Policy::Replay),
             "random" => Ok(Policy::Random),
+            "heuristic" => Ok(Policy::Heuristic),
             _ => Err(format!(
-                "unknown rollout policy {s:?} (known: replay, random)"
+                "unknown rollout policy {s:?} (known: replay, random, heuristic)"
             )),
         }
     }
@@ -263,10 +266,12 @@ pub fn run(
         let mut last_kick = "none";
         loop {
             let mut actions = [0u32; ATTACKERS];
+            let scripted = soccerlab_core::pitch::heuristic::actions(&e);
             for (i, a) in actions.iter_mut().enumerate() {
                 *a = match policy {
                     Policy::Replay => d.steps.get(step).map_or(0, |s| s.actions[i] as u32),
                     Policy::Random => rng.below(e.action_count(i)),
+                    Policy::Heuristic => scripted[i],
                 };
             }
             // Whether an attacker had the ball at his feet and kept it (no kick) this step.
