@@ -142,6 +142,13 @@ pub trait Env {
     /// A text picture of the state (its legend is in the environment's module docs); the
     /// fixtures' readable form shows one every so often.
     fn render(&self, out: &mut dyn core::fmt::Write) -> core::fmt::Result;
+
+    /// Whether the episode has ended, so that the environment refuses steps until reset
+    /// (what [`crate::batch`] checks before moving anything). Environments that never
+    /// refuse need not override it.
+    fn is_over(&self) -> bool {
+        false
+    }
 }
 
 /// Checks an action slice against an environment's action spaces.

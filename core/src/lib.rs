@@ -13,6 +13,7 @@
 //! | [`math`] | the fixed-point scalar and the libm wrappers every float formula goes through |
 //! | [`rng`] | the one seeded PRNG, streams derived from (seed, worker, purpose) |
 //! | [`env`](mod@env) | the environment trait every system implements |
+//! | [`batch`] | batched stepping of any environment with automatic resets |
 //! | [`grid`] | Grid Soccer: rules (`gss`, `paper` presets), agents, experiments |
 //! | [`pen`] | Pen Football: fixed-point physics (`classic`, `default` presets), the `atul` bot |
 //! | [`pitch`] | top-down football on the GRF geometry: calibrated fixed-point physics, GRF-like defence, the 4-v-8 scenario, basic reward, relative positional features |
@@ -24,6 +25,7 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+pub mod batch;
 pub mod env;
 pub mod fixture;
 pub mod grid;

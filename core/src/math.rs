@@ -19,17 +19,27 @@ pub fn exp(x: f32) -> f32 {
 
 /// e^(−y) for `y ≥ 0`, branch-free, within 2 ulp of the correctly rounded value
 /// (tested against libm over the whole range), and exactly 0 for `y ≥ 87` (where e^(−y)
-/// is below 2⁻¹²⁵ and about to go subnormal); `exp_neg(0) == 1` exactly.
+/// is below 2⁻¹²⁵ and about to go subnormal); `exp_neg(0) == 1` exactly. Lane 0 of
+/// [`exp_neg4`], which holds the one implementation.
 ///
-/// Why not [`exp`]: the relative positional features need 52 Gaussians per step, and libm's
-/// `expf` (special cases, branches, a scaling call) was 60 % of their cost. This one is
-/// straight-line code the compiler vectorises over arrays: Cody–Waite reduction
-/// y = n·ln 2 + r with |r| ≤ ln 2 / 2, a degree-7 Taylor polynomial for e^(−r) (truncation
-/// error below 6·10⁻⁹), and 2⁻ⁿ built from its exponent bits. Only `+ − ×`, comparisons and
-/// integer conversions, with no fused operations, so the result is bit-identical on every
-/// target like everything else here. NaN or negative inputs are outside its contract.
+/// Why not [`exp`]: the relative positional features need 56 Gaussians per step, and libm's
+/// `expf` (special cases, branches, a scaling call) was 60 % of their cost.
 #[inline(always)]
 pub fn exp_neg(y: f32) -> f32 {
+    exp_neg4([y, 0.0, 0.0, 0.0])[0]
+}
+
+/// [`exp_neg`] of four values at once, written as whole-array steps so that the compiler
+/// emits 4-wide vector instructions for it (it does not find them in four inlined scalar
+/// calls).
+///
+/// Cody–Waite reduction y = n·ln 2 + r with |r| ≤ ln 2 / 2, a degree-7 Taylor polynomial for
+/// e^(−r) (truncation error below 6·10⁻⁹), and 2⁻ⁿ built from its exponent bits. Only
+/// `+ − ×`, comparisons and bit operations, with no fused operations, so the result is
+/// bit-identical on every target like everything else here. NaN or negative inputs are
+/// outside its contract.
+#[inline(always)]
+pub fn exp_neg4(y: [f32; 4]) -> [f32; 4] {
     const LOG2E: f32 = core::f32::consts::LOG2_E;
     // ln 2 split so that n·LN2_HI is exact for n < 2⁸ (LN2_HI has 16 significant bits).
     const LN2_HI: f32 = f32::from_bits(0x3f31_7200); // 0.693145751953125
@@ -37,33 +47,7 @@ pub fn exp_neg(y: f32) -> f32 {
     const CUTOFF: f32 = 87.0;
     // Adding 1.5·2²³ rounds to an integer (to nearest, ties to even) in the low mantissa
     // bits: n = round(y·log₂e) ∈ 0..=126 without a float-to-int conversion (Rust's is
-    // saturating, which keeps the loop from vectorising).
-    const ROUND: f32 = 12_582_912.0;
-    let live = ((y < CUTOFF) as u32).wrapping_neg();
-    let y = if y < CUTOFF { y } else { CUTOFF };
-    let z = y * LOG2E + ROUND;
-    let n = z.to_bits().wrapping_sub(ROUND.to_bits());
-    let nf = z - ROUND;
-    let s = (nf * LN2_HI - y) + nf * LN2_LO; // s = −r, |s| ≤ ln2/2 (+ rounding)
-    let p = 1.0
-        + s * (1.0
-            + s * (0.5
-                + s * (1.0 / 6.0
-                    + s * (1.0 / 24.0
-                        + s * (1.0 / 120.0 + s * (1.0 / 720.0 + s * (1.0 / 5040.0)))))));
-    let scale = f32::from_bits((127u32.wrapping_sub(n)) << 23);
-    f32::from_bits((p * scale).to_bits() & live)
-}
-
-/// [`exp_neg`] of four values at once, the same bits lane for lane, written as whole-array
-/// steps so that the compiler emits 4-wide vector instructions for it (it does not find
-/// them in four inlined scalar calls).
-#[inline(always)]
-pub fn exp_neg4(y: [f32; 4]) -> [f32; 4] {
-    const LOG2E: f32 = core::f32::consts::LOG2_E;
-    const LN2_HI: f32 = f32::from_bits(0x3f31_7200);
-    const LN2_LO: f32 = f32::from_bits(0x35bf_be8e);
-    const CUTOFF: f32 = 87.0;
+    // saturating, which keeps the code from vectorising).
     const ROUND: f32 = 12_582_912.0;
     macro_rules! lanes {
         (|$l:ident| $e:expr) => {{
@@ -76,7 +60,9 @@ pub fn exp_neg4(y: [f32; 4]) -> [f32; 4] {
     let z: [f32; 4] = lanes!(|l| y[l] * LOG2E + ROUND);
     let n: [u32; 4] = lanes!(|l| z[l].to_bits().wrapping_sub(ROUND.to_bits()));
     let nf: [f32; 4] = lanes!(|l| z[l] - ROUND);
+    // s = −r, |s| ≤ ln2/2 (+ rounding).
     let s: [f32; 4] = lanes!(|l| (nf[l] * LN2_HI - y[l]) + nf[l] * LN2_LO);
+    // Horner, innermost first: 1/7! .. 1.
     let mut p = [1.0 / 5040.0f32; 4];
     for c in [
         1.0 / 720.0,
@@ -198,20 +184,26 @@ mod tests {
         assert_eq!(exp_neg(1.0e9), 0.0);
         assert_eq!(exp_neg(f32::INFINITY), 0.0);
         // Every 61st float of [0, 87) (about 17 M values, 1.1 M tested) plus the boundaries
-        // of the reduction, where n changes.
+        // of the reduction, where n changes; four different values per call, so that every
+        // lane of exp_neg4 is checked against libm.
         let mut worst = 0;
-        let mut bits = 0u32;
+        let mut check = |y: [f32; 4]| {
+            let got = exp_neg4(y);
+            for k in 0..4 {
+                worst = worst.max(ulps(got[k], libm::expf(-y[k])));
+            }
+        };
         let end = 87.0f32.to_bits();
+        let mut bits = 0u32;
         while bits < end {
-            let y = f32::from_bits(bits);
-            worst = worst.max(ulps(exp_neg(y), libm::expf(-y)));
-            bits += 61;
+            check([0u32, 61, 122, 183].map(|k| f32::from_bits((bits + k).min(end - 1))));
+            bits += 61 * 4;
         }
         for n in 0..126 {
             let edge = (n as f32 + 0.5) * core::f32::consts::LN_2;
             for k in -4i32..=4 {
                 let y = f32::from_bits((edge.to_bits() as i32 + k) as u32);
-                worst = worst.max(ulps(exp_neg(y), libm::expf(-y)));
+                check([y, edge, y * 0.5, 86.9]);
             }
         }
         assert!(worst <= 2, "worst error {worst} ulp");

@@ -69,6 +69,9 @@ impl Env for AnyEnv {
     fn render(&self, out: &mut dyn core::fmt::Write) -> core::fmt::Result {
         each!(self, e => e.render(out))
     }
+    fn is_over(&self) -> bool {
+        each!(self, e => crate::env::Env::is_over(e))
+    }
 }
 
 impl From<grid::Game> for AnyEnv {

@@ -465,21 +465,21 @@ enum PitchCommand {
         gamma: f64,
     },
     /// Episodes of the 4-vs-8 environment started from the demonstrations' reception frames,
-    /// played by `replay` (the demonstrated actions) or `random`, with the outcomes tallied.
+    /// played by `replay` (the demonstrated actions), `random` or `heuristic`, with the outcomes tallied.
     Rollout {
         /// A demonstration set (demos.sldm from `pitch demos`).
         #[arg(long)]
         demos: PathBuf,
         /// Which sequences: train, test or all.
-        #[arg(long, default_value = "all")]
+        #[arg(long, value_enum, default_value = "all")]
         split: soccerlab_cli::pitch::rollout::Split,
         /// Where episodes start: `reception` (of the assist pass, the paper's initial
         /// state) or `shot` (one step before the shot: the shot, keeper and blocks alone).
-        #[arg(long, default_value = "reception")]
+        #[arg(long, value_enum, default_value = "reception")]
         start: soccerlab_cli::pitch::rollout::Start,
         /// The policy: replay (the demonstrated actions), random, or heuristic (a scripted
         /// attack: shoot when central and within 20 m, cut inside, pass when pressed).
-        #[arg(long, default_value = "replay")]
+        #[arg(long, value_enum, default_value = "replay")]
         policy: soccerlab_cli::pitch::rollout::Policy,
         /// Base seed.
         #[arg(long, default_value_t = 1)]

@@ -365,7 +365,7 @@ fn rollouts_start_from_every_demonstration_and_are_reproducible() {
     );
     fails_with(
         &["pitch", "rollout", "--demos", s(&set), "--policy", "wizard"],
-        &["unknown rollout policy"],
+        &["wizard", "replay, random, heuristic"],
     );
     let scripted = succeeds(&[
         "pitch",
@@ -382,7 +382,7 @@ fn rollouts_start_from_every_demonstration_and_are_reproducible() {
     );
     fails_with(
         &["pitch", "rollout", "--demos", s(&set), "--start", "kickoff"],
-        &["unknown rollout start"],
+        &["kickoff", "reception, shot"],
     );
     // From one step before each shot, (nearly) every episode takes its shot: on all of
     // grf-builtin 1,189 of 1,192 do (the others lose the ball in that one step).

@@ -26,6 +26,15 @@ fn value_error(e: impl core::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
+/// Every agent's observation of `env` into `out`, one row of `observation_len` per agent.
+fn observe_rows(env: &AnyEnv, out: &mut [f32]) -> Result<(), String> {
+    let len = env.observation_len().max(1);
+    for (i, row) in out.chunks_mut(len).enumerate().take(env.agents()) {
+        env.observe(i, row).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 /// One environment of any system (Python: `soccerlab._core.Env`).
 #[pyclass(name = "Env", module = "soccerlab._core")]
 #[derive(Clone)]
@@ -265,10 +274,7 @@ impl PyEnv {
         let out = PyArray2::<f32>::zeros(py, [n, len], false);
         {
             let mut w = out.readwrite();
-            let flat = w.as_slice_mut().map_err(value_error)?;
-            for (i, row) in flat.chunks_mut(len.max(1)).enumerate().take(n) {
-                self.env.observe(i, row).map_err(value_error)?;
-            }
+            observe_rows(&self.env, w.as_slice_mut().map_err(value_error)?).map_err(value_error)?;
         }
         Ok(out)
     }
@@ -342,9 +348,7 @@ impl Block {
         let per = self.agents * self.obs_len;
         let mut obs = vec![0.0f32; self.envs.len() * per];
         for (env, out) in self.envs.iter().zip(obs.chunks_mut(per.max(1))) {
-            for (i, row) in out.chunks_mut(self.obs_len.max(1)).enumerate() {
-                env.observe(i, row).map_err(|e| e.to_string())?;
-            }
+            observe_rows(env, out)?;
         }
         Ok(obs)
     }
@@ -358,28 +362,30 @@ impl Block {
         self.observe()
     }
 
-    /// Steps every copy (actions already checked: `agents` per copy), resetting the
-    /// finished ones.
+    /// Steps every copy (core [`soccerlab_core::batch`]: checks, then automatic resets with
+    /// `derive_seed(seed_i, episode)`).
     fn step(&mut self, actions: &[u32]) -> Result<StepOut, String> {
-        let a = self.agents;
-        let mut rewards = vec![0.0f32; self.envs.len() * a];
-        let mut term = vec![false; self.envs.len()];
-        let mut trunc = vec![false; self.envs.len()];
-        for (k, env) in self.envs.iter_mut().enumerate() {
-            let s = env
-                .step(
-                    &actions[k * a..(k + 1) * a],
-                    &mut rewards[k * a..(k + 1) * a],
-                )
-                .map_err(|e| e.to_string())?;
-            term[k] = s.terminated;
-            trunc[k] = s.truncated;
-            if s.done() {
-                self.episodes[k] += 1;
-                env.reset(Rng::derive_seed(self.seeds[k], self.episodes[k]));
-            }
-        }
-        Ok((self.observe()?, rewards, term, trunc))
+        let n = self.envs.len();
+        let mut rewards = vec![0.0f32; n * self.agents];
+        let (mut term, mut trunc) = (vec![0u8; n], vec![0u8; n]);
+        let mut obs = vec![0.0f32; n * self.agents * self.obs_len];
+        let (seeds, episodes) = (&self.seeds, &mut self.episodes);
+        soccerlab_core::batch::step_batch(
+            &mut self.envs,
+            actions,
+            &mut rewards,
+            &mut term,
+            &mut trunc,
+            &mut obs,
+            None,
+            |k, _| {
+                episodes[k] += 1;
+                Rng::derive_seed(seeds[k], episodes[k])
+            },
+        )
+        .map_err(|e| e.to_string())?;
+        let flags = |v: Vec<u8>| v.into_iter().map(|f| f != 0).collect();
+        Ok((obs, rewards, flags(term), flags(trunc)))
     }
 
     fn digests(&self) -> Vec<u64> {

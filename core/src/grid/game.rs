@@ -540,6 +540,10 @@ impl env::Env for Game {
         Game::render(self, out)
     }
 
+    fn is_over(&self) -> bool {
+        Game::is_over(self)
+    }
+
     fn digest(&self) -> u64 {
         let mut h = Fnv64::new();
         h.u32(self.steps);

@@ -139,6 +139,10 @@ impl Env for Versus {
     fn render(&self, out: &mut dyn core::fmt::Write) -> core::fmt::Result {
         self.game.render(out)
     }
+
+    fn is_over(&self) -> bool {
+        self.game.is_over()
+    }
 }
 
 #[cfg(test)]

@@ -618,6 +618,10 @@ impl envtrait::Env for Env {
         Ok(())
     }
 
+    fn is_over(&self) -> bool {
+        Env::is_over(self)
+    }
+
     fn digest(&self) -> u64 {
         let mut h = Fnv64::new();
         let g = &self.game;

@@ -1284,6 +1284,10 @@ impl envtrait::Env for Env {
         Ok(())
     }
 
+    fn is_over(&self) -> bool {
+        Env::is_over(self)
+    }
+
     fn digest(&self) -> u64 {
         let mut h = Fnv64::new();
         h.u32(self.steps);

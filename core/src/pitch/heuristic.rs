@@ -17,7 +17,7 @@
 //! comparisons of fixed-point values from the environment's state.
 
 use super::env::Env;
-use super::physics::{V2, sub};
+use super::physics::{V2, dist2, sub};
 use super::{ATTACKERS, Action, Owner};
 use crate::math::Fx;
 
@@ -67,11 +67,6 @@ pub fn direction(d: V2) -> Action {
     }
 }
 
-fn dist2(a: V2, b: V2) -> Fx {
-    let d = sub(a, b);
-    d[0] * d[0] + d[1] * d[1]
-}
-
 /// The heuristic's action for attacker `agent` (0..4) in `env`'s current state.
 pub fn act(env: &Env, agent: usize) -> Action {
     let att = env.attackers();
@@ -117,11 +112,10 @@ pub fn act(env: &Env, agent: usize) -> Action {
 fn support(me: V2, ball: V2) -> Action {
     let x = (ball[0] + SUPPORT_AHEAD).min(SUPPORT_MAX_X);
     let spot = [x, me[1]];
-    let d = sub(spot, me);
-    if d[0] * d[0] + d[1] * d[1] <= Fx::ONE {
+    if dist2(spot, me) <= Fx::ONE {
         Action::Idle
     } else {
-        direction(d)
+        direction(sub(spot, me))
     }
 }
 

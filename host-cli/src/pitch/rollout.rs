@@ -10,12 +10,13 @@
 use super::demos::DemoSet;
 use anyhow::{Result, anyhow, bail};
 use soccerlab_core::Env as _;
-use soccerlab_core::pitch::{ATTACKERS, Positions, env};
+use soccerlab_core::pitch::{ATTACKERS, Action, Positions, env};
 use soccerlab_core::rng::{Purpose, Rng};
 use std::collections::BTreeMap;
 
-/// The policy of a rollout.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The policy of a rollout (command-line values: the variant names in lower case, as for
+/// every enum below).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Policy {
     /// The demonstration's own inferred actions.
     Replay,
@@ -25,22 +26,8 @@ pub enum Policy {
     Heuristic,
 }
 
-impl std::str::FromStr for Policy {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Policy, String> {
-        match s {
-            "replay" => Ok(Policy::Replay),
-            "random" => Ok(Policy::Random),
-            "heuristic" => Ok(Policy::Heuristic),
-            _ => Err(format!(
-                "unknown rollout policy {s:?} (known: replay, random, heuristic)"
-            )),
-        }
-    }
-}
-
 /// Where an episode starts in its demonstration.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Start {
     /// At the reception of the assist pass (the seed paper's initial state), replaying
     /// the whole sequence.
@@ -51,21 +38,8 @@ pub enum Start {
     Shot,
 }
 
-impl std::str::FromStr for Start {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Start, String> {
-        match s {
-            "reception" => Ok(Start::Reception),
-            "shot" => Ok(Start::Shot),
-            _ => Err(format!(
-                "unknown rollout start {s:?} (known: reception, shot)"
-            )),
-        }
-    }
-}
-
 /// Which sequences to start from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Split {
     /// The training split.
     Train,
@@ -73,18 +47,6 @@ pub enum Split {
     Test,
     /// Every sequence.
     All,
-}
-
-impl std::str::FromStr for Split {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Split, String> {
-        match s {
-            "train" => Ok(Split::Train),
-            "test" => Ok(Split::Test),
-            "all" => Ok(Split::All),
-            _ => Err(format!("unknown split {s:?} (known: train, test, all)")),
-        }
-    }
 }
 
 /// Outcome counts and lengths of a rollout.
@@ -145,34 +107,13 @@ fn grf_outcome(subtype: &str) -> &'static str {
 /// selection alone explains.
 pub fn path_tackle_risk(d: &super::prep::Demo, first: usize) -> f64 {
     use soccerlab_core::math::Fx;
-    use soccerlab_core::pitch::{X_SCALE, Y_SCALE};
-    let m = |a: [f32; 2], b: [f32; 2]| -> f64 {
-        let dx = (a[0] - b[0]) as f64 * X_SCALE as f64;
-        let dy = (a[1] - b[1]) as f64 * Y_SCALE as f64;
-        dx * dx + dy * dy
-    };
-    let mut survive = 1.0f64;
     let end = d.steps.len().saturating_sub(1);
-    for st in d.steps.iter().take(end).skip(first) {
-        let p = &st.pos;
-        let Some(carrier) = p
-            .attackers
-            .iter()
-            .map(|a| (m(*a, p.ball), *a))
-            .filter(|(d2, _)| *d2 <= 1.5 * 1.5)
-            .min_by(|x, y| x.0.total_cmp(&y.0))
-            .map(|(_, a)| a)
-        else {
-            continue;
-        };
-        let nearest = p
-            .defenders
-            .iter()
-            .map(|q| m(*q, carrier))
-            .fold(f64::INFINITY, f64::min);
-        let h = env::tackle_hazard(Fx::from_num(nearest.min(1e6))) as f64;
-        survive *= 1.0 - h;
-    }
+    let survive: f64 = d.steps[..end]
+        .iter()
+        .skip(first)
+        .filter_map(|st| pressure(&st.pos.into()))
+        .map(|m| 1.0 - env::tackle_hazard(Fx::from_num(m * m)) as f64)
+        .product();
     1.0 - survive
 }
 
@@ -183,8 +124,8 @@ fn metres(a: [f32; 2], b: [f32; 2]) -> f32 {
     soccerlab_core::math::sqrt(dx * dx + dy * dy)
 }
 
-/// The carrier (the attacker nearest the ball, if within 1.5 m) and the distance from him
-/// to the nearest defender, m.
+/// The distance from the carrier (the attacker nearest the ball, if within 1.5 m of it) to
+/// his nearest defender, m; `None` without a carrier.
 fn pressure(p: &Positions) -> Option<f32> {
     let (d, carrier) = p
         .attackers
@@ -204,15 +145,7 @@ pub const DRIFT_STEPS: usize = 10;
 
 /// Mean distance in metres between two sets of points in GRF units.
 fn mean_dist_m(a: &[[f32; 2]], b: &[[f32; 2]]) -> f64 {
-    let sum: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(p, q)| {
-            let dx = (p[0] - q[0]) as f64 * soccerlab_core::pitch::X_SCALE as f64;
-            let dy = (p[1] - q[1]) as f64 * soccerlab_core::pitch::Y_SCALE as f64;
-            (dx * dx + dy * dy).sqrt()
-        })
-        .sum();
+    let sum: f64 = a.iter().zip(b).map(|(p, q)| metres(*p, *q) as f64).sum();
     sum / a.len() as f64
 }
 
@@ -266,23 +199,29 @@ pub fn run(
         let mut last_kick = "none";
         loop {
             let mut actions = [0u32; ATTACKERS];
-            let scripted = soccerlab_core::pitch::heuristic::actions(&e);
-            for (i, a) in actions.iter_mut().enumerate() {
-                *a = match policy {
-                    Policy::Replay => d.steps.get(step).map_or(0, |s| s.actions[i] as u32),
-                    Policy::Random => rng.below(e.action_count(i)),
-                    Policy::Heuristic => scripted[i],
-                };
+            match policy {
+                Policy::Replay => {
+                    for (i, a) in actions.iter_mut().enumerate() {
+                        *a = d.steps.get(step).map_or(0, |s| s.actions[i] as u32);
+                    }
+                }
+                Policy::Random => {
+                    for (i, a) in actions.iter_mut().enumerate() {
+                        *a = rng.below(e.action_count(i));
+                    }
+                }
+                Policy::Heuristic => actions = soccerlab_core::pitch::heuristic::actions(&e),
             }
             // Whether an attacker had the ball at his feet and kept it (no kick) this step.
             let dribbling = match e.owner() {
                 soccerlab_core::pitch::Owner::Attacker(c) => {
-                    let a = actions[c as usize];
-                    // 9 high pass, 10 short pass, 11 shot.
-                    if (9..=11).contains(&a) {
-                        last_kick = if a == 11 { "shot" } else { "pass" };
-                    }
-                    !(9..=11).contains(&a)
+                    let kick = match Action::from_index(actions[c as usize]) {
+                        Some(Action::Shot) => Some("shot"),
+                        Some(Action::HighPass | Action::ShortPass) => Some("pass"),
+                        _ => None,
+                    };
+                    last_kick = kick.unwrap_or(last_kick);
+                    kick.is_none()
                 }
                 _ => false,
             };

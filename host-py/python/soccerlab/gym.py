@@ -25,10 +25,10 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium
-import numpy as np
 from gymnasium import spaces
 
-from ._core import Env, derive_seed
+from ._common import RENDER_MODES, EpisodeSeeds, check_render_mode, observation_space
+from ._core import Env
 
 IDS: dict[str, dict[str, Any]] = {
     "soccerlab/GridSoccer-v0": {"system": "grid", "opponent": "hc"},
@@ -57,7 +57,7 @@ class SoccerEnv(gymnasium.Env):
     ``Discrete(n)``.
     """
 
-    metadata = {"render_modes": ["ansi"]}
+    metadata = {"render_modes": RENDER_MODES}
 
     def __init__(self, system: str = "pen", render_mode: str | None = None, **kwargs: Any):
         self.core = make_core(system, **kwargs)
@@ -66,28 +66,14 @@ class SoccerEnv(gymnasium.Env):
                 f"{system} with {kwargs} has {self.core.agents} agents: "
                 "use soccerlab.pettingzoo for multi-agent settings"
             )
-        if render_mode not in (None, "ansi"):
-            raise ValueError(f"render_mode {render_mode!r} not supported (known: ansi)")
-        self.render_mode = render_mode
-        n = self.core.observation_len
-        bounds = self.core.observation_bounds
-        if bounds is None:
-            self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
-        else:
-            low, high = (np.asarray(b, dtype=np.float32) for b in bounds)
-            self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.render_mode = check_render_mode(render_mode)
+        self.observation_space = observation_space(self.core)
         self.action_space = spaces.Discrete(self.core.action_counts[0])
-        self._seed = 0
-        self._episode = 0
+        self._seeds = EpisodeSeeds()
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        if seed is not None:
-            self._seed, self._episode = int(seed), 0
-        else:
-            self._episode += 1
-        core_seed = derive_seed(self._seed, self._episode) if self._episode else self._seed
-        self.core.reset(core_seed)
+        self.core.reset(self._seeds.next(seed))
         return self.core.observe(0), {"digest": self.core.digest()}
 
     def step(self, action):

@@ -14,14 +14,14 @@ All agents act every step and the episode ends for all at once (the core's ``ter
 
 from __future__ import annotations
 
-import functools
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from ._core import Env, derive_seed
+from ._common import RENDER_MODES, EpisodeSeeds, check_render_mode, observation_space
+from ._core import Env
 
 
 def _names(core: Env) -> list[str]:
@@ -40,44 +40,31 @@ def _names(core: Env) -> list[str]:
 class SoccerParallelEnv(ParallelEnv):
     """A soccerlab environment as a PettingZoo ``ParallelEnv``."""
 
-    metadata = {"render_modes": ["ansi"], "name": "soccerlab_v0"}
+    metadata = {"render_modes": RENDER_MODES, "name": "soccerlab_v0"}
 
     def __init__(self, core: Env, render_mode: str | None = None):
-        if render_mode not in (None, "ansi"):
-            raise ValueError(f"render_mode {render_mode!r} not supported (known: ansi)")
         self.core = core
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(render_mode)
         self.possible_agents = _names(core)
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
-        self._counts = core.action_counts
-        self._seed = 0
-        self._episode = 0
+        counts = core.action_counts
+        self._action_spaces = {a: spaces.Discrete(counts[i]) for a, i in self._index.items()}
+        self._seeds = EpisodeSeeds()
+        self._observation_space = observation_space(core)
 
-    @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Space:
-        n = self.core.observation_len
-        bounds = self.core.observation_bounds
-        if bounds is None:
-            return spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
-        low, high = (np.asarray(b, dtype=np.float32) for b in bounds)
-        return spaces.Box(low, high, dtype=np.float32)
+        return self._observation_space
 
-    @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> spaces.Space:
-        return spaces.Discrete(self._counts[self._index[agent]])
+        return self._action_spaces[agent]
 
     def _observations(self) -> dict[str, np.ndarray]:
         all_obs = self.core.observe_all()
         return {a: all_obs[i] for a, i in self._index.items()}
 
     def reset(self, seed: int | None = None, options: dict | None = None):
-        if seed is not None:
-            self._seed, self._episode = int(seed), 0
-        else:
-            self._episode += 1
-        core_seed = derive_seed(self._seed, self._episode) if self._episode else self._seed
-        self.core.reset(core_seed)
+        self.core.reset(self._seeds.next(seed))
         self.agents = list(self.possible_agents)
         digest = self.core.digest()
         return self._observations(), {a: {"digest": digest} for a in self.agents}
