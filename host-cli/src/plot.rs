@@ -1,21 +1,21 @@
 //! Line charts for training-run figures (cumulative wins/losses vs games,
-//! steps per game, win probability per 100 games, two runs compared, …).
+//! steps per game, win probability per 100 games, two runs compared, …), and
+//! the two things every figure of the CLI shares: the embedded font and the
+//! PNG writer.
 //!
 //! Charts are drawn with `plotters` (no default features: no `image`, no
 //! `font-kit`, no system fonts) using DejaVu Sans embedded in the binary
-//! through the `dejavu` crate, so PNG text renders on a bare machine. PNGs are
-//! encoded with the pure-Rust `png` crate. Every file is rendered in memory,
-//! written to `<path>.tmp` in the same directory and then renamed over `path`,
-//! so a reader never sees a half-written figure. (Two writers targeting the
-//! same `path` at the same moment share that `.tmp` name; don't do that.)
+//! through the `dejavu` crate, so PNG text renders on a bare machine
+//! ([`ensure_font`], [`FONT`]). PNGs are encoded with the pure-Rust `png`
+//! crate ([`encode_png`]) and written with [`crate::fsutil::write_atomic`]
+//! ([`write_rgb_png`] does both), so a reader never sees a half-written figure.
 //!
 //! Non-finite points (NaN, ±inf) are skipped: the line joins the finite
 //! neighbours. An empty chart still renders its axes, title and legend; a
 //! series with a single point is drawn as a dot.
 
 use std::fmt;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -55,14 +55,14 @@ impl std::error::Error for PlotError {}
 
 /// Renders `chart` as an 800x500 RGB PNG at `path` (atomically).
 pub fn write_png(chart: &Chart, path: &Path) -> Result<(), PlotError> {
-    let bytes = render_png(chart).map_err(|e| fail(path, "cannot render PNG", e))?;
-    write_atomic(path, &bytes)
+    let rgb = render_rgb(chart).map_err(|e| fail(path, "cannot render PNG", e))?;
+    write_rgb_png(path, SIZE, &rgb).map_err(|e| PlotError(format!("{e:#}")))
 }
 
 /// Renders `chart` as an 800x500 SVG at `path` (atomically).
 pub fn write_svg(chart: &Chart, path: &Path) -> Result<(), PlotError> {
     let svg = render_svg(chart).map_err(|e| fail(path, "cannot render SVG", e))?;
-    write_atomic(path, svg.as_bytes())
+    crate::fsutil::write_text(path, &svg).map_err(|e| PlotError(format!("{e:#}")))
 }
 
 fn fail(path: &Path, what: &str, detail: impl fmt::Display) -> PlotError {
@@ -70,46 +70,44 @@ fn fail(path: &Path, what: &str, detail: impl fmt::Display) -> PlotError {
 }
 
 // ---------------------------------------------------------------------------
-// Output
+// PNG output: every PNG the CLI writes goes through these two.
 
-fn tmp_path(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(".tmp");
-    PathBuf::from(s)
+/// Encodes a tightly packed 8-bit RGB buffer of `w` x `h` pixels as a PNG.
+pub fn encode_png((w, h): (u32, u32), rgb: &[u8]) -> anyhow::Result<Vec<u8>> {
+    anyhow::ensure!(
+        rgb.len() == w as usize * h as usize * 3,
+        "RGB buffer of {} bytes for {w} x {h} pixels",
+        rgb.len()
+    );
+    let mut out = Vec::new();
+    let mut enc = png::Encoder::new(&mut out, w, h);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header()?;
+    writer.write_image_data(rgb)?;
+    writer.finish()?;
+    Ok(out)
 }
 
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
-    if path.file_name().is_none() {
-        return Err(fail(path, "cannot write figure", "path has no file name"));
-    }
-    let tmp = tmp_path(path);
-    let result = (|| -> std::io::Result<()> {
-        let mut file = std::fs::File::create(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        fail(
-            path,
-            &format!("cannot write figure (via {})", tmp.display()),
-            e,
-        )
-    })
+/// Encodes an 8-bit RGB buffer (see [`encode_png`]) and writes it to `path` atomically.
+pub fn write_rgb_png(path: &Path, size: (u32, u32), rgb: &[u8]) -> anyhow::Result<()> {
+    let bytes =
+        encode_png(size, rgb).map_err(|e| e.context(format!("encoding {}", path.display())))?;
+    crate::fsutil::write_atomic(path, &bytes)
 }
 
 // ---------------------------------------------------------------------------
 // Rendering
 
-const FONT: &str = "sans-serif";
+/// The family name under which [`ensure_font`] registers DejaVu Sans with plotters.
+pub const FONT: &str = "sans-serif";
 
-/// Registers the embedded font with plotters once per process.
+/// Registers the embedded font with plotters once per process; every figure
+/// that draws text with plotters calls this first.
 ///
 /// (plotters 0.3.7 with `ab_glyph` does not compile for wasm32 targets at
 /// all; this module is for native hosts.)
-fn ensure_font() -> Result<(), String> {
+pub fn ensure_font() -> Result<(), String> {
     static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
@@ -123,7 +121,7 @@ fn ensure_font() -> Result<(), String> {
 
 /// Runs a rendering closure, turning a panic inside plotters into an error so
 /// that a bad figure never takes the calling program down.
-fn guarded<T>(f: impl FnOnce() -> Result<T, String>) -> Result<T, String> {
+pub fn guarded<T>(f: impl FnOnce() -> Result<T, String>) -> Result<T, String> {
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
         Ok(r) => r,
         Err(payload) => {
@@ -150,11 +148,6 @@ fn render_rgb(chart: &Chart) -> Result<Vec<u8>, String> {
     Ok(rgb)
 }
 
-fn render_png(chart: &Chart) -> Result<Vec<u8>, String> {
-    let rgb = render_rgb(chart)?;
-    Ok(encode_png(SIZE, &rgb))
-}
-
 fn render_svg(chart: &Chart) -> Result<String, String> {
     ensure_font()?;
     let mut svg = String::new();
@@ -164,76 +157,6 @@ fn render_svg(chart: &Chart) -> Result<String, String> {
         root.present().map_err(|e| e.to_string())
     })?;
     Ok(svg)
-}
-
-// ---------------------------------------------------------------------------
-// PNG encoding: signature, IHDR, one zlib IDAT, IEND (8-bit RGB, no
-// interlace, filter type None on every row). Deflate is miniz_oxide's; the
-// rest of the format is a few lines, which saves the `png` crate's graph.
-
-const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
-
-const CRC_TABLE: [u32; 256] = {
-    let mut table = [0u32; 256];
-    let mut n = 0;
-    while n < 256 {
-        let mut c = n as u32;
-        let mut k = 0;
-        while k < 8 {
-            c = if c & 1 != 0 {
-                0xedb8_8320 ^ (c >> 1)
-            } else {
-                c >> 1
-            };
-            k += 1;
-        }
-        table[n] = c;
-        n += 1;
-    }
-    table
-};
-
-/// CRC-32 (ISO 3309 / ITU-T V.42, as PNG and zlib's `crc32` use).
-fn crc32(parts: &[&[u8]]) -> u32 {
-    let mut c = 0xffff_ffffu32;
-    for &byte in parts.iter().flat_map(|p| p.iter()) {
-        c = CRC_TABLE[((c ^ u32::from(byte)) & 0xff) as usize] ^ (c >> 8);
-    }
-    c ^ 0xffff_ffff
-}
-
-fn png_chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
-    let len = u32::try_from(data.len()).expect("PNG chunk over 4 GiB");
-    out.extend_from_slice(&len.to_be_bytes());
-    out.extend_from_slice(kind);
-    out.extend_from_slice(data);
-    out.extend_from_slice(&crc32(&[kind, data]).to_be_bytes());
-}
-
-/// Encodes a tightly packed 8-bit RGB buffer of `w` x `h` pixels.
-pub fn encode_png((w, h): (u32, u32), rgb: &[u8]) -> Vec<u8> {
-    let stride = w as usize * 3;
-    assert_eq!(rgb.len(), stride * h as usize, "RGB buffer size");
-    let mut raw = Vec::with_capacity((stride + 1) * h as usize);
-    for row in rgb.chunks_exact(stride) {
-        raw.push(0); // filter type: None
-        raw.extend_from_slice(row);
-    }
-    let idat = miniz_oxide::deflate::compress_to_vec_zlib(&raw, 6);
-
-    let mut ihdr = [0u8; 13];
-    ihdr[..4].copy_from_slice(&w.to_be_bytes());
-    ihdr[4..8].copy_from_slice(&h.to_be_bytes());
-    ihdr[8] = 8; // bit depth
-    ihdr[9] = 2; // colour type: truecolour (RGB)
-    // compression, filter method, interlace: 0
-
-    let mut out = Vec::with_capacity(idat.len() + 64);
-    out.extend_from_slice(&PNG_SIGNATURE);
-    png_chunk(&mut out, b"IHDR", &ihdr);
-    png_chunk(&mut out, b"IDAT", &idat);
-    png_chunk(&mut out, b"IEND", &[]);
-    out
 }
 
 // ---------------------------------------------------------------------------
@@ -346,8 +269,14 @@ fn clip_segment(a: (f64, f64), b: (f64, f64), rect: Rect) -> Option<((f64, f64),
     ))
 }
 
-/// Splits a polyline into the runs that lie inside `rect`. plotters itself
-/// would clamp each out-of-range vertex to the border, bending the line.
+/// Splits a polyline into the runs that lie inside `rect`.
+///
+/// Kept although plotters "clips": plotters 0.3.7 does not cut a path at the
+/// plotting area, it maps every out-of-range vertex onto the area's border
+/// (`BackendCoordOnly` → `Rect::truncate`), so a line that leaves a fixed y
+/// range (win probability is fixed to 0..1) would be bent and drawn along the
+/// border. The test `lines_leaving_the_range_are_cut_at_the_border_not_bent_along_it`
+/// fails without this function.
 fn clip_polyline(pts: &[(f64, f64)], rect: Rect) -> Vec<Vec<(f64, f64)>> {
     let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
     let mut current: Vec<(f64, f64)> = Vec::new();
@@ -383,6 +312,11 @@ fn clip_polyline(pts: &[(f64, f64)], rect: Rect) -> Vec<Vec<(f64, f64)>> {
 /// the x range is cut into `buckets` columns and each column keeps its first,
 /// lowest, highest and last point, in order (the "M4" reduction), so the drawn
 /// envelope is unchanged. Other lines are returned as they are.
+///
+/// Not clipping but a size and speed measure: a run of a million games has
+/// 10,000 points per series (one per 100 games), and the PNG path draws each segment as its own
+/// element (see [`draw`]) while the SVG writes each point as text; at most four
+/// points per pixel column look the same and keep both small and fast.
 fn decimate(pts: Vec<(f64, f64)>, (x0, x1): (f64, f64), buckets: usize) -> Vec<(f64, f64)> {
     let buckets = buckets.max(1);
     if pts.len() <= 4 * buckets || x1 <= x0 || pts.windows(2).any(|w| w[1].0 < w[0].0) {
@@ -610,6 +544,7 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::PathBuf;
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     fn scratch_dir() -> PathBuf {
@@ -647,11 +582,28 @@ mod tests {
         }
     }
 
-    fn png_dims(bytes: &[u8]) -> (u32, u32) {
-        // IHDR follows the signature: length(4) "IHDR"(4) width(4) height(4).
-        let be = |o: usize| u32::from_be_bytes(bytes[o..o + 4].try_into().unwrap());
-        assert_eq!(&bytes[12..16], b"IHDR");
-        (be(16), be(20))
+    /// Decodes a PNG with the `png` crate: its size and its 8-bit RGB pixels.
+    pub(crate) fn decode_png(bytes: &[u8]) -> ((u32, u32), Vec<u8>) {
+        let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+            .read_info()
+            .unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!(
+            (info.color_type, info.bit_depth),
+            (png::ColorType::Rgb, png::BitDepth::Eight)
+        );
+        buf.truncate(info.buffer_size());
+        ((info.width, info.height), buf)
+    }
+
+    fn no_temporary_files(dir: &Path) {
+        let left: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .collect();
+        assert!(left.is_empty(), "temporary files left behind: {left:?}");
     }
 
     #[test]
@@ -660,10 +612,11 @@ mod tests {
         let path = dir.join("cumulative.png");
         write_png(&sample(), &path).unwrap();
         let bytes = std::fs::read(&path).unwrap();
-        assert_eq!(bytes[..8], PNG_SIGNATURE);
         assert!(bytes.len() > 5_000, "PNG only {} bytes", bytes.len());
-        assert_eq!(png_dims(&bytes), SIZE);
-        assert!(!tmp_path(&path).exists(), "temporary file left behind");
+        let (size, rgb) = decode_png(&bytes);
+        assert_eq!(size, SIZE);
+        assert_eq!(rgb, render_rgb(&sample()).unwrap(), "the pixels drawn");
+        no_temporary_files(&dir);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -671,13 +624,62 @@ mod tests {
     fn png_has_text_pixels() {
         // The same chart with and without a title must differ: proves glyphs
         // are actually rasterised (not silently dropped for a missing font).
-        let with = render_png(&sample()).unwrap();
-        let without = render_png(&Chart {
+        let with = render_rgb(&sample()).unwrap();
+        let without = render_rgb(&Chart {
             title: String::new(),
             ..sample()
         })
         .unwrap();
         assert_ne!(with, without);
+    }
+
+    #[test]
+    fn png_encoding_round_trips() {
+        let (w, h) = (3u32, 2u32);
+        let rgb: Vec<u8> = (0..w * h * 3).map(|i| (i * 13) as u8).collect();
+        let png = encode_png((w, h), &rgb).unwrap();
+        assert_eq!(png[..8], *b"\x89PNG\r\n\x1a\n");
+        assert_eq!(decode_png(&png), ((w, h), rgb.clone()));
+        assert!(
+            encode_png((w, h + 1), &rgb).is_err(),
+            "buffer of the wrong size"
+        );
+    }
+
+    #[test]
+    fn lines_leaving_the_range_are_cut_at_the_border_not_bent_along_it() {
+        // plotters maps an out-of-range vertex onto the border of the plotting area
+        // (`Rect::truncate`), so a line that leaves the fixed y range would run along the
+        // top edge; clip_polyline cuts it where it crosses instead. Up from 0 through the
+        // top at x = 0.2, far above, back in at x = 2.8.
+        let chart = Chart {
+            series: vec![Series {
+                label: String::new(),
+                points: vec![(0.0, 0.0), (1.0, 5.0), (2.0, 5.0), (3.0, 0.0)],
+            }],
+            y_range: Some((0.0, 1.0)),
+            ..Chart::default()
+        };
+        let rgb = render_rgb(&chart).unwrap();
+        let w = SIZE.0 as usize;
+        let line = colour(0);
+        let is_line = |x: usize, y: usize| rgb[(y * w + x) * 3..][..3] == [line.0, line.1, line.2];
+        let ink: Vec<(usize, usize)> = (0..SIZE.1 as usize)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .filter(|&(x, y)| is_line(x, y))
+            .collect();
+        assert!(!ink.is_empty(), "the line is drawn");
+        let top = ink.iter().map(|p| p.1).min().unwrap();
+        let (x0, x1) = (
+            ink.iter().map(|p| p.0).min().unwrap(),
+            ink.iter().map(|p| p.0).max().unwrap(),
+        );
+        // Along the top edge, only the two short stubs near the crossings carry ink.
+        let along_top = ink.iter().filter(|p| p.1 <= top + 2).count();
+        assert!(
+            along_top < (x1 - x0) / 10,
+            "{along_top} px of line along the top edge"
+        );
     }
 
     #[test]
@@ -724,7 +726,7 @@ mod tests {
             );
         }
         assert!(svg.trim_end().ends_with("</svg>"));
-        assert!(!tmp_path(&path).exists());
+        no_temporary_files(&dir);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -848,51 +850,9 @@ mod tests {
             let svg = dir.join(format!("edge{i}.svg"));
             write_png(chart, &png).unwrap_or_else(|e| panic!("chart {i}: {e}"));
             write_svg(chart, &svg).unwrap_or_else(|e| panic!("chart {i}: {e}"));
-            assert_eq!(std::fs::read(&png).unwrap()[..8], PNG_SIGNATURE);
+            assert_eq!(decode_png(&std::fs::read(&png).unwrap()).0, SIZE);
         }
         std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
-    fn crc32_check_values() {
-        assert_eq!(crc32(&[b"123456789"]), 0xcbf4_3926);
-        assert_eq!(crc32(&[b"1234", b"56789"]), 0xcbf4_3926);
-        assert_eq!(crc32(&[b"IEND"]), 0xae42_6082);
-    }
-
-    #[test]
-    fn png_encoding_round_trips() {
-        let (w, h) = (3u32, 2u32);
-        let rgb: Vec<u8> = (0..w * h * 3).map(|i| (i * 13) as u8).collect();
-        let png = encode_png((w, h), &rgb);
-        assert_eq!(png[..8], PNG_SIGNATURE);
-        // Walk the chunks, checking lengths and CRCs.
-        let mut pos = 8;
-        let mut kinds = Vec::new();
-        let mut idat = Vec::new();
-        while pos < png.len() {
-            let len = u32::from_be_bytes(png[pos..pos + 4].try_into().unwrap()) as usize;
-            let kind = &png[pos + 4..pos + 8];
-            let data = &png[pos + 8..pos + 8 + len];
-            let crc = u32::from_be_bytes(png[pos + 8 + len..pos + 12 + len].try_into().unwrap());
-            assert_eq!(crc, crc32(&[kind, data]));
-            if kind == b"IDAT" {
-                idat.extend_from_slice(data);
-            }
-            kinds.push(String::from_utf8(kind.to_vec()).unwrap());
-            pos += 12 + len;
-        }
-        assert_eq!(pos, png.len());
-        assert_eq!(kinds, ["IHDR", "IDAT", "IEND"]);
-        assert_eq!(png_dims(&png), (w, h));
-        assert_eq!(&png[24..29], &[8, 2, 0, 0, 0]);
-        let raw = miniz_oxide::inflate::decompress_to_vec_zlib(&idat).unwrap();
-        let mut expect = Vec::new();
-        for row in rgb.chunks(9) {
-            expect.push(0);
-            expect.extend_from_slice(row);
-        }
-        assert_eq!(raw, expect);
     }
 
     #[test]

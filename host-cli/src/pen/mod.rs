@@ -15,7 +15,6 @@
 
 pub mod agents;
 pub mod drills;
-pub mod font;
 pub mod play;
 pub mod render;
 pub mod trajectory;

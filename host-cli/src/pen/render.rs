@@ -7,16 +7,20 @@
 //! post rectangle `x_post ± 10` from y −50 down to −170 with `x_post = ±230`, a 10 × 20 block
 //! at y −60…−40 on the outer side (x 230…240) and a radius-10 circle at (±230, −50). Players
 //! and the ball are radius-10 black circles filled to radius 8. Text (score, agent names,
-//! tick, "GOAL") uses the built-in [`super::font`].
+//! clock, "GOAL") is DejaVu Sans (the `dejavu` crate, the font of every figure of the CLI)
+//! rasterised by `ab_glyph`; its anti-aliased edges use blend entries of the palette (see
+//! [`TEXT_BLENDS`]). Glyph bitmaps are cached, so text costs a few copies per frame.
 //!
 //! Timing: one frame per `every` ticks, the GIF delay of each frame covering its ticks at
 //! 30 ticks/s (delays in centiseconds, rounded on the cumulative time so the average is
 //! exact); the last frame is held for one second before the animation loops.
 
-use super::font;
+use ab_glyph::{Font, FontRef, GlyphId, PxScale, ScaleFont};
 use anyhow::{Context, Result};
 use soccerlab_core::pen::{Game, Side};
 use std::borrow::Cow;
+use std::cell::RefCell;
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -53,9 +57,25 @@ pub mod colour {
     pub const WHITE: u8 = 8;
 }
 
-/// RGB of each palette index (16 entries, a power of two as GIF wants).
-pub const PALETTE: [[u8; 3]; 16] = {
-    let mut p = [[0u8; 3]; 16];
+/// The (text colour, background) pairs whose anti-aliased edges get blend entries in the
+/// palette: the score and names on the sky, the clock on the ground. Text over anything else
+/// is drawn without anti-aliasing (a pixel at least half covered takes the text colour).
+pub const TEXT_BLENDS: [(u8, u8); 4] = [
+    (colour::RED, colour::BACKGROUND),
+    (colour::BLUE, colour::BACKGROUND),
+    (colour::BLACK, colour::BACKGROUND),
+    (colour::WHITE, colour::GROUND),
+];
+/// Coverage levels between background and text colour: 1/4 … 3/4 of the text colour.
+const BLEND_LEVELS: usize = 3;
+/// The first blend entry of the palette; pair `k` at level `l` (1 …= 3) is
+/// `FIRST_BLEND + k * 3 + l - 1`.
+const FIRST_BLEND: usize = 16;
+
+/// RGB of each palette index (32 entries, a power of two as GIF wants): the 9 colours of
+/// [`colour`], unused entries up to 16, then the text blends of [`TEXT_BLENDS`].
+pub const PALETTE: [[u8; 3]; 32] = {
+    let mut p = [[0u8; 3]; 32];
     p[colour::BACKGROUND as usize] = [244, 246, 240];
     p[colour::BLACK as usize] = [0, 0, 0];
     p[colour::RED as usize] = [214, 39, 40];
@@ -65,8 +85,128 @@ pub const PALETTE: [[u8; 3]; 16] = {
     p[colour::RED_LIGHT as usize] = [240, 184, 184];
     p[colour::BLUE_LIGHT as usize] = [182, 202, 240];
     p[colour::WHITE as usize] = [255, 255, 255];
+    let mut k = 0;
+    while k < TEXT_BLENDS.len() {
+        let (fg, bg) = (p[TEXT_BLENDS[k].0 as usize], p[TEXT_BLENDS[k].1 as usize]);
+        let mut l = 1;
+        while l <= BLEND_LEVELS {
+            let mut c = 0;
+            while c < 3 {
+                let (f, b) = (fg[c] as u32, bg[c] as u32);
+                let den = BLEND_LEVELS as u32 + 1;
+                p[FIRST_BLEND + k * BLEND_LEVELS + l - 1][c] =
+                    ((f * l as u32 + b * (den - l as u32) + den / 2) / den) as u8;
+                c += 1;
+            }
+            l += 1;
+        }
+        k += 1;
+    }
     p
 };
+
+/// A glyph's coverage, quantised to 0 …= `BLEND_LEVELS + 1`, with its offset from the pen
+/// position on the baseline.
+struct GlyphBitmap {
+    left: i32,
+    top: i32,
+    width: usize,
+    cover: Vec<u8>,
+}
+
+/// DejaVu Sans and the glyphs rasterised so far, per thread.
+struct Typeface {
+    font: FontRef<'static>,
+    glyphs: HashMap<(GlyphId, u32), Option<GlyphBitmap>>,
+}
+
+thread_local! {
+    static TYPEFACE: RefCell<Typeface> = RefCell::new(Typeface {
+        font: FontRef::try_from_slice(dejavu::sans::regular())
+            .expect("the embedded DejaVu Sans parses"),
+        glyphs: HashMap::new(),
+    });
+}
+
+impl Typeface {
+    /// The glyphs of `text` at `size` px with their pen positions (kerned), and the advance.
+    fn layout(&self, text: &str, size: f32) -> (Vec<(GlyphId, f32)>, f32) {
+        let f = self.font.as_scaled(PxScale::from(size));
+        let mut x = 0.0f32;
+        let mut prev: Option<GlyphId> = None;
+        let mut out = Vec::with_capacity(text.len());
+        for ch in text.chars() {
+            let id = f.glyph_id(ch);
+            if let Some(p) = prev {
+                x += f.kern(p, id);
+            }
+            out.push((id, x));
+            x += f.h_advance(id);
+            prev = Some(id);
+        }
+        (out, x)
+    }
+
+    fn bitmap(&mut self, id: GlyphId, size: f32) -> Option<&GlyphBitmap> {
+        let font = &self.font;
+        self.glyphs
+            .entry((id, size.to_bits()))
+            .or_insert_with(|| {
+                let g = id.with_scale_and_position(PxScale::from(size), ab_glyph::point(0.0, 0.0));
+                let outlined = font.outline_glyph(g)?;
+                let b = outlined.px_bounds();
+                let (w, h) = (b.width() as usize, b.height() as usize);
+                let mut cover = vec![0u8; w * h];
+                outlined.draw(|x, y, c| {
+                    let (x, y) = (x as usize, y as usize);
+                    if x < w && y < h {
+                        cover[y * w + x] =
+                            (c * (BLEND_LEVELS + 1) as f32).round().clamp(0.0, 4.0) as u8;
+                    }
+                });
+                Some(GlyphBitmap {
+                    left: b.min.x as i32,
+                    top: b.min.y as i32,
+                    width: w,
+                    cover,
+                })
+            })
+            .as_ref()
+    }
+}
+
+/// The width in pixels of `text` at `size` px.
+pub fn text_width(text: &str, size: f32) -> usize {
+    TYPEFACE.with(|t| t.borrow().layout(text, size).1.ceil() as usize)
+}
+
+/// The palette index of a pixel showing `fg` at `level` (1 …= 4) over the index `under`.
+fn blend(fg: u8, under: u8, level: u8) -> u8 {
+    let full = BLEND_LEVELS as u8 + 1;
+    if level >= full {
+        return fg;
+    }
+    for (k, &(f, bg)) in TEXT_BLENDS.iter().enumerate() {
+        if f != fg {
+            continue;
+        }
+        let first = (FIRST_BLEND + k * BLEND_LEVELS) as u8;
+        // Over the pair's background, or over an edge of the same text already drawn
+        // (glyphs may overlap by a pixel): the stronger of the two.
+        let had = if under == bg {
+            Some(0)
+        } else if (first..first + BLEND_LEVELS as u8).contains(&under) {
+            Some(under - first + 1)
+        } else {
+            None
+        };
+        if let Some(had) = had {
+            let l = level.max(had);
+            return if l == 0 { under } else { first + l - 1 };
+        }
+    }
+    if 2 * level >= full { fg } else { under }
+}
 
 /// Everything a frame shows, in stage coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -175,13 +315,39 @@ impl Canvas {
         }
     }
 
-    fn text(&mut self, s: &str, x: usize, y: usize, scale: usize, c: u8) {
-        font::draw(s, x, y, scale, |px, py| self.put(px, py, c));
+    /// Draws `text` at `size` px in colour `c`, starting at column `x` on the baseline row
+    /// `baseline`.
+    fn text(&mut self, text: &str, x: usize, baseline: usize, size: f32, c: u8) {
+        TYPEFACE.with(|t| {
+            let mut t = t.borrow_mut();
+            let (glyphs, _) = t.layout(text, size);
+            for (id, gx) in glyphs {
+                let Some(g) = t.bitmap(id, size) else {
+                    continue; // a space
+                };
+                let ox = x as i32 + gx.round() as i32 + g.left;
+                let oy = baseline as i32 + g.top;
+                for (row, cover) in g.cover.chunks_exact(g.width.max(1)).enumerate() {
+                    let py = oy + row as i32;
+                    if !(0..HEIGHT as i32).contains(&py) {
+                        continue;
+                    }
+                    for (col, &level) in cover.iter().enumerate() {
+                        let px = ox + col as i32;
+                        if level == 0 || !(0..WIDTH as i32).contains(&px) {
+                            continue;
+                        }
+                        let i = py as usize * WIDTH + px as usize;
+                        self.pixels[i] = blend(c, self.pixels[i], level);
+                    }
+                }
+            }
+        });
     }
 
-    fn text_centred(&mut self, s: &str, cx: usize, y: usize, scale: usize, c: u8) {
-        let w = font::width(s, scale);
-        self.text(s, cx.saturating_sub(w / 2), y, scale, c);
+    fn text_centred(&mut self, s: &str, cx: usize, baseline: usize, size: f32, c: u8) {
+        let w = text_width(s, size);
+        self.text(s, cx.saturating_sub(w / 2), baseline, size, c);
     }
 
     /// Draws the whole frame for `s`.
@@ -211,25 +377,25 @@ impl Canvas {
             self.disc(p.0, p.1, 8.0, fill);
         }
 
-        // Score: "R - B" at the top centre, each number in its side's colour.
+        // Score: "R – B" at the top centre, each number in its side's colour.
         let (r, b) = (s.score.0.to_string(), s.score.1.to_string());
-        let scale = 3;
-        let dash = " - ";
-        let total = font::width(&format!("{r}{dash}{b}"), scale);
+        const SCORE: f32 = 30.0;
+        const NAME: f32 = 17.0;
+        let dash = " – ";
+        let total = text_width(&format!("{r}{dash}{b}"), SCORE);
         let mut x = (WIDTH / 2).saturating_sub(total / 2);
-        let adv = |t: &str| t.chars().count() * font::ADVANCE * scale;
-        self.text(&r, x, 8, scale, colour::RED);
-        x += adv(&r);
-        self.text(dash, x, 8, scale, colour::BLACK);
-        x += adv(dash);
-        self.text(&b, x, 8, scale, colour::BLUE);
-        self.text(&labels.red, 8, 12, 2, colour::RED);
-        let bw = font::width(&labels.blue, 2);
+        self.text(&r, x, 34, SCORE, colour::RED);
+        x += text_width(&r, SCORE);
+        self.text(dash, x, 34, SCORE, colour::BLACK);
+        x += text_width(dash, SCORE);
+        self.text(&b, x, 34, SCORE, colour::BLUE);
+        self.text(&labels.red, 8, 28, NAME, colour::RED);
+        let bw = text_width(&labels.blue, NAME);
         self.text(
             &labels.blue,
             WIDTH.saturating_sub(8 + bw),
-            12,
-            2,
+            28,
+            NAME,
             colour::BLUE,
         );
 
@@ -240,15 +406,15 @@ impl Canvas {
                 Side::Red => ("GOAL RED!", colour::RED),
                 Side::Blue => ("GOAL BLUE!", colour::BLUE),
             };
-            self.text_centred(msg, WIDTH / 2, 60, 4, c);
+            self.text_centred(msg, WIDTH / 2, 92, 40.0, c);
         }
         let clock = format!(
-            "TICK {}  {}.{}S",
+            "tick {}   {}.{} s",
             s.tick,
             s.tick / TICKS_PER_SECOND,
             (s.tick % TICKS_PER_SECOND) * 10 / TICKS_PER_SECOND
         );
-        self.text(&clock, 8, HEIGHT - 17, 2, colour::WHITE);
+        self.text(&clock, 8, HEIGHT - 5, 15.0, colour::WHITE);
     }
 }
 
@@ -372,7 +538,7 @@ pub fn svg_string(snapshots: &[Snapshot], labels: &Labels) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="monospace">"#
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="DejaVu Sans, sans-serif">"#
     );
     let _ = writeln!(
         s,
@@ -614,6 +780,40 @@ mod tests {
         s.last_goal = None;
         none.draw(&s, &Labels::default());
         assert_eq!(later, none);
+    }
+
+    #[test]
+    fn text_is_anti_aliased_dejavu_in_the_palette() {
+        // Every blend entry lies between its text colour and background.
+        for (k, &(fg, bg)) in TEXT_BLENDS.iter().enumerate() {
+            let (f, b) = (PALETTE[fg as usize], PALETTE[bg as usize]);
+            for l in 0..BLEND_LEVELS {
+                let m = PALETTE[FIRST_BLEND + k * BLEND_LEVELS + l];
+                for c in 0..3 {
+                    assert!(m[c] >= f[c].min(b[c]) && m[c] <= f[c].max(b[c]), "{k} {l}");
+                }
+            }
+        }
+        assert_eq!(blend(colour::RED, colour::BACKGROUND, 4), colour::RED);
+        assert_eq!(blend(colour::RED, colour::BACKGROUND, 1), FIRST_BLEND as u8);
+        // Over a colour without blends: at least half covered takes the text colour.
+        assert_eq!(blend(colour::RED, colour::BALL, 2), colour::RED);
+        assert_eq!(blend(colour::RED, colour::BALL, 1), colour::BALL);
+        // A lighter edge never weakens a stronger one already drawn.
+        let strong = blend(colour::BLUE, colour::BACKGROUND, 3);
+        assert_eq!(blend(colour::BLUE, strong, 1), strong);
+
+        let mut c = Canvas::default();
+        c.draw(&snap(), &labels());
+        let used: std::collections::BTreeSet<u8> = c.pixels.iter().copied().collect();
+        assert!(
+            used.iter().any(|&i| usize::from(i) >= FIRST_BLEND),
+            "edges use the blend entries: {used:?}"
+        );
+        assert!(used.iter().all(|&i| usize::from(i) < PALETTE.len()));
+        // Text widths follow the font: proportional, not a fixed advance.
+        assert!(text_width("iiii", 20.0) < text_width("MMMM", 20.0));
+        assert!(text_width("random", 17.0) > 40 && text_width("random", 17.0) < 70);
     }
 
     #[test]

@@ -1,21 +1,24 @@
 //! Figures of a demonstration set: position heatmaps on the 5 × 8 half-court grid (PNG, drawn
-//! pixel by pixel with the 5 × 7 bitmap font of [`crate::pen::font`] and encoded by
-//! [`crate::plot::encode_png`]; the same counts as CSV), and sequence trajectories in the
+//! with plotters and the embedded DejaVu font of [`crate::plot`], written through
+//! [`crate::plot::write_rgb_png`]; the same counts as CSV), and sequence trajectories in the
 //! style of the seed paper's Figure 2 (SVG): each player's start as a dot and his path as a
 //! line (attackers red, outfield defenders blue, the keeper green, the ball a dashed black
 //! line), passes as a hollow square at the passer, the shot as a cross at the shooter with a
 //! dotted line to the goal centre.
 //!
 //! Heatmap layout: the attacking half with the halfway line on the left and the attacked goal
-//! on the right, the top touchline (y = −0.42) at the top; each cell shows the percentage of
-//! the positions counted that fall in it. Positions in the own half (x < 0) are counted apart
-//! and named in the title.
+//! on the right, the top touchline (y = −0.42) at the top, both axes labelled; each cell shows
+//! the percentage of the positions counted that fall in it, and a colour scale beside the
+//! court reads the shades. Positions in the own half (x < 0) are counted apart and named in
+//! the subtitle.
 
 use super::demos::DemoSet;
 use super::prep::Demo;
 use super::shotgrid::{X_CELLS, Y_CELLS, cell};
-use crate::pen::font;
 use anyhow::Result;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use soccerlab_core::pitch::{Action, GOAL_HALF_WIDTH, HALF_WIDTH, Vec2};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -61,117 +64,173 @@ impl Heat {
     }
 }
 
-struct Canvas {
-    w: usize,
-    h: usize,
-    rgb: Vec<u8>,
-}
-
-impl Canvas {
-    fn new(w: usize, h: usize) -> Canvas {
-        Canvas {
-            w,
-            h,
-            rgb: vec![255; w * h * 3],
-        }
-    }
-    fn put(&mut self, x: usize, y: usize, c: [u8; 3]) {
-        if x < self.w && y < self.h {
-            let i = (y * self.w + x) * 3;
-            self.rgb[i..i + 3].copy_from_slice(&c);
-        }
-    }
-    fn rect(&mut self, x0: usize, y0: usize, w: usize, h: usize, c: [u8; 3]) {
-        for y in y0..y0 + h {
-            for x in x0..x0 + w {
-                self.put(x, y, c);
-            }
-        }
-    }
-    fn frame(&mut self, x0: usize, y0: usize, w: usize, h: usize, c: [u8; 3]) {
-        self.rect(x0, y0, w, 1, c);
-        self.rect(x0, y0 + h - 1, w, 1, c);
-        self.rect(x0, y0, 1, h, c);
-        self.rect(x0 + w - 1, y0, 1, h, c);
-    }
-    fn text(&mut self, s: &str, x: usize, y: usize, scale: usize, c: [u8; 3]) {
-        let mut px = Vec::new();
-        font::draw(s, x, y, scale, |x, y| px.push((x, y)));
-        for (x, y) in px {
-            self.put(x, y, c);
-        }
-    }
-}
+/// Width and height of a heatmap PNG, in pixels.
+pub const HEATMAP_SIZE: (u32, u32) = (760, 600);
 
 /// White → dark blue by `t` in [0, 1].
-fn shade(t: f64) -> [u8; 3] {
+fn shade(t: f64) -> RGBColor {
     let t = t.clamp(0.0, 1.0);
     let mix = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
-    [mix(255.0, 8.0), mix(255.0, 48.0), mix(255.0, 107.0)]
+    RGBColor(mix(255.0, 8.0), mix(255.0, 48.0), mix(255.0, 107.0))
+}
+
+/// Draws a heatmap with plotters: the half court as a chart (x from the halfway line to the
+/// goal line, y with the top touchline at the top), one shaded cell per grid cell with its
+/// percentage, the goal mouth in red beside the goal line, and a colour scale on the right.
+fn draw_heatmap<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    h: &Heat,
+    title: &str,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let font = crate::plot::FONT;
+    let ink = RGBColor(20, 20, 20);
+    root.fill(&WHITE).map_err(e)?;
+    root.draw(&Text::new(
+        title,
+        (16, 10),
+        (font, 22).into_font().color(&ink),
+    ))
+    .map_err(e)?;
+    let subtitle = format!(
+        "Share of the {} positions counted in the attacking half ({} more in the own half)",
+        h.total(),
+        h.own_half
+    );
+    root.draw(&Text::new(
+        subtitle,
+        (16, 40),
+        (font, 14).into_font().color(&RGBColor(85, 85, 85)),
+    ))
+    .map_err(e)?;
+    let body = root.margin(62, 0, 0, 0);
+    let (w, _) = body.dim_in_pixel();
+    let (court, scale) = body.split_horizontally(w.saturating_sub(120));
+
+    let hw = f64::from(HALF_WIDTH);
+    // plotters' y axis points up; the figure wants y = -0.42 (the top touchline) at the top,
+    // so the chart's y is minus the pitch's and the tick labels undo the sign.
+    let mut ctx = ChartBuilder::on(&court)
+        .margin(10)
+        .margin_right(22)
+        .x_label_area_size(48)
+        .y_label_area_size(62)
+        .build_cartesian_2d(0.0..1.0, -hw..hw)
+        .map_err(e)?;
+    let fmt = |v: &f64| format!("{:.2}", if v.abs() < 1e-9 { 0.0 } else { *v });
+    let fmt_y = |v: &f64| fmt(&-v);
+    ctx.configure_mesh()
+        .disable_mesh()
+        .x_desc("x: 0 = halfway line, 1 = goal line (goal mouth in red)")
+        .y_desc("y (top touchline at the top)")
+        .label_style((font, 14))
+        .axis_desc_style((font, 15))
+        .x_labels(X_CELLS + 1)
+        .y_labels(Y_CELLS + 1)
+        .x_label_formatter(&fmt)
+        .y_label_formatter(&fmt_y)
+        .axis_style(ink)
+        .draw()
+        .map_err(e)?;
+
+    let n = h.total().max(1) as f64;
+    let max = h.counts.iter().flatten().copied().max().unwrap_or(0).max(1) as f64;
+    let (cw, ch) = (1.0 / X_CELLS as f64, 2.0 * hw / Y_CELLS as f64);
+    // Pitch cell (x, y) counts pitch y from -hw (top): chart y from +hw down.
+    let bounds = |x: usize, y: usize| {
+        let (x0, y0) = (x as f64 * cw, hw - y as f64 * ch);
+        ((x0, y0), (x0 + cw, y0 - ch))
+    };
+    let cells = || (0..X_CELLS).flat_map(|x| (0..Y_CELLS).map(move |y| (x, y)));
+    ctx.draw_series(cells().map(|(x, y)| {
+        let (a, b) = bounds(x, y);
+        Rectangle::new([a, b], shade(h.counts[x][y] as f64 / max).filled())
+    }))
+    .map_err(e)?;
+    ctx.draw_series(cells().map(|(x, y)| {
+        let (a, b) = bounds(x, y);
+        Rectangle::new([a, b], RGBColor(160, 160, 160).stroke_width(1))
+    }))
+    .map_err(e)?;
+    let centred = Pos::new(HPos::Center, VPos::Center);
+    ctx.draw_series(cells().map(|(x, y)| {
+        let v = h.counts[x][y] as f64;
+        let ((x0, y0), (x1, y1)) = bounds(x, y);
+        let fg = if v / max > 0.5 { WHITE } else { ink };
+        Text::new(
+            format!("{:.1} %", 100.0 * v / n),
+            ((x0 + x1) / 2.0, (y0 + y1) / 2.0),
+            (font, 16).into_font().color(&fg).pos(centred),
+        )
+    }))
+    .map_err(e)?;
+    // The goal mouth, just outside the plotting area beside the goal line.
+    let g = f64::from(GOAL_HALF_WIDTH);
+    let (gx, gy0) = ctx.backend_coord(&(1.0, g));
+    let (_, gy1) = ctx.backend_coord(&(1.0, -g));
+    root.draw(&Rectangle::new(
+        [(gx + 1, gy0), (gx + 8, gy1)],
+        RGBColor(200, 30, 30).filled(),
+    ))
+    .map_err(e)?;
+
+    // The colour scale: the share of the fullest cell at the top.
+    let top = 100.0 * max / n;
+    let mut bar = ChartBuilder::on(&scale)
+        .margin(10)
+        .margin_left(4)
+        .x_label_area_size(48)
+        .right_y_label_area_size(58)
+        .build_cartesian_2d(0.0..1.0, 0.0..top)
+        .map_err(e)?;
+    bar.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc("% of positions")
+        .label_style((font, 13))
+        .axis_desc_style((font, 14))
+        .y_labels(6)
+        .y_label_formatter(&|v: &f64| format!("{v:.1}"))
+        .axis_style(ink)
+        .draw()
+        .map_err(e)?;
+    const STEPS: usize = 64;
+    bar.draw_series((0..STEPS).map(|i| {
+        let (a, b) = (i as f64 / STEPS as f64, (i + 1) as f64 / STEPS as f64);
+        Rectangle::new(
+            [(0.0, a * top), (1.0, b * top)],
+            shade((a + b) / 2.0).filled(),
+        )
+    }))
+    .map_err(e)?;
+    bar.draw_series(std::iter::once(Rectangle::new(
+        [(0.0, 0.0), (1.0, top)],
+        ink.stroke_width(1),
+    )))
+    .map_err(e)?;
+    Ok(())
+}
+
+/// Renders a heatmap as 8-bit RGB pixels of [`HEATMAP_SIZE`].
+pub fn heatmap_rgb(h: &Heat, title: &str) -> Result<Vec<u8>> {
+    crate::plot::ensure_font().map_err(anyhow::Error::msg)?;
+    let (w, hgt) = HEATMAP_SIZE;
+    let mut rgb = vec![255u8; (w * hgt * 3) as usize];
+    crate::plot::guarded(|| {
+        let root = BitMapBackend::with_buffer(&mut rgb, HEATMAP_SIZE).into_drawing_area();
+        draw_heatmap(&root, h, title)?;
+        root.present().map_err(|e| e.to_string())
+    })
+    .map_err(|e| anyhow::anyhow!("drawing the heatmap {title:?}: {e}"))?;
+    Ok(rgb)
 }
 
 /// Renders a heatmap as PNG bytes.
-pub fn heatmap_png(h: &Heat, title: &str) -> Vec<u8> {
-    const CW: usize = 110;
-    const CH: usize = 64;
-    const LEFT: usize = 40;
-    const TOP: usize = 56;
-    let (w, hgt) = (LEFT + CW * X_CELLS + 40, TOP + CH * Y_CELLS + 40);
-    let mut c = Canvas::new(w, hgt);
-    let ink = [20, 20, 20];
-    c.text(title, 10, 10, 2, ink);
-    c.text(
-        &format!(
-            "PERCENT OF {} POSITIONS IN THE ATTACKING HALF. {} MORE IN THE OWN HALF",
-            h.total(),
-            h.own_half
-        ),
-        10,
-        34,
-        1,
-        ink,
-    );
-    let n = h.total().max(1) as f64;
-    let max = h.counts.iter().flatten().copied().max().unwrap_or(0).max(1) as f64;
-    for x in 0..X_CELLS {
-        for y in 0..Y_CELLS {
-            let v = h.counts[x][y] as f64;
-            let (px, py) = (LEFT + x * CW, TOP + y * CH);
-            c.rect(px, py, CW, CH, shade(v / max));
-            let label = format!("{:.1}", 100.0 * v / n);
-            let fg = if v / max > 0.5 { [255, 255, 255] } else { ink };
-            let tw = font::width(&label, 2);
-            c.text(
-                &label,
-                px + (CW - tw) / 2,
-                py + (CH - font::H * 2) / 2,
-                2,
-                fg,
-            );
-            c.frame(px, py, CW, CH, [160, 160, 160]);
-        }
-    }
-    c.frame(LEFT - 1, TOP - 1, CW * X_CELLS + 2, CH * Y_CELLS + 2, ink);
-    // The goal mouth on the right edge.
-    let gy = |y: f32| TOP as f32 + (y + HALF_WIDTH) / (2.0 * HALF_WIDTH) * (CH * Y_CELLS) as f32;
-    let (g0, g1) = (gy(-GOAL_HALF_WIDTH) as usize, gy(GOAL_HALF_WIDTH) as usize);
-    c.rect(LEFT + CW * X_CELLS, g0, 6, g1 - g0, [200, 30, 30]);
-    c.text("HALFWAY", LEFT, TOP + CH * Y_CELLS + 8, 1, ink);
-    c.text(
-        "GOAL",
-        LEFT + CW * X_CELLS - font::width("GOAL", 1),
-        TOP + CH * Y_CELLS + 8,
-        1,
-        ink,
-    );
-    c.text(
-        "X: 0 TO 1 IN 5 CELLS   Y: -0.42 TO 0.42 IN 8 CELLS",
-        LEFT,
-        TOP + CH * Y_CELLS + 22,
-        1,
-        ink,
-    );
-    crate::plot::encode_png((w as u32, hgt as u32), &c.rgb)
+pub fn heatmap_png(h: &Heat, title: &str) -> Result<Vec<u8>> {
+    crate::plot::encode_png(HEATMAP_SIZE, &heatmap_rgb(h, title)?)
 }
 
 /// The heatmaps of a set: on-ball (the shooter, slot 1), off-ball attackers (slots 0, 2, 3),
@@ -194,10 +253,10 @@ pub fn heats(set: &DemoSet) -> [(&'static str, &'static str, Heat); 4] {
         }
     }
     [
-        ("onball", "ON-BALL ATTACKER - THE SHOOTER", on),
-        ("offball", "OFF-BALL ATTACKERS", off),
-        ("defenders", "DEFENDERS", def),
-        ("ball", "BALL", ball),
+        ("onball", "On-ball attacker (the shooter)", on),
+        ("offball", "Off-ball attackers", off),
+        ("defenders", "Defenders", def),
+        ("ball", "Ball", ball),
     ]
 }
 
@@ -380,9 +439,10 @@ pub fn trajectory_svg(d: &Demo, aspect: f32) -> String {
 /// at least 20 steps first (goals, then the others), then the shorter ones, each in set order.
 pub fn write_all(set: &DemoSet, out: &Path, trajectories: usize) -> Result<()> {
     for (name, title, h) in heats(set) {
-        crate::fsutil::write_atomic(
+        crate::plot::write_rgb_png(
             &out.join(format!("heatmap_{name}.png")),
-            &heatmap_png(&h, title),
+            HEATMAP_SIZE,
+            &heatmap_rgb(&h, title)?,
         )?;
         crate::fsutil::write_text(&out.join(format!("heatmap_{name}.csv")), &h.to_csv())?;
     }
@@ -427,4 +487,64 @@ pub fn write_all(set: &DemoSet, out: &Path, trajectories: usize) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn heat() -> Heat {
+        let mut h = Heat::default();
+        for i in 0..400 {
+            let t = i as f32 / 400.0;
+            h.add([0.3 + 0.4 * t, 0.3 * (((i * 37) % 100) as f32 / 50.0 - 1.0)]);
+        }
+        h.add([-0.3, 0.0]);
+        h
+    }
+
+    #[test]
+    fn heatmap_png_decodes_to_its_size_and_is_not_blank() {
+        let png = heatmap_png(&heat(), "Test heat").unwrap();
+        let mut reader = png::Decoder::new(std::io::Cursor::new(&png[..]))
+            .read_info()
+            .unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), HEATMAP_SIZE);
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        let rgb = &buf[..info.buffer_size()];
+        assert_eq!(rgb, heatmap_rgb(&heat(), "Test heat").unwrap());
+        let px: Vec<&[u8]> = rgb.chunks_exact(3).collect();
+        let white = px.iter().filter(|p| **p == [255, 255, 255]).count();
+        assert!(
+            white < px.len() * 3 / 4,
+            "mostly white: {white} of {}",
+            px.len()
+        );
+        // The fullest cell and the top of the colour scale are the darkest shade.
+        let dark: [u8; 3] = [8, 48, 107];
+        assert!(px.iter().filter(|p| **p == dark).count() > 1_000);
+        // Text is rasterised: the title changes pixels.
+        assert_ne!(rgb, heatmap_rgb(&heat(), "Another title").unwrap());
+    }
+
+    #[test]
+    fn empty_heatmap_still_renders() {
+        let rgb = heatmap_rgb(&Heat::default(), "Nothing").unwrap();
+        assert_eq!(
+            rgb.len(),
+            (HEATMAP_SIZE.0 * HEATMAP_SIZE.1 * 3) as usize,
+            "RGB of the stated size"
+        );
+        assert!(rgb.iter().any(|&b| b < 100), "axes and text are drawn");
+    }
+
+    #[test]
+    fn heat_counts_cells_and_the_own_half() {
+        let h = heat();
+        assert_eq!(h.total(), 400);
+        assert_eq!(h.own_half, 1);
+        assert_eq!(h.to_csv().lines().count(), 1 + X_CELLS * Y_CELLS);
+    }
 }
