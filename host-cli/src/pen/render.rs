@@ -66,16 +66,18 @@ pub const TEXT_BLENDS: [(u8, u8); 4] = [
     (colour::BLACK, colour::BACKGROUND),
     (colour::WHITE, colour::GROUND),
 ];
-/// Coverage levels between background and text colour: 1/4 … 3/4 of the text colour.
-const BLEND_LEVELS: usize = 3;
-/// The first blend entry of the palette; pair `k` at level `l` (1 …= 3) is
-/// `FIRST_BLEND + k * 3 + l - 1`.
-const FIRST_BLEND: usize = 16;
+/// Coverage levels between background and text colour: one, half of each. (Three levels
+/// would need a 32-entry palette, which made the GIF larger and slower to encode for no
+/// visible gain at these sizes.)
+const BLEND_LEVELS: usize = 1;
+/// The first blend entry of the palette; pair `k` at level `l` (1 …= `BLEND_LEVELS`) is
+/// `FIRST_BLEND + k * BLEND_LEVELS + l - 1`.
+const FIRST_BLEND: usize = 9;
 
-/// RGB of each palette index (32 entries, a power of two as GIF wants): the 9 colours of
-/// [`colour`], unused entries up to 16, then the text blends of [`TEXT_BLENDS`].
-pub const PALETTE: [[u8; 3]; 32] = {
-    let mut p = [[0u8; 3]; 32];
+/// RGB of each palette index (16 entries, a power of two as GIF wants): the 9 colours of
+/// [`colour`], then the text blends of [`TEXT_BLENDS`].
+pub const PALETTE: [[u8; 3]; 16] = {
+    let mut p = [[0u8; 3]; 16];
     p[colour::BACKGROUND as usize] = [244, 246, 240];
     p[colour::BLACK as usize] = [0, 0, 0];
     p[colour::RED as usize] = [214, 39, 40];
@@ -160,8 +162,10 @@ impl Typeface {
                 outlined.draw(|x, y, c| {
                     let (x, y) = (x as usize, y as usize);
                     if x < w && y < h {
-                        cover[y * w + x] =
-                            (c * (BLEND_LEVELS + 1) as f32).round().clamp(0.0, 4.0) as u8;
+                        cover[y * w + x] = (c * (BLEND_LEVELS + 1) as f32)
+                            .round()
+                            .clamp(0.0, (BLEND_LEVELS + 1) as f32)
+                            as u8;
                     }
                 });
                 Some(GlyphBitmap {
@@ -180,7 +184,8 @@ pub fn text_width(text: &str, size: f32) -> usize {
     TYPEFACE.with(|t| t.borrow().layout(text, size).1.ceil() as usize)
 }
 
-/// The palette index of a pixel showing `fg` at `level` (1 …= 4) over the index `under`.
+/// The palette index of a pixel showing `fg` at `level` (1 …= `BLEND_LEVELS + 1`, the last
+/// full coverage) over the index `under`.
 fn blend(fg: u8, under: u8, level: u8) -> u8 {
     let full = BLEND_LEVELS as u8 + 1;
     if level >= full {
@@ -794,14 +799,17 @@ mod tests {
                 }
             }
         }
-        assert_eq!(blend(colour::RED, colour::BACKGROUND, 4), colour::RED);
+        let full = BLEND_LEVELS as u8 + 1;
+        assert_eq!(blend(colour::RED, colour::BACKGROUND, full), colour::RED);
         assert_eq!(blend(colour::RED, colour::BACKGROUND, 1), FIRST_BLEND as u8);
         // Over a colour without blends: at least half covered takes the text colour.
-        assert_eq!(blend(colour::RED, colour::BALL, 2), colour::RED);
-        assert_eq!(blend(colour::RED, colour::BALL, 1), colour::BALL);
-        // A lighter edge never weakens a stronger one already drawn.
-        let strong = blend(colour::BLUE, colour::BACKGROUND, 3);
-        assert_eq!(blend(colour::BLUE, strong, 1), strong);
+        assert_eq!(blend(colour::RED, colour::BALL, full), colour::RED);
+        assert_eq!(blend(colour::RED, colour::BALL, 0), colour::BALL);
+        // An edge drawn twice (overlapping glyphs) stays an edge, and full coverage wins.
+        let edge = blend(colour::BLUE, colour::BACKGROUND, 1);
+        assert_ne!(edge, colour::BLUE);
+        assert_eq!(blend(colour::BLUE, edge, 1), edge);
+        assert_eq!(blend(colour::BLUE, edge, full), colour::BLUE);
 
         let mut c = Canvas::default();
         c.draw(&snap(), &labels());

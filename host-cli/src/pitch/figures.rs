@@ -17,6 +17,7 @@ use super::prep::Demo;
 use super::shotgrid::{X_CELLS, Y_CELLS, cell};
 use anyhow::Result;
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use soccerlab_core::pitch::{Action, GOAL_HALF_WIDTH, HALF_WIDTH, Vec2};
@@ -260,179 +261,311 @@ pub fn heats(set: &DemoSet) -> [(&'static str, &'static str, Heat); 4] {
     ]
 }
 
-/// One sequence as an SVG in the style of the paper's Figure 2. `aspect` is metres per unit
-/// along y over metres per unit along x, so the pitch is drawn to scale.
-pub fn trajectory_svg(d: &Demo, aspect: f32) -> String {
-    let sx = 520.0f32;
-    let sy = sx * aspect;
-    let all = d.steps.iter().flat_map(|s| {
-        s.pos
-            .attackers
-            .iter()
-            .chain(&s.pos.defenders)
-            .chain([&s.pos.ball])
-    });
-    let xmin = all.fold(0.0f32, |m, p| if p[0] < m { p[0] } else { m }) - 0.05;
-    let (x0, x1) = (xmin, 1.08f32);
-    let (y0, y1) = (-HALF_WIDTH - 0.03, HALF_WIDTH + 0.03);
-    let top = 58.0;
-    let (w, h) = (((x1 - x0) * sx).max(660.0), (y1 - y0) * sy + top);
-    let px = |p: Vec2| ((p[0] - x0) * sx, top + (p[1] - y0) * sy);
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{h:.0}" viewBox="0 0 {w:.0} {h:.0}" font-family="sans-serif">"#
-    );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(
-        s,
-        r#"<text x="8" y="18" font-size="14">{} {} frames {}-{} ({} steps): {}</text>"#,
-        d.game,
-        d.team,
-        d.recv_frame,
-        d.shot_frame,
-        d.steps.len(),
-        if d.goal { "goal" } else { "no goal" }
-    );
-    let _ = writeln!(
-        s,
-        r##"<text x="8" y="34" font-size="11" fill="#555">{} ({}); attackers red (0 assister, 1 shooter), defenders blue, keeper green, ball dashed</text>"##,
-        d.shot_subtype,
-        if d.set_piece.is_empty() {
-            "open play"
-        } else {
-            d.set_piece.as_str()
-        }
-    );
-    let _ = writeln!(
-        s,
-        r##"<text x="8" y="50" font-size="11" fill="#555">dot: start; X: shot; square: pass; grey arrow: the assist pass, drawn from the assister at the reception</text>"##
-    );
+const ATTACKER: RGBColor = RGBColor(0xd6, 0x27, 0x28);
+const DEFENDER: RGBColor = RGBColor(0x1f, 0x5f, 0xb4);
+const KEEPER: RGBColor = RGBColor(0x2a, 0x9d, 0x3a);
+const PITCH_LINE: RGBColor = RGBColor(0x99, 0x99, 0x99);
+const ASSIST: RGBColor = RGBColor(0x88, 0x88, 0x88);
+
+/// Space above the chart for the three lines of title, and beside it for the legend.
+const TRAJ_TOP: u32 = 70;
+const TRAJ_LEGEND: u32 = 200;
+/// Pixels per pitch unit along x.
+const TRAJ_SX: f64 = 520.0;
+
+/// Draws one sequence: the chart (pitch units on both axes, y with the top touchline at the
+/// top), the pitch lines, the paths and markers, and a legend beside the chart.
+fn draw_trajectory<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    d: &Demo,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let font = crate::plot::FONT;
+    let grey = RGBColor(0x55, 0x55, 0x55);
+    root.fill(&WHITE).map_err(e)?;
+    let lines = [
+        (
+            format!(
+                "{} {}, frames {}-{} ({} steps): {}",
+                d.game,
+                d.team,
+                d.recv_frame,
+                d.shot_frame,
+                d.steps.len(),
+                if d.goal { "goal" } else { "no goal" }
+            ),
+            20,
+            BLACK,
+        ),
+        (
+            format!(
+                "{} ({})",
+                d.shot_subtype,
+                if d.set_piece.is_empty() {
+                    "open play"
+                } else {
+                    d.set_piece.as_str()
+                }
+            ),
+            14,
+            grey,
+        ),
+        (
+            "Attackers 0 (assister) to 3, 1 the shooter; the assist pass drawn from the assister at the reception"
+                .to_string(),
+            14,
+            grey,
+        ),
+    ];
+    for (i, (text, size, c)) in lines.iter().enumerate() {
+        let y = [8, 36, 54][i];
+        root.draw(&Text::new(
+            text.as_str(),
+            (10, y),
+            (font, *size).into_font().color(c),
+        ))
+        .map_err(e)?;
+    }
+    let (w, _) = root.dim_in_pixel();
+    let body = root.margin(TRAJ_TOP, 0, 0, TRAJ_LEGEND.min(w / 2));
+    // The chart's y is minus the pitch's, so that the top touchline (y < 0) is at the top.
+    let mut ctx = ChartBuilder::on(&body)
+        .margin(10)
+        .x_label_area_size(48)
+        .y_label_area_size(62)
+        .build_cartesian_2d(x0..x1, -y1..-y0)
+        .map_err(e)?;
+    let fmt = |v: &f64| format!("{:.1}", if v.abs() < 1e-9 { 0.0 } else { *v });
+    let fmt_y = |v: &f64| fmt(&-v);
+    ctx.configure_mesh()
+        .disable_mesh()
+        .x_desc("x (pitch units: 0 halfway line, 1 goal line)")
+        .y_desc("y (pitch units, top touchline at the top)")
+        .label_style((font, 13))
+        .axis_desc_style((font, 14))
+        .x_label_formatter(&fmt)
+        .y_label_formatter(&fmt_y)
+        .axis_style(grey)
+        .draw()
+        .map_err(e)?;
+    let at = |p: Vec2| (f64::from(p[0]), -f64::from(p[1]));
+
     // Pitch lines: touchlines, halfway, the penalty box (16.5 m) and goal area (5.5 m) of a
     // 105 x 68 m pitch scaled to the frame, the goal mouth.
-    let line = |s: &mut String, a: Vec2, b: Vec2, st: &str| {
-        let (p, q) = (px(a), px(b));
-        let _ = writeln!(
-            s,
-            r#"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" {st}/>"#,
-            p.0, p.1, q.0, q.1
-        );
-    };
-    let pitch = r##"stroke="#999" stroke-width="1.5""##;
-    let (hw, bx, by, gx, gy) = (
-        HALF_WIDTH,
+    let hw = f64::from(HALF_WIDTH);
+    let (bx, by, gx, gy) = (
         1.0 - 16.5 / 52.5,
-        20.16 / 34.0 * HALF_WIDTH,
+        20.16 / 34.0 * hw,
         1.0 - 5.5 / 52.5,
-        9.16 / 34.0 * HALF_WIDTH,
+        9.16 / 34.0 * hw,
     );
-    for (a, b) in [
-        ([x0, -hw], [1.0, -hw]),
-        ([x0, hw], [1.0, hw]),
-        ([1.0, -hw], [1.0, hw]),
-        ([bx, -by], [1.0, -by]),
-        ([bx, by], [1.0, by]),
-        ([bx, -by], [bx, by]),
-        ([gx, -gy], [1.0, -gy]),
-        ([gx, gy], [1.0, gy]),
-        ([gx, -gy], [gx, gy]),
-    ] {
-        line(&mut s, a, b, pitch);
-    }
+    let mut pitch = vec![
+        ((x0, -hw), (1.0, -hw)),
+        ((x0, hw), (1.0, hw)),
+        ((1.0, -hw), (1.0, hw)),
+        ((bx, -by), (1.0, -by)),
+        ((bx, by), (1.0, by)),
+        ((bx, -by), (bx, by)),
+        ((gx, -gy), (1.0, -gy)),
+        ((gx, gy), (1.0, gy)),
+        ((gx, -gy), (gx, gy)),
+    ];
     if x0 < 0.0 {
-        line(&mut s, [0.0, -hw], [0.0, hw], pitch);
+        pitch.push(((0.0, -hw), (0.0, hw)));
     }
-    line(
-        &mut s,
-        [1.0, -GOAL_HALF_WIDTH],
-        [1.0, GOAL_HALF_WIDTH],
-        r##"stroke="#222" stroke-width="5""##,
-    );
-    let path = |s: &mut String, pts: &[Vec2], st: &str| {
-        let mut d = String::new();
-        for (i, p) in pts.iter().enumerate() {
-            let (x, y) = px(*p);
-            let _ = write!(d, "{}{x:.1},{y:.1} ", if i == 0 { "M" } else { "L" });
-        }
-        let _ = writeln!(s, r#"<path d="{d}" fill="none" {st}/>"#);
-    };
-    let dot = |s: &mut String, p: Vec2, r: f32, fill: &str| {
-        let (x, y) = px(p);
-        let _ = writeln!(
-            s,
-            r#"<circle cx="{x:.1}" cy="{y:.1}" r="{r}" fill="{fill}"/>"#
-        );
-    };
+    ctx.draw_series(
+        pitch
+            .into_iter()
+            .map(|(a, b)| PathElement::new(vec![a, b], PITCH_LINE.stroke_width(1))),
+    )
+    .map_err(e)?;
+    let g = f64::from(GOAL_HALF_WIDTH);
+    ctx.draw_series(std::iter::once(PathElement::new(
+        vec![(1.0, -g), (1.0, g)],
+        RGBColor(0x22, 0x22, 0x22).stroke_width(5),
+    )))
+    .map_err(e)?;
+
+    // Defenders (the keeper green), then the ball, dashed.
     for k in 0..8 {
-        let pts: Vec<Vec2> = d.steps.iter().map(|st| st.pos.defenders[k]).collect();
-        let c = if k == 7 { "#2a9d3a" } else { "#1f5fb4" };
-        path(&mut s, &pts, &format!(r#"stroke="{c}" stroke-width="1.5""#));
-        dot(&mut s, pts[0], 4.5, c);
+        let pts: Vec<(f64, f64)> = d.steps.iter().map(|s| at(s.pos.defenders[k])).collect();
+        let c = if k == 7 { KEEPER } else { DEFENDER };
+        ctx.draw_series(std::iter::once(PathElement::new(
+            pts.clone(),
+            c.stroke_width(1),
+        )))
+        .map_err(e)?;
+        ctx.draw_series(pts.first().map(|&p| Circle::new(p, 4, c.filled())))
+            .map_err(e)?;
     }
-    let ball: Vec<Vec2> = d.steps.iter().map(|st| st.pos.ball).collect();
-    path(
-        &mut s,
-        &ball,
-        r#"stroke="black" stroke-width="1.2" stroke-dasharray="4 3""#,
-    );
-    dot(&mut s, ball[0], 3.0, "black");
-    let _ = writeln!(
-        s,
-        r##"<defs><marker id="head" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="6" markerHeight="6" orient="auto"><path d="M0,0 L10,5 L0,10 z" fill="#888"/></marker></defs>"##
-    );
+    let ball: Vec<(f64, f64)> = d.steps.iter().map(|s| at(s.pos.ball)).collect();
+    ctx.draw_series(std::iter::once(DashedPathElement::new(
+        ball.clone(),
+        4,
+        3,
+        BLACK.stroke_width(1),
+    )))
+    .map_err(e)?;
+    ctx.draw_series(ball.first().map(|&p| Circle::new(p, 3, BLACK.filled())))
+        .map_err(e)?;
+
+    // The assist pass: an arrow from the assister to the shooter at the reception.
+    let px = |p: (f64, f64)| ctx.backend_coord(&p);
     let (a, b) = (
-        px(d.steps[0].pos.attackers[0]),
-        px(d.steps[0].pos.attackers[1]),
+        px(at(d.steps[0].pos.attackers[0])),
+        px(at(d.steps[0].pos.attackers[1])),
     );
-    let _ = writeln!(
-        s,
-        r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#888" stroke-width="1.5" marker-end="url(#head)"/>"##,
-        a.0, a.1, b.0, b.1
-    );
+    root.draw(&PathElement::new(vec![a, b], ASSIST.stroke_width(2)))
+        .map_err(e)?;
+    let (dx, dy) = (f64::from(b.0 - a.0), f64::from(b.1 - a.1));
+    let len = dx.hypot(dy);
+    if len > 1.0 {
+        let (ux, uy) = (dx / len, dy / len);
+        let tip = (f64::from(b.0), f64::from(b.1));
+        let base = (tip.0 - 10.0 * ux, tip.1 - 10.0 * uy);
+        let pt = |x: f64, y: f64| (x.round() as i32, y.round() as i32);
+        root.draw(&Polygon::new(
+            vec![
+                pt(tip.0, tip.1),
+                pt(base.0 - 4.5 * uy, base.1 + 4.5 * ux),
+                pt(base.0 + 4.5 * uy, base.1 - 4.5 * ux),
+            ],
+            ASSIST.filled(),
+        ))
+        .map_err(e)?;
+    }
+
+    // Attackers: path, start dot and number; a hollow square where one passes, a cross and
+    // a dotted line to the goal centre where one shoots.
     for k in 0..4 {
-        let pts: Vec<Vec2> = d.steps.iter().map(|st| st.pos.attackers[k]).collect();
-        path(&mut s, &pts, r##"stroke="#d62728" stroke-width="2""##);
-        dot(&mut s, pts[0], 5.5, "#d62728");
-        let (x, y) = px(pts[0]);
-        let _ = writeln!(
-            s,
-            r##"<text x="{:.1}" y="{:.1}" font-size="11" fill="#d62728">{k}</text>"##,
-            x + 6.0,
-            y - 6.0
-        );
-        for st in &d.steps {
-            let a = st.actions[k];
-            let (x, y) = px(st.pos.attackers[k]);
+        let pts: Vec<(f64, f64)> = d.steps.iter().map(|s| at(s.pos.attackers[k])).collect();
+        ctx.draw_series(std::iter::once(PathElement::new(
+            pts.clone(),
+            ATTACKER.stroke_width(2),
+        )))
+        .map_err(e)?;
+        ctx.draw_series(pts.first().map(|&p| {
+            EmptyElement::at(p)
+                + Circle::new((0, 0), 5, ATTACKER.filled())
+                + Text::new(
+                    k.to_string(),
+                    (7, -18),
+                    (font, 13).into_font().color(&ATTACKER),
+                )
+        }))
+        .map_err(e)?;
+        for s in &d.steps {
+            let a = s.actions[k];
+            let p = at(s.pos.attackers[k]);
             if a == Action::Shot as u8 {
-                let (gx, gy) = px([1.0, 0.0]);
-                let _ = writeln!(
-                    s,
-                    r##"<line x1="{x:.1}" y1="{y:.1}" x2="{gx:.1}" y2="{gy:.1}" stroke="#d62728" stroke-dasharray="2 3"/>"##
-                );
-                let _ = writeln!(
-                    s,
-                    r#"<path d="M{:.1},{:.1} L{:.1},{:.1} M{:.1},{:.1} L{:.1},{:.1}" stroke="black" stroke-width="2.5"/>"#,
-                    x - 7.0,
-                    y - 7.0,
-                    x + 7.0,
-                    y + 7.0,
-                    x - 7.0,
-                    y + 7.0,
-                    x + 7.0,
-                    y - 7.0
-                );
+                ctx.draw_series(std::iter::once(DashedPathElement::new(
+                    vec![p, (1.0, 0.0)],
+                    2,
+                    3,
+                    ATTACKER.stroke_width(1),
+                )))
+                .map_err(e)?;
+                ctx.draw_series(std::iter::once(Cross::new(p, 7, BLACK.stroke_width(3))))
+                    .map_err(e)?;
             } else if a == Action::ShortPass as u8 || a == Action::HighPass as u8 {
-                let _ = writeln!(
-                    s,
-                    r#"<rect x="{:.1}" y="{:.1}" width="10" height="10" fill="none" stroke="black" stroke-width="2"/>"#,
-                    x - 5.0,
-                    y - 5.0
-                );
+                ctx.draw_series(std::iter::once(
+                    EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], BLACK.stroke_width(2)),
+                ))
+                .map_err(e)?;
             }
         }
     }
-    s.push_str("</svg>\n");
-    s
+
+    // The legend, beside the chart.
+    let (lx, mut ly) = (
+        (w.saturating_sub(TRAJ_LEGEND) + 16) as i32,
+        TRAJ_TOP as i32 + 16,
+    );
+    let label = (font, 13).into_font().color(&BLACK);
+    enum Key {
+        Line(RGBColor, u32, bool),
+        Start,
+        Pass,
+        Shot,
+    }
+    let keys = [
+        ("attackers", Key::Line(ATTACKER, 2, false)),
+        ("defenders", Key::Line(DEFENDER, 1, false)),
+        ("keeper", Key::Line(KEEPER, 1, false)),
+        ("ball", Key::Line(BLACK, 1, true)),
+        ("assist pass", Key::Line(ASSIST, 2, false)),
+        ("start", Key::Start),
+        ("pass", Key::Pass),
+        ("shot (to the goal centre)", Key::Shot),
+    ];
+    for (text, key) in keys {
+        let (x, y) = (lx, ly);
+        let seg = vec![(x, y), (x + 26, y)];
+        match key {
+            Key::Line(c, width, true) => {
+                root.draw(&DashedPathElement::new(seg, 4, 3, c.stroke_width(width)))
+            }
+            Key::Line(c, width, false) => root.draw(&PathElement::new(seg, c.stroke_width(width))),
+            Key::Start => root.draw(&Circle::new((x + 13, y), 5, ATTACKER.filled())),
+            Key::Pass => root.draw(&Rectangle::new(
+                [(x + 8, y - 5), (x + 18, y + 5)],
+                BLACK.stroke_width(2),
+            )),
+            Key::Shot => root.draw(&Cross::new((x + 13, y), 7, BLACK.stroke_width(3))),
+        }
+        .map_err(e)?;
+        root.draw(&Text::new(
+            text,
+            (lx + 36, ly),
+            label.clone().pos(Pos::new(HPos::Left, VPos::Center)),
+        ))
+        .map_err(e)?;
+        ly += 24;
+    }
+    Ok(())
+}
+
+/// One sequence as an SVG in the style of the paper's Figure 2, drawn with plotters. `aspect`
+/// is metres per unit along y over metres per unit along x, so the pitch is drawn to scale.
+pub fn trajectory_svg(d: &Demo, aspect: f32) -> Result<String> {
+    anyhow::ensure!(!d.steps.is_empty(), "a sequence without steps");
+    let all: Vec<Vec2> = d
+        .steps
+        .iter()
+        .flat_map(|s| {
+            s.pos
+                .attackers
+                .iter()
+                .chain(&s.pos.defenders)
+                .chain([&s.pos.ball])
+                .copied()
+        })
+        .collect();
+    let lo = |i: usize| all.iter().map(|p| f64::from(p[i])).fold(f64::MAX, f64::min);
+    let hi = |i: usize| all.iter().map(|p| f64::from(p[i])).fold(f64::MIN, f64::max);
+    let hw = f64::from(HALF_WIDTH);
+    // The ranges hold every position (plotters would pin one outside to the border).
+    let xr = (lo(0).min(0.0) - 0.05, hi(0).max(1.0) + 0.08);
+    let yr = (lo(1).min(-hw) - 0.03, hi(1).max(hw) + 0.03);
+    let sy = TRAJ_SX * f64::from(aspect);
+    // Plotting area plus label areas (62 left, 48 below) and margins (10 around).
+    let pw = ((xr.1 - xr.0) * TRAJ_SX).round() as u32;
+    let ph = ((yr.1 - yr.0) * sy).round() as u32;
+    let size = (pw + 62 + 20 + TRAJ_LEGEND, ph + 48 + 20 + TRAJ_TOP);
+    crate::plot::ensure_font().map_err(anyhow::Error::msg)?;
+    let mut svg = String::new();
+    crate::plot::guarded(|| {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        draw_trajectory(&root, d, xr, yr)?;
+        root.present().map_err(|e| e.to_string())
+    })
+    .map_err(|e| anyhow::anyhow!("drawing the trajectory of {}: {e}", d.game))?;
+    Ok(svg)
 }
 
 /// Writes the heatmaps (PNG + CSV) and `trajectories` sequences' SVGs into `out`: sequences of
@@ -483,7 +616,7 @@ pub fn write_all(set: &DemoSet, out: &Path, trajectories: usize) -> Result<()> {
                 d.game,
                 if d.goal { "goal" } else { "shot" }
             );
-            crate::fsutil::write_text(&dir.join(name), &trajectory_svg(d, aspect))?;
+            crate::fsutil::write_text(&dir.join(name), &trajectory_svg(d, aspect)?)?;
         }
     }
     Ok(())
@@ -538,6 +671,66 @@ mod tests {
             "RGB of the stated size"
         );
         assert!(rgb.iter().any(|&b| b < 100), "axes and text are drawn");
+    }
+
+    fn demo() -> Demo {
+        use super::super::prep::{Pos, Step};
+        let step = |t: f32, actions: [u8; 4]| Step {
+            frame: t,
+            pos: Pos {
+                attackers: [[0.5, -0.1], [0.6 + 0.01 * t, 0.05], [0.4, 0.2], [0.5, -0.3]],
+                defenders: std::array::from_fn(|k| [0.3 + 0.08 * k as f32, 0.1 - 0.02 * t]),
+                // A ball beyond the touchline and the goal line still fits the chart.
+                ball: [0.6 + 0.05 * t, 0.05 + 0.05 * t],
+            },
+            actions,
+        };
+        let mut steps: Vec<Step> = (0..12).map(|t| step(t as f32, [0; 4])).collect();
+        steps[3].actions[0] = Action::ShortPass as u8;
+        steps[11].actions[1] = Action::Shot as u8;
+        Demo {
+            game: "Game_9".into(),
+            team: "Home".into(),
+            period: 1,
+            attackers: Default::default(),
+            defenders: Default::default(),
+            pass_start_frame: 0,
+            recv_frame: 100,
+            shot_frame: 111,
+            goal: true,
+            shot_subtype: "ON TARGET-GOAL".into(),
+            set_piece: String::new(),
+            test: false,
+            start: steps[0].pos,
+            steps,
+        }
+    }
+
+    #[test]
+    fn trajectory_svg_has_its_title_legend_and_paths() {
+        let svg = trajectory_svg(&demo(), 1.5).unwrap();
+        assert!(svg.starts_with("<svg"), "{}", &svg[..80]);
+        assert!(svg.trim_end().ends_with("</svg>"));
+        for text in [
+            "Game_9 Home, frames 100-111 (12 steps): goal",
+            "ON TARGET-GOAL (open play)",
+            "attackers",
+            "keeper",
+            "shot (to the goal centre)",
+        ] {
+            assert!(svg.contains(&format!("\n{text}\n")), "no text {text:?}");
+        }
+        // Twelve paths at least: 4 attackers, 8 defenders, plus the pitch lines.
+        assert!(svg.matches("<polyline").count() >= 12);
+        // Drawn to scale: a taller aspect makes a taller figure.
+        let height = |svg: &str| -> u32 {
+            let h = svg.split("height=\"").nth(1).unwrap();
+            h[..h.find('"').unwrap()].parse().unwrap()
+        };
+        assert!(height(&trajectory_svg(&demo(), 2.0).unwrap()) > height(&svg));
+        let mut empty = demo();
+        empty.steps.clear();
+        assert!(trajectory_svg(&empty, 1.5).is_err());
     }
 
     #[test]
