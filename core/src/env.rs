@@ -116,16 +116,71 @@ impl fmt::Display for ObserveError {
     }
 }
 
+/// The largest number of agents any environment has (Grid Soccer, 11 v 11).
+pub const MAX_AGENTS: usize = 22;
+
+/// The longest observation any environment writes (the pitch's 61 values; Grid Soccer's
+/// 11 v 11 is 47), so a caller can hold one on the stack.
+pub const MAX_OBSERVATION: usize = 64;
+
+/// The proven range of one observation component: every reachable state's observation lies
+/// in `[low, high]` (the environments' tests check it over random play). Unbounded
+/// components say so with infinities.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    /// Lowest value.
+    pub low: f32,
+    /// Highest value.
+    pub high: f32,
+}
+
+impl Bounds {
+    /// `[low, high]`.
+    pub const fn new(low: f32, high: f32) -> Bounds {
+        Bounds { low, high }
+    }
+
+    /// `[-b, b]`.
+    pub const fn symmetric(b: f32) -> Bounds {
+        Bounds { low: -b, high: b }
+    }
+
+    /// Whether `v` lies within the bounds (NaN never does).
+    pub fn contains(self, v: f32) -> bool {
+        self.low <= v && v <= self.high
+    }
+}
+
 /// A multi-agent environment with simultaneous discrete actions.
+///
+/// Besides stepping, every environment describes itself (its *spec*): agent names, action
+/// counts and names, observation length and proven bounds, and the longest episode. Hosts
+/// build their spaces from it (the Python package's Gymnasium and PettingZoo spaces), and
+/// the generic conformance test checks every environment against it.
 pub trait Env {
     /// Number of controlled agents (the length of every action slice).
     fn agents(&self) -> usize;
 
+    /// The name of `agent` (`left_0`, `red`, `attacker_2`): what hosts key per-agent data
+    /// by. Out-of-range agents are named `""`.
+    fn agent_name(&self, agent: usize) -> &'static str;
+
     /// Number of actions of `agent` (valid indices are `0..count`).
     fn action_count(&self, agent: usize) -> u32;
 
-    /// Length of every agent's observation vector.
+    /// The name of action `action` of `agent` (`E`, `pass_1`, `right+jump`, `shot`);
+    /// `""` when out of range.
+    fn action_name(&self, agent: usize, action: u32) -> &'static str;
+
+    /// Length of every agent's observation vector (at most [`MAX_OBSERVATION`]).
     fn observation_len(&self) -> usize;
+
+    /// The proven bounds of observation component `index` (the same for every agent).
+    fn observation_bounds(&self, index: usize) -> Bounds;
+
+    /// The most steps an episode can last: every episode is terminated or truncated by
+    /// then.
+    fn max_episode_steps(&self) -> u32;
 
     /// Starts a new episode; all randomness of the episode derives from `seed`.
     fn reset(&mut self, seed: u64);
@@ -136,19 +191,16 @@ pub trait Env {
     /// Writes `agent`'s observation (in its own frame) into `out[..observation_len()]`.
     fn observe(&self, agent: usize, out: &mut [f32]) -> Result<(), ObserveError>;
 
+    /// Whether the episode has ended: the environment then refuses steps until reset
+    /// ([`StepError::EpisodeOver`]), and [`crate::batch`] checks it before moving anything.
+    fn is_over(&self) -> bool;
+
     /// FNV-1a digest of the complete state, RNG included (see [`crate::trace`]).
     fn digest(&self) -> u64;
 
     /// A text picture of the state (its legend is in the environment's module docs); the
     /// fixtures' readable form shows one every so often.
     fn render(&self, out: &mut dyn core::fmt::Write) -> core::fmt::Result;
-
-    /// Whether the episode has ended, so that the environment refuses steps until reset
-    /// (what [`crate::batch`] checks before moving anything). Environments that never
-    /// refuse need not override it.
-    fn is_over(&self) -> bool {
-        false
-    }
 }
 
 /// Checks an action slice against an environment's action spaces.

@@ -12,11 +12,13 @@
 //! `actions = [result (0 win, 1 loss, 2 draw), steps]`, `rewards = [epsilon bits, summed
 //! reward bits]`, `digest` = FNV-1a of the Q-table after the game.
 
-use crate::env::Env;
-use crate::grid::{self, Agent, Config, Game, Ownership, Preset};
-use crate::pen::{self, drill::Drill, env::Bot};
+use crate::env::{Env, MAX_AGENTS};
+use crate::grid::{self, Config, Homes, Ownership, Preset};
+use crate::pen::{self, drill::Drill};
 use crate::pitch;
+use crate::policy::{Seats, Versus, grid::HandCoded, pen::Bot};
 use crate::rng::{Purpose, Rng};
+use crate::systems::{AnyEnv, PenVersus};
 use crate::trace::{self, DecodeError, FIXTURE_MAGIC, FIXTURE_VERSION, Header, StepRecord};
 
 /// A golden scenario.
@@ -49,6 +51,14 @@ enum Kind {
     },
     /// Train a Q-learner against the hand-coded agent.
     TrainVsHandCoded { cfg: Config },
+    /// Step a Pen Football environment whose blue is a built-in bot (the versus wrapper);
+    /// red chooses from the script.
+    PenVersus {
+        cfg: pen::env::Config,
+        bot: &'static str,
+        red: PenActor,
+        every: u32,
+    },
     /// Step a Pen Football environment; `blue` is used only in two-player mode.
     PenPlay {
         cfg: pen::env::Config,
@@ -121,18 +131,37 @@ enum Actor {
     NoisyHandCoded,
 }
 
+// The gss scenarios were written when every game used the hand-coded client's homes; they
+// keep that set-up (it is still one of GSS's), and `grid-gss-3v3-default-homes-random`
+// pins GSS's own defaults.
 const fn gss_teams(n: u8) -> Config {
     let mut c = Config::preset(Preset::Gss);
     c.team_size = n;
     c.rows = 10;
     c.cols = 18;
     c.moves = grid::MoveSet::Kings;
+    c.homes = [Homes::HandCoded; 2];
+    c
+}
+
+const fn gss_1v1() -> Config {
+    let mut c = Config::preset(Preset::Gss);
+    c.homes = [Homes::HandCoded; 2];
+    c
+}
+
+const fn gss_3v3_homes() -> Config {
+    let mut c = Config::preset(Preset::Gss);
+    c.team_size = 3;
+    c.homes = [Homes::Gss, Homes::RandomClient];
+    c.kickoff = grid::Kickoff::Conceding;
     c
 }
 
 const fn gss_2v2() -> Config {
     let mut c = Config::preset(Preset::Gss);
     c.team_size = 2;
+    c.homes = [Homes::HandCoded; 2];
     c
 }
 
@@ -151,7 +180,7 @@ pub const SCENARIOS: &[Scenario] = &[
         seed: 1,
         length: 600,
         kind: Kind::Play {
-            cfg: Config::preset(Preset::Gss),
+            cfg: gss_1v1(),
             left: Actor::Random,
             right: Actor::Random,
             every: 25,
@@ -164,8 +193,21 @@ pub const SCENARIOS: &[Scenario] = &[
         seed: 2,
         length: 400,
         kind: Kind::Play {
-            cfg: Config::preset(Preset::Gss),
+            cfg: gss_1v1(),
             left: Actor::HandCoded,
+            right: Actor::Random,
+            every: 25,
+        },
+    },
+    Scenario {
+        name: "grid-gss-3v3-homes-kickoff-random",
+        env: "grid",
+        about: "gss rules, 3 v 3 on 6 x 8, GSS's default homes (left) against the random client's (right), the conceding team kicks off each episode, random play",
+        seed: 8,
+        length: 600,
+        kind: Kind::Play {
+            cfg: gss_3v3_homes(),
+            left: Actor::Random,
             right: Actor::Random,
             every: 25,
         },
@@ -275,14 +317,14 @@ pub const SCENARIOS: &[Scenario] = &[
         about: "default preset, random red against the built-in atul bot, paper shaped reward",
         seed: 14,
         length: 600,
-        kind: Kind::PenPlay {
+        kind: Kind::PenVersus {
             cfg: {
-                let mut c = pen::env::Config::versus(pen::Preset::Default, Bot::Atul);
+                let mut c = pen::env::Config::two_player(pen::Preset::Default);
                 c.reward = pen::reward::Reward::PAPER;
                 c
             },
+            bot: "atul",
             red: PenActor::Random,
-            blue: PenActor::Random,
             every: 50,
         },
     },
@@ -420,12 +462,13 @@ impl Scenario {
     /// A fresh environment of the scenario (not yet reset), for replaying its recorded
     /// actions from outside (the Python host's conformance test); `None` for training
     /// scenarios, whose records are games, not steps.
-    pub fn env(&self) -> Option<crate::systems::AnyEnv> {
+    pub fn env(&self) -> Option<AnyEnv> {
         match self.kind {
-            Kind::Play { cfg, .. } => Game::new(cfg).ok().map(Into::into),
+            Kind::Play { cfg, .. } => grid::Env::new(cfg).ok().map(Into::into),
             Kind::TrainVsHandCoded { .. } => None,
-            Kind::PenPlay { cfg, .. } => pen::env::Env::new(cfg).ok().map(Into::into),
-            Kind::PitchPlay { cfg, .. } => pitch::env::Env::new(cfg).ok().map(Into::into),
+            Kind::PenVersus { cfg, bot, .. } => pen_versus(cfg, bot).map(Into::into),
+            Kind::PenPlay { cfg, .. } => pen::Env::new(cfg).ok().map(Into::into),
+            Kind::PitchPlay { cfg, .. } => pitch::Env::new(cfg).ok().map(Into::into),
         }
     }
 
@@ -434,6 +477,7 @@ impl Scenario {
         match self.kind {
             Kind::Play { every, .. } => every,
             Kind::TrainVsHandCoded { .. } => 0,
+            Kind::PenVersus { every, .. } => every,
             Kind::PenPlay { every, .. } => every,
             Kind::PitchPlay { every, .. } => every,
         }
@@ -455,7 +499,7 @@ impl Scenario {
                 right,
                 every,
             } => {
-                let Ok(mut game) = Game::new(cfg) else {
+                let Ok(mut game) = grid::Env::new(cfg) else {
                     return;
                 };
                 let half = game.agents() / 2;
@@ -466,14 +510,16 @@ impl Scenario {
                     &mut on_render,
                     |game, i, rng| {
                         let actor = if i < half { left } else { right };
+                        let random = |rng: &mut Rng| rng.below(game.action_count(i));
+                        let hand_coded = || grid::agents::hand_coded(game, i).index(game.config());
                         match actor {
-                            Actor::Random => Agent::Random.act(game, i, rng),
-                            Actor::HandCoded => Agent::HandCoded.act(game, i, rng),
+                            Actor::Random => random(rng),
+                            Actor::HandCoded => hand_coded(),
                             Actor::NoisyHandCoded => {
                                 if rng.below(5) == 0 {
-                                    Agent::Random.act(game, i, rng)
+                                    random(rng)
                                 } else {
-                                    Agent::HandCoded.act(game, i, rng)
+                                    hand_coded()
                                 }
                             }
                         }
@@ -481,20 +527,16 @@ impl Scenario {
                 );
             }
             Kind::TrainVsHandCoded { cfg } => {
-                use grid::experiment::{GameResult, Learner, Opponent, Trainer};
+                use crate::train::grid_q::{GameResult, Learner, Opponent, Trainer};
                 let learner = Learner::PAPER;
                 let (s, a) = learner.table_shape(&cfg);
                 let Some(values) = table.get_mut(..(s * a) as usize) else {
                     return;
                 };
                 values.fill(0.0);
-                let Ok(mut trainer) = Trainer::new(
-                    cfg,
-                    learner,
-                    Opponent::Fixed(Agent::HandCoded),
-                    values,
-                    self.seed,
-                ) else {
+                let Ok(mut trainer) =
+                    Trainer::new(cfg, learner, Opponent::Fixed(HandCoded), values, self.seed)
+                else {
                     return;
                 };
                 sink(Record::Header(
@@ -522,13 +564,26 @@ impl Scenario {
                     sink(Record::Step(&rec));
                 }
             }
+            Kind::PenVersus {
+                cfg,
+                bot,
+                red,
+                every,
+            } => {
+                let Some(mut env) = pen_versus(cfg, bot) else {
+                    return;
+                };
+                self.play(&mut env, every, &mut sink, &mut on_render, |env, i, rng| {
+                    pen_action(red, env.inner(), i, rng)
+                });
+            }
             Kind::PenPlay {
                 cfg,
                 red,
                 blue,
                 every,
             } => {
-                let Ok(mut env) = pen::env::Env::new(cfg) else {
+                let Ok(mut env) = pen::Env::new(cfg) else {
                     return;
                 };
                 self.play(&mut env, every, &mut sink, &mut on_render, |env, i, rng| {
@@ -536,7 +591,7 @@ impl Scenario {
                 });
             }
             Kind::PitchPlay { cfg, actor, every } => {
-                let Ok(mut env) = pitch::env::Env::new(cfg) else {
+                let Ok(mut env) = pitch::Env::new(cfg) else {
                     return;
                 };
                 self.play(&mut env, every, &mut sink, &mut on_render, |_, _, rng| {
@@ -560,9 +615,9 @@ impl Scenario {
         env.reset(self.seed);
         sink(Record::Header(self.header(env.digest())));
         let mut rng = Rng::stream(self.seed, 0, Purpose::SCRIPT);
-        let n = env.agents().min(trace::MAX_AGENTS);
-        let mut actions = [0u32; trace::MAX_AGENTS];
-        let mut rewards = [0.0f32; trace::MAX_AGENTS];
+        let n = env.agents().min(MAX_AGENTS);
+        let mut actions = [0u32; MAX_AGENTS];
+        let mut rewards = [0.0f32; MAX_AGENTS];
         let mut episode = 0u64;
         for t in 0..self.length {
             if every > 0 && t % every == 0 {
@@ -584,7 +639,7 @@ impl Scenario {
             };
             if status.done() {
                 episode += 1;
-                rec.reset_seed = Rng::derive_seed(self.seed, episode);
+                rec.reset_seed = crate::rng::episode_seed(self.seed, episode);
                 env.reset(rec.reset_seed);
             }
             sink(Record::Step(&rec));
@@ -652,8 +707,14 @@ impl Scenario {
     }
 }
 
+/// Pen Football with blue played by the built-in bot `bot` ([`Versus`]).
+fn pen_versus(cfg: pen::env::Config, bot: &str) -> Option<PenVersus> {
+    let env = pen::Env::new(cfg).ok()?;
+    Versus::new(env, Bot::from_name(bot)?, Seats::one(1)).ok()
+}
+
 /// A Pen Football agent's own-frame action (0..8) from a fixture actor.
-fn pen_action(actor: PenActor, env: &pen::env::Env, agent: usize, rng: &mut Rng) -> u32 {
+fn pen_action(actor: PenActor, env: &pen::Env, agent: usize, rng: &mut Rng) -> u32 {
     let side = if agent == 0 {
         pen::Side::Red
     } else {

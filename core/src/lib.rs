@@ -33,10 +33,12 @@ pub mod learn;
 pub mod math;
 pub mod pen;
 pub mod pitch;
+pub mod play;
 pub mod policy;
 pub mod rng;
 pub mod systems;
 pub mod trace;
+pub mod train;
 
 pub use env::{Env, Status, StepError};
 pub use rng::Rng;

@@ -9,6 +9,18 @@
 //! (seed, worker, purpose) into a new state, so a worker's draws are independent of how many
 //! workers run and of the order in which threads are scheduled (DESIGN.md, contract 4).
 //! All sampling helpers use integer arithmetic, so a draw is the same on every target.
+//!
+//! # The seed rule for sequences of episodes
+//!
+//! One rule, used by the CLI's matches and runs, [`crate::batch`], the fixtures, and the
+//! Python `VecEnv` and Gymnasium faces:
+//!
+//! - episode `k` of a sequence rooted at seed `r` is seeded [`episode_seed`]`(r, k)`: `r`
+//!   itself for the first episode (`k = 0`), [`Rng::derive_seed`]`(r, k)` after it — so
+//!   `reset(seed=s)` plays the episode of seed `s`, as Gymnasium users expect;
+//! - copy `c` of a batch of environments reset with seed `s` roots its sequence at
+//!   [`copy_root`]`(s, c) = s + c` (wrapping), Gymnasium's vector rule, so copy 0 of a batch
+//!   plays exactly what a single environment reset with `s` plays.
 
 use core::convert::Infallible;
 
@@ -21,8 +33,10 @@ impl Purpose {
     pub const ENV: Purpose = Purpose(1);
     /// Exploration of a learning agent (epsilon-greedy draws, tie breaks).
     pub const EXPLORE: Purpose = Purpose(2);
-    /// The actions of a scripted or random opponent.
-    pub const OPPONENT: Purpose = Purpose(3);
+    /// A seated policy's own draws (a random bot, a sampling network): see
+    /// [`crate::policy::Policy::reset`]; the stream of the policy in seat `k` of an episode
+    /// seeded `s` is `Rng::stream(s, k, Purpose::POLICY)`.
+    pub const POLICY: Purpose = Purpose(3);
     /// Parameter initialisation.
     pub const INIT: Purpose = Purpose(4);
     /// Scripted actions of fixture scenarios.
@@ -37,6 +51,26 @@ pub const fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
+}
+
+/// The seed of episode `episode` of a sequence rooted at `root` (module docs).
+///
+/// ```
+/// use soccerlab_core::rng::{episode_seed, Rng};
+/// assert_eq!(episode_seed(7, 0), 7);
+/// assert_eq!(episode_seed(7, 3), Rng::derive_seed(7, 3));
+/// ```
+pub const fn episode_seed(root: u64, episode: u64) -> u64 {
+    if episode == 0 {
+        root
+    } else {
+        Rng::derive_seed(root, episode)
+    }
+}
+
+/// The root seed of copy `copy` of a batch reset with `seed` (module docs).
+pub const fn copy_root(seed: u64, copy: u64) -> u64 {
+    seed.wrapping_add(copy)
 }
 
 /// xoshiro256\*\*, seeded with SplitMix64.

@@ -109,8 +109,7 @@ pub fn digest_f32s(values: &[f32]) -> u64 {
 pub const FIXTURE_MAGIC: [u8; 4] = *b"SLFX";
 /// Version of the fixture format; bump it when [`Header`] or [`StepRecord`] change.
 pub const FIXTURE_VERSION: u16 = 1;
-/// Most agents a step record holds (Grid Soccer's 11 v 11).
-pub const MAX_AGENTS: usize = 22;
+use crate::env::MAX_AGENTS;
 
 /// The first record of a fixture file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -22,7 +22,7 @@
 use core::hint::black_box;
 
 use soccerlab_core::Env;
-use soccerlab_core::grid::{Config, Game, Preset};
+use soccerlab_core::grid::{self, Config, Preset};
 
 /// Steps of the rollout.
 const STEPS: u32 = 100;
@@ -31,7 +31,7 @@ const STEPS: u32 = 100;
 /// from `actions` (a new game starts after a goal or the step cap), and returns the state
 /// digest, or 0 if the core rejects the configuration or a step.
 fn rollout(seed: u64, actions: &[u32; 2]) -> u64 {
-    let Ok(mut game) = Game::new(Config::preset(Preset::Paper)) else {
+    let Ok(mut game) = grid::Env::new(Config::preset(Preset::Paper)) else {
         return 0;
     };
     Env::reset(&mut game, seed);

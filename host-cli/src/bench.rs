@@ -4,7 +4,7 @@ use crate::grid::config::{OpponentKind, RunConfig};
 use crate::grid::train;
 use anyhow::{Result, anyhow};
 use soccerlab_core::Env;
-use soccerlab_core::grid::{Config, Game, Preset};
+use soccerlab_core::grid::{self, Config, Preset};
 use soccerlab_core::rng::Rng;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -55,7 +55,10 @@ pub fn env_steps<E: Env>(env: &mut E, min_time: Duration) -> Result<(f64, u64)> 
 
 /// Grid Soccer steps per second ([`env_steps`]).
 pub fn grid_env_steps(cfg: Config, min_time: Duration) -> Result<(f64, u64)> {
-    env_steps(&mut Game::new(cfg).map_err(|e| anyhow!("{e}"))?, min_time)
+    env_steps(
+        &mut grid::Env::new(cfg).map_err(|e| anyhow!("{e}"))?,
+        min_time,
+    )
 }
 
 /// Reference speeds of the original Pen Football (reference/pen-football.md §19, a 2-core VM,
@@ -110,13 +113,12 @@ pub fn pen_env_steps(
 
 /// Batched stepping of `count` two-player environments (observations written every step).
 pub fn pen_batch_steps(count: usize, min_time: Duration) -> Result<(f64, u64)> {
-    use soccerlab_core::pen::{Preset, batch, env};
+    use soccerlab_core::batch::{self, Buffers, Slot};
+    use soccerlab_core::pen::{Preset, env};
     let cfg = env::Config::two_player(Preset::Default);
-    let mut envs = Vec::with_capacity(count);
-    for i in 0..count {
-        let mut e = env::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
-        e.reset(i as u64 + 1);
-        envs.push(e);
+    let mut slots = Vec::with_capacity(count);
+    for _ in 0..count {
+        slots.push(Slot::new(env::Env::new(cfg).map_err(|e| anyhow!("{e}"))?));
     }
     let agents = 2 * count;
     let mut rng = Rng::from_seed(9);
@@ -127,17 +129,21 @@ pub fn pen_batch_steps(count: usize, min_time: Duration) -> Result<(f64, u64)> {
     let mut term = vec![0u8; count];
     let mut trunc = vec![0u8; count];
     let mut obs = vec![0f32; agents * 12];
+    batch::reset(&mut slots, 1, &mut obs).map_err(|e| anyhow!("{e}"))?;
     let mut steps = 0u64;
     let t0 = Instant::now();
     loop {
         for a in &scripts {
-            batch::step_batch(
-                &mut envs,
-                black_box(a),
-                &mut rewards,
-                &mut term,
-                &mut trunc,
-                &mut obs,
+            batch::step(
+                &mut slots,
+                Buffers {
+                    actions: black_box(a),
+                    rewards: &mut rewards,
+                    terminated: &mut term,
+                    truncated: &mut trunc,
+                    obs: &mut obs,
+                    final_obs: None,
+                },
             )
             .map_err(|e| anyhow!("{e}"))?;
         }
@@ -176,21 +182,30 @@ pub fn pen_figures(min_time: Duration) -> Result<Vec<Figure>> {
             PEN_ORIGINAL_ENV,
         ),
         (
-            "pen env steps/s (versus atul, paper reward)",
-            {
-                let mut c = env::Config::versus(Preset::Default, env::Bot::Atul);
-                c.reward = soccerlab_core::pen::reward::Reward::PAPER;
-                c
-            },
-            PEN_ORIGINAL_ENV,
-        ),
-        (
             "pen env steps/s (drill shoot_left, par -0.6)",
             env::Config::drill_named(Preset::Default, "shoot_left", -0.6)
                 .map_err(|e| anyhow!("{e}"))?,
             PEN_ORIGINAL_DRILL,
         ),
     ];
+    let versus = {
+        use soccerlab_core::policy::{Seats, Versus, pen::Bot};
+        let mut c = env::Config::two_player(Preset::Default);
+        c.reward = soccerlab_core::pen::reward::Reward::PAPER;
+        let inner = env::Env::new(c).map_err(|e| anyhow!("{e}"))?;
+        let mut v = Versus::new(inner, Bot::Atul, Seats::one(1)).map_err(|e| anyhow!("{e}"))?;
+        env_steps(&mut v, min_time)?
+    };
+    out.push(Figure {
+        name: "pen env steps/s (versus atul, paper reward)".into(),
+        value: versus.0,
+        unit: "steps/s",
+        note: format!(
+            "{} steps, random actions; {:.0}x the original's ~{PEN_ORIGINAL_ENV:.0}",
+            versus.1,
+            versus.0 / PEN_ORIGINAL_ENV
+        ),
+    });
     for (name, cfg, original) in runs {
         let (rate, steps) = pen_env_steps(cfg, min_time)?;
         out.push(Figure {

@@ -368,9 +368,10 @@ enum PenCommand {
         #[arg(long)]
         drill: String,
         /// The drill's target parameter (shoot and wall drills: target height in [-1, 1];
-        /// volley: ball height; prepare: x); block drills take none (0).
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-        par: f32,
+        /// volley: ball height; prepare: x; default 0); block drills take none (0), the
+        /// curriculum draws its own.
+        #[arg(long, allow_negative_numbers = true)]
+        par: Option<f32>,
         /// The agent: dummy, random, atul.
         #[arg(long, default_value = "atul")]
         agent: pen::agents::Spec,
@@ -739,8 +740,12 @@ fn run_pen(cmd: PenCommand, progress: bool) -> Result<()> {
         } => {
             let cfg = pen::drills::config(preset, &drill, par)?;
             let t = pen::drills::run(cfg, agent, episodes, seed)?;
+            let par = match cfg.mode {
+                soccerlab_core::pen::env::Mode::Drill { par, .. } => format!("par {par}"),
+                _ => "par drawn per episode".into(),
+            };
             println!(
-                "drill {drill} (par {par}): {} episodes, mean return {:.3}, ended by the drill's rule {} times, mean length {:.1} steps",
+                "drill {drill} ({par}): {} episodes, mean return {:.3}, ended by the drill's rule {} times, mean length {:.1} steps",
                 t.episodes,
                 t.total_return / t.episodes as f64,
                 t.terminated,

@@ -104,7 +104,7 @@ def test_bad_input_is_refused_with_a_message_and_changes_nothing():
         env.step([0, 0, 0])
     with pytest.raises(ValueError):
         env.step([0, 0, 0, 12])
-    with pytest.raises(ValueError, match="negative"):
+    with pytest.raises(ValueError, match="out of range"):
         env.step([0, 0, 0, -1])
     with pytest.raises(ValueError):
         env.observe(4)
@@ -113,6 +113,14 @@ def test_bad_input_is_refused_with_a_message_and_changes_nothing():
         Env.pen(mode="three_player")
     with pytest.raises(ValueError, match="unknown pen opponent"):
         Env.pen(mode="versus", opponent="messi")
+    with pytest.raises(ValueError, match="does not apply"):
+        Env.pen(opponent="alien")  # two-player mode has no opponent
+    with pytest.raises(ValueError, match="does not apply"):
+        Env.pen(mode="versus", par=0.3)
+    with pytest.raises(ValueError, match="kickoff"):
+        Env.grid(kickoff="penalties")
+    with pytest.raises(ValueError, match=r"\.\.\. \(1000000 bytes\)"):
+        Env.pen(preset="x" * 1_000_000)
     with pytest.raises(ValueError):
         Env.pen(mode="drill", drill="nonesuch")
     with pytest.raises(ValueError):
@@ -125,27 +133,31 @@ def test_bad_input_is_refused_with_a_message_and_changes_nothing():
         Env.pitch(difficulty=2.0)
 
 
-def test_vec_env_equals_separate_envs_with_derived_seeds():
+def test_vec_env_equals_separate_envs_under_the_seed_rule():
     base = Env.pen(mode="drill", drill="block")  # short episodes: resets happen
     n, seed = 8, 11
     vec = VecEnv(base, n)
     obs = vec.reset(seed)
     singles = [base.copy() for _ in range(n)]
     episodes = [0] * n
+    roots = [soccerlab.copy_root(seed, i) for i in range(n)]
+    assert roots[0] == seed and roots[3] == seed + 3
     for i, e in enumerate(singles):
-        e.reset(soccerlab.derive_seed(seed, i))
+        e.reset(soccerlab.episode_seed(roots[i], 0))
     assert obs.shape == (n, 1, base.observation_len)
     rng = np.random.default_rng(1)
     for _ in range(300):
         acts = rng.integers(0, base.action_counts[0], size=(n, 1))
         obs, rew, term, trunc = vec.step(acts)
+        final = vec.final_observations()
         for i, e in enumerate(singles):
             r, t, u = e.step(acts[i].tolist())
             assert (t, u) == (bool(term[i]), bool(trunc[i]))
             assert np.array_equal(r, rew[i])
+            assert np.array_equal(e.observe_all(), final[i])
             if t or u:
                 episodes[i] += 1
-                e.reset(soccerlab.derive_seed(soccerlab.derive_seed(seed, i), episodes[i]))
+                e.reset(soccerlab.episode_seed(roots[i], episodes[i]))
             assert np.array_equal(e.observe_all(), obs[i])
         assert vec.digests() == [e.digest() for e in singles]
     assert sum(episodes) > 0
@@ -164,6 +176,13 @@ def test_vec_env_refuses_bad_actions_before_stepping():
     assert vec.digests() == before
     with pytest.raises(ValueError):
         VecEnv(Env.grid(), 0)
+    # Sizes past the stated limits are refused before anything is allocated.
+    with pytest.raises(ValueError, match="copies"):
+        VecEnv(Env.grid(), 2**40)
+    with pytest.raises(MemoryError, match="limit"):
+        VecEnv(Env.pitch(), 2**20)
+    with pytest.raises(ValueError, match="threads"):
+        VecEnv(Env.grid(), 4, threads=100_000)
 
 
 @pytest.mark.parametrize("threads", [2, 3, 0])
@@ -180,3 +199,50 @@ def test_vec_env_results_do_not_depend_on_the_thread_count(threads):
             for x, y in zip(a, b):
                 assert np.array_equal(x, y)
             assert one.digests() == many.digests()
+
+
+def test_the_spec_names_agents_and_actions_and_bounds_every_component():
+    g = Env.grid(preset="gss", team_size=2)
+    assert g.agent_names == ["left_0", "left_1", "right_0", "right_1"]
+    assert g.action_names(0) == ["hold", "E", "S", "W", "N", "pass_1"]
+    assert g.max_episode_steps == 1000
+    p = Env.pen(mode="versus", side="blue")
+    assert p.agent_names == ["blue"] and p.opponent == "atul"
+    assert p.action_names(0)[6] == "right+jump"
+    assert Env.pen(mode="drill", drill="prepare").max_episode_steps == 60
+    pitch = Env.pitch(max_steps=40)
+    assert pitch.max_episode_steps == 40 and pitch.action_names(0)[11] == "shot"
+    low, high = pitch.observation_bounds
+    assert len(low) == 61 and all(lo < hi < float("inf") for lo, hi in zip(low, high))
+
+
+def test_kickoff_rules_and_home_cells_are_options():
+    # The paper's rule: the team that conceded kicks off the next episode.
+    env = Env.grid(kickoff="conceding", opponent="random")
+    rng = np.random.default_rng(4)
+    conceded = None
+    kicks = []
+    for ep in range(60):
+        env.reset(ep)
+        mine = env.observe(0)[4] == 1.0  # "I own the ball" at kick-off
+        kicks.append(mine)
+        if conceded is not None:
+            assert mine == conceded, ep
+        while True:
+            r, term, trunc = env.step([int(rng.integers(0, 5))])
+            if term:
+                conceded = r[0] < 50  # strategy 3 pays +100 for a goal
+            if term or trunc:
+                break
+    assert any(kicks) and not all(kicks), "both sides kicked off"
+    left = Env.grid(kickoff="left", opponent="hc")
+    for ep in range(5):
+        left.reset(ep)
+        assert left.observe(0)[4] == 1.0
+    a = Env.grid(preset="gss", team_size=3, homes=("gss", "random"))
+    b = Env.grid(preset="gss", team_size=3, homes=("hc", "hc"))
+    a.reset(1)
+    b.reset(1)
+    assert not np.array_equal(a.observe_all(), b.observe_all())
+    with pytest.raises(ValueError, match="home set"):
+        Env.grid(homes=("gss", "alien"))

@@ -104,4 +104,28 @@ def test_observations_stay_inside_the_declared_bounds():
             assert np.all((low <= o) & (o <= high)), (env, t, o)
             if term or trunc:
                 env.reset(t)
-    assert soccerlab.Env.pitch().observation_bounds is None
+    pitch = soccerlab.Env.pitch()
+    low, high = (np.asarray(b, dtype=np.float32) for b in pitch.observation_bounds)
+    rng = np.random.default_rng(6)
+    pitch.reset(1)
+    for t in range(20_000):
+        _, term, trunc = pitch.step([int(a) for a in rng.integers(0, 12, size=4)])
+        o = pitch.observe_all()
+        assert np.all((low <= o) & (o <= high)), (t, o)
+        if term or trunc:
+            pitch.reset(t)
+
+
+def test_bad_actions_are_refused_not_truncated():
+    env = gymnasium.make("soccerlab/PenVersus-v0")
+    env.reset(seed=1)
+    for bad in [2.7, "1", None, 8, -1, True]:
+        with pytest.raises(ValueError):
+            env.step(bad)
+    env.step(np.int64(3))  # NumPy integers are integers
+    par = spz.pen()
+    par.reset(seed=1)
+    with pytest.raises(ValueError, match="unknown agents"):
+        par.step({"red": 0, "blue": 0, "green": 1})
+    with pytest.raises(ValueError, match="not an integer"):
+        par.step({"red": 0.5, "blue": 0})

@@ -1,15 +1,10 @@
-//! Built-in Grid Soccer agents. Each acts for one player, in that player's own frame
-//! (attacking east), from the full board (GSS's default `VisibleRadius` 0 shows everything).
-//!
-//! - [`random`]: uniform over the rule set's actions (GSS `RandomClient`, `-rnd`).
-//! - [`hand_coded`]: GSS `HandCodedClient` in its default aggressive mode (`-off`).
-//! - [`Agent::Dp`]: a policy from [`super::dp`], looked up by the 1-v-1 state.
-//! - [`Agent::Greedy`]: the greedy policy of a learned Q-table.
+//! GSS's hand-coded agent (`HandCodedClient.cs`, default aggressive mode `-off`): its rules
+//! as a function of the board, for one player in that player's own frame (attacking east),
+//! from the full board (GSS's default `VisibleRadius` 0 shows everything). As a policy that
+//! can sit in any seat: [`crate::policy::grid::HandCoded`].
 
-use super::game::Game;
+use super::env::Env;
 use super::rules::{Action, Cell, Dir, Side};
-use super::state::Encoding;
-use crate::rng::Rng;
 
 /// GSS `GetMovementDirection`: vertical when `|dr| >= |dc|`, else horizontal; Hold when there.
 pub fn toward(from: Cell, to: Cell) -> Action {
@@ -24,12 +19,6 @@ pub fn toward(from: Cell, to: Cell) -> Action {
     }
 }
 
-/// A uniformly random action index of the rule set.
-#[inline]
-pub fn random(game: &Game, rng: &mut Rng) -> u32 {
-    rng.below(game.config().action_count())
-}
-
 /// The hand-coded agent (GSS `HandCodedClient.cs`, aggressive mode):
 ///
 /// 1. owning the ball: on the last column inside the goal rows, step east (score); else pass
@@ -38,7 +27,7 @@ pub fn random(game: &Game, rng: &mut Rng) -> u32 {
 /// 2. a teammate owns it: move toward the opponent nearest the ball (screening);
 /// 3. otherwise: if a teammate is nearer the ball, run toward the opponent goal centre; else
 ///    chase the ball (exactly one chaser per team).
-pub fn hand_coded(game: &Game, agent: usize) -> Action {
+pub fn hand_coded(game: &Env, agent: usize) -> Action {
     let rules = game.rules();
     let cfg = game.config();
     let board = game.board();
@@ -112,57 +101,5 @@ pub fn hand_coded(game: &Game, agent: usize) -> Action {
         toward(me, goal)
     } else {
         toward(me, ball)
-    }
-}
-
-/// An agent that can act for any player.
-#[derive(Clone, Copy, Debug)]
-pub enum Agent<'a> {
-    /// Uniform over all actions of the rule set.
-    Random,
-    /// GSS's hand-coded agent.
-    HandCoded,
-    /// A 1-v-1 dynamic-programming policy (one action per state of [`super::dp`]).
-    Dp(&'a [u8]),
-    /// The greedy policy of a Q-table (`values`, row-major) under an encoding, acting with
-    /// the env action indices `actions`.
-    Greedy {
-        /// Q-values, `states x actions.len()`.
-        values: &'a [f32],
-        /// The state encoding the table was learned with.
-        encoding: Encoding,
-        /// Env action index of each table column.
-        actions: &'a [u32],
-    },
-}
-
-impl Agent<'_> {
-    /// The agent's action index for player `agent` (own frame).
-    pub fn act(&self, game: &Game, agent: usize, rng: &mut Rng) -> u32 {
-        let cfg = game.config();
-        match *self {
-            Agent::Random => random(game, rng),
-            Agent::HandCoded => hand_coded(game, agent).index(cfg),
-            Agent::Dp(policy) => {
-                let s = super::dp::state_index(game, agent);
-                policy.get(s as usize).copied().unwrap_or(0) as u32
-            }
-            Agent::Greedy {
-                values,
-                encoding,
-                actions,
-            } => {
-                let s = encoding.encode(game, agent) as usize;
-                let a = actions.len();
-                let row = &values[s * a..(s + 1) * a];
-                let mut best = 0;
-                for (i, &v) in row.iter().enumerate() {
-                    if v > row[best] {
-                        best = i;
-                    }
-                }
-                actions[best]
-            }
-        }
     }
 }

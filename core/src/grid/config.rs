@@ -1,5 +1,6 @@
 //! Grid Soccer configuration: field, teams, actions, ownership rules, rewards, presets.
 
+use super::rules::Cell;
 use core::fmt;
 
 /// Largest field side, in cells.
@@ -144,6 +145,126 @@ impl Rewards {
     }
 }
 
+/// The home cells of a team: where its players stand at every kick-off, in the team's own
+/// frame (the right team's are rotated), by uniform number (`reference/grid-soccer.md` §1).
+///
+/// GSS starts every player on a default cell and lets each client send `(home r c)` before
+/// kick-off: a home off the field, or already taken by a player who sent one, is refused
+/// (`could-not-set-home`: the player keeps his cell); a home held by a player who sent none
+/// makes the two swap. [`Homes::resolve`] applies exactly that, in uniform-number order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Homes {
+    /// GSS's defaults, with no `home` command: uniform number `u` on column
+    /// `(u − 1) / rows + 1`, row `u mod rows` — except that GSS puts `u = rows` on row 0, off
+    /// the field, where here it stands on row `rows` (the row-0 fix).
+    Gss,
+    /// The hand-coded client's homes: (2, 2), (rows − 1, 2), (rows / 2 + 1, 4) for uniform
+    /// numbers 1–3 (`HandCodedClient.cs`); the rest keep GSS's defaults.
+    HandCoded,
+    /// GSS's random client's homes: (2, 2), (4, 2), (3, 3) for uniform numbers 1–3.
+    RandomClient,
+    /// Explicit homes by uniform number (`cells[u − 1]`, own frame; the first `team_size`
+    /// are used), each sent as a `home` command.
+    Cells([Cell; MAX_TEAM as usize]),
+}
+
+impl Homes {
+    /// The home a team's player `unum` (1-based) asks for, if any.
+    const fn requested(&self, unum: usize, rows: i8) -> Option<Cell> {
+        match self {
+            Homes::Gss => None,
+            Homes::HandCoded => match unum {
+                1 => Some(Cell::new(2, 2)),
+                2 => Some(Cell::new(rows - 1, 2)),
+                3 => Some(Cell::new(rows / 2 + 1, 4)),
+                _ => None,
+            },
+            Homes::RandomClient => match unum {
+                1 => Some(Cell::new(2, 2)),
+                2 => Some(Cell::new(4, 2)),
+                3 => Some(Cell::new(3, 3)),
+                _ => None,
+            },
+            Homes::Cells(c) => Some(c[unum - 1]),
+        }
+    }
+
+    /// GSS's default cell of uniform number `unum` (1-based), with the row-0 fix.
+    pub const fn default_cell(unum: usize, rows: u8) -> Cell {
+        let k = unum as i32 - 1;
+        let rows = rows as i32;
+        Cell::new((k % rows) as i8 + 1, (k / rows) as i8 + 1)
+    }
+
+    /// The cells of a team of `team_size` on a `rows x cols` field (own frame), GSS's
+    /// `home` protocol applied in uniform-number order (type docs). Returns the number of
+    /// requests refused.
+    pub fn resolve(&self, team_size: u8, rows: u8, cols: u8, out: &mut [Cell]) -> u8 {
+        let n = (team_size as usize).min(out.len());
+        for (i, c) in out[..n].iter_mut().enumerate() {
+            *c = Homes::default_cell(i + 1, rows);
+        }
+        let mut explicit = [false; MAX_TEAM as usize];
+        let mut refused = 0u8;
+        for u in 1..=n {
+            let Some(h) = self.requested(u, rows as i8) else {
+                continue;
+            };
+            let on_field = h.row >= 1 && h.row <= rows as i8 && h.col >= 1 && h.col <= cols as i8;
+            let holder = out[..n].iter().position(|&c| c == h);
+            match holder {
+                _ if !on_field => refused += 1,
+                Some(v) if v + 1 == u => explicit[u - 1] = true,
+                Some(v) if explicit[v] => refused += 1,
+                Some(v) => {
+                    out[v] = out[u - 1];
+                    out[u - 1] = h;
+                    explicit[u - 1] = true;
+                }
+                None => {
+                    out[u - 1] = h;
+                    explicit[u - 1] = true;
+                }
+            }
+        }
+        refused
+    }
+}
+
+/// Who kicks off each episode ([`crate::Env::reset`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kickoff {
+    /// The left team kicks off every episode.
+    Left,
+    /// The team that conceded the last goal kicks off the next episode, across resets, as
+    /// in GSS and Desai (2015)'s runs (a draw keeps the same kicker; the first episode, the
+    /// left team). An episode's start then depends on the previous episode too.
+    Conceding,
+    /// A fair coin, drawn from the episode's seed.
+    Random,
+}
+
+impl Kickoff {
+    /// Every rule's name, for help texts.
+    pub const NAMES: [&'static str; 3] = ["left", "conceding", "random"];
+
+    /// `left`, `conceding`, `random`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Kickoff::Left => "left",
+            Kickoff::Conceding => "conceding",
+            Kickoff::Random => "random",
+        }
+    }
+
+    /// The rule of a name ([`Kickoff::name`]).
+    pub fn from_name(name: &str) -> Option<Kickoff> {
+        [Kickoff::Left, Kickoff::Conceding, Kickoff::Random]
+            .into_iter()
+            .find(|k| k.name() == name)
+    }
+}
+
 /// A complete Grid Soccer rule set.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config {
@@ -167,6 +288,10 @@ pub struct Config {
     pub step_cap: u32,
     /// Reward terms.
     pub rewards: Rewards,
+    /// Home cells of the left and the right team (each in its own frame).
+    pub homes: [Homes; 2],
+    /// Who kicks off each episode.
+    pub kickoff: Kickoff,
 }
 
 /// The named presets.
@@ -231,6 +356,8 @@ impl Config {
                 },
                 step_cap: DEFAULT_STEP_CAP,
                 rewards: Rewards::SPARSE,
+                homes: [Homes::Gss; 2],
+                kickoff: Kickoff::Left,
             },
             Preset::Paper => Config {
                 rows: 6,
@@ -243,6 +370,9 @@ impl Config {
                 ownership: Ownership::Tackle { p_steal: 0.5 },
                 step_cap: DEFAULT_STEP_CAP,
                 rewards: Rewards::STRATEGY_3,
+                // Desai (2015) ran GSS's clients, which send the hand-coded set-up.
+                homes: [Homes::HandCoded; 2],
+                kickoff: Kickoff::Left,
             },
         }
     }
@@ -271,7 +401,7 @@ impl Config {
                 team_size: self.team_size,
             });
         }
-        // Home cells fill the columns of each half from the goal line (see `home_cell`).
+        // GSS's default homes fill the columns of each half from the goal line.
         let half = (self.cols as u32) / 2;
         if (self.team_size as u32) > half * self.rows as u32 {
             return Err(ConfigError::TooManyPlayers {
@@ -282,6 +412,17 @@ impl Config {
         }
         if self.step_cap == 0 {
             return Err(ConfigError::StepCap);
+        }
+        for homes in &self.homes {
+            if let Homes::Cells(cells) = homes {
+                let n = self.team_size as usize;
+                let off = |c: &Cell| {
+                    c.row < 1 || c.row > self.rows as i8 || c.col < 1 || c.col > self.cols as i8
+                };
+                if cells[..n].iter().any(off) || (1..n).any(|i| cells[..i].contains(&cells[i])) {
+                    return Err(ConfigError::Homes);
+                }
+            }
         }
         match self.ownership {
             Ownership::Tackle { p_steal } if !(0.0..=1.0).contains(&p_steal) => {
@@ -374,6 +515,8 @@ pub enum ConfigError {
     Weights,
     /// A reward term that is not finite.
     Reward,
+    /// Explicit home cells off the field or shared by two players.
+    Homes,
 }
 
 impl fmt::Display for ConfigError {
@@ -410,6 +553,10 @@ impl fmt::Display for ConfigError {
             ConfigError::Probability => write!(f, "tackle probability must be within [0, 1]"),
             ConfigError::Weights => write!(f, "the owner's lottery weight must be at least 1"),
             ConfigError::Reward => write!(f, "reward terms must be finite numbers"),
+            ConfigError::Homes => write!(
+                f,
+                "explicit home cells must lie on the field, one player per cell"
+            ),
         }
     }
 }

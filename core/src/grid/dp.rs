@@ -19,11 +19,13 @@
 //! | gamma, theta | 0.9, 1e-4 | `DPClient.cs` |
 //!
 //! A goal ends the game, so goal transitions are terminal (value 0 after their reward).
+//!
+//! This module builds the model into caller storage in the layout of
+//! [`crate::learn::policy_iteration::Model`]; [`crate::train::grid_dp`] solves it.
 
 use super::config::{Config, MoveSet};
-use super::game::{Events, Game};
+use super::env::{Env, Events};
 use super::rules::{Action, Board, Cell, Chance, MAX_PLAYERS, Rules};
-use crate::learn::policy_iteration::{self, Model, Report, Settings};
 
 /// Actions of the DP agent and of its modelled opponent: Hold, E, S, W, N.
 pub const ACTIONS: u32 = 5;
@@ -42,7 +44,7 @@ pub const fn max_transitions(cfg: &Config) -> usize {
 }
 
 /// The state index of player `agent` (own frame): `((me * cells + them) * 2 + own)`.
-pub fn state_index(game: &Game, agent: usize) -> u32 {
+pub fn state_index(game: &Env, agent: usize) -> u32 {
     let cols = game.config().cols as u32;
     let cells = game.config().rows as u32 * cols;
     let cell = |c: Cell| (c.row as u32 - 1) * cols + c.col as u32 - 1;
@@ -292,32 +294,4 @@ pub fn build_model(cfg: &Config, storage: &mut ModelStorage<'_>) -> Result<usize
     }
     storage.offsets[sa] = used as u32;
     Ok(used)
-}
-
-/// Builds the model and solves it by policy iteration. `values` and `policy` hold one entry
-/// per state; on return `policy` is the DP agent (use it with [`super::Agent::Dp`]).
-pub fn solve(
-    cfg: &Config,
-    storage: &mut ModelStorage<'_>,
-    settings: Settings,
-    values: &mut [f32],
-    policy: &mut [u8],
-) -> Result<Report, DpError> {
-    let used = build_model(cfg, storage)?;
-    let n_states = states(cfg);
-    let sa = (n_states * ACTIONS) as usize;
-    if values.len() != n_states as usize || policy.len() != n_states as usize {
-        return Err(DpError::Storage);
-    }
-    values.fill(0.0);
-    policy.fill(0);
-    let model = Model {
-        states: n_states,
-        actions: ACTIONS,
-        offsets: &storage.offsets[..=sa],
-        next: &storage.next[..used],
-        prob: &storage.prob[..used],
-        reward: &storage.reward[..sa],
-    };
-    policy_iteration::solve(&model, settings, values, policy).map_err(|_| DpError::Storage)
 }

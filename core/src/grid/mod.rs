@@ -35,12 +35,25 @@
 //! | pass | on a main direction: the nearest player on the segment takes it; otherwise 4 : 1 lottery with players within 1.5 cells of the line | - |
 //!
 //! After a goal everyone returns home and the conceding team's player nearest the centre
-//! has the ball; the left team kicks off the very first game. A game (episode) ends at the
-//! first goal (terminated) or at the step cap (truncated, a draw).
+//! has the ball. A game (episode) ends at the first goal (terminated) or at the step cap
+//! (truncated, a draw). Who kicks off an episode is the option `kickoff` ([`Kickoff`]):
+//! the left team (default), the team that conceded the last goal (GSS and Desai 2015's
+//! runs, across resets), or a fair coin.
+//!
+//! # Home cells
+//!
+//! Each team's homes are the option `homes` ([`Homes`], per team and per player): GSS's
+//! defaults (no `home` command: (1, 1), (2, 1), (3, 1), … column by column), the hand-coded
+//! client's (2, 2), (rows − 1, 2), (rows / 2 + 1, 4), the random client's (2, 2), (4, 2),
+//! (3, 3), or explicit cells, resolved with GSS's `home` protocol (a refused request keeps
+//! the default, a request for a default cell swaps). Each agent of
+//! [`crate::policy::grid::Bot`] brings the homes its GSS client sends. The `gss` preset
+//! uses GSS's defaults, the `paper` preset the hand-coded set-up (Desai's runs used GSS's
+//! clients).
 //!
 //! Differences from GSS, all deliberate: GSS's default home formula puts uniform number
-//! `rows` on row 0, off the field; homes here never leave the field ([`Game::homes`]).
-//! GSS seeds from the clock; here every run is seeded.
+//! `rows` on row 0, off the field; here it stands on row `rows` ([`Env::homes`]). GSS seeds
+//! from the clock; here every run is seeded.
 //!
 //! # Frames and actions
 //!
@@ -64,16 +77,13 @@
 pub mod agents;
 pub mod config;
 pub mod dp;
-pub mod experiment;
-pub mod game;
+pub mod env;
 pub mod rules;
 pub mod state;
 #[cfg(test)]
 mod tests;
-pub mod versus;
 
-pub use agents::Agent;
-pub use config::{Config, ConfigError, MoveSet, Ownership, Preset, Rewards};
-pub use game::{Events, Game, Outcome};
+pub use config::{Config, ConfigError, Homes, Kickoff, MoveSet, Ownership, Preset, Rewards};
+pub use env::{Env, Events, Outcome};
 pub use rules::{Action, Board, Cell, Dir, Rules, Side};
 pub use state::Encoding;

@@ -23,7 +23,7 @@ use super::config::{Config, Ownership};
 use crate::rng::Rng;
 
 /// Most players on the field (11 v 11).
-pub const MAX_PLAYERS: usize = 22;
+pub const MAX_PLAYERS: usize = crate::env::MAX_AGENTS;
 
 /// A cell: 1-based row (1 = north) and column (1 = next to the left goal line).
 ///

@@ -17,7 +17,7 @@
 //! learner cannot tell its own goal line from mid-field, and with strategy 3 (no penalty
 //! for conceding, -1 per step of a lost chase) it learns to end games by own goals.
 
-use super::game::Game;
+use super::env::Env;
 use super::rules::Side;
 
 /// A state encoding.
@@ -52,7 +52,7 @@ impl Encoding {
 
     /// The state of player `agent` (1-v-1 games only: the opponent is the other player).
     #[inline]
-    pub fn encode(self, game: &Game, agent: usize) -> u32 {
+    pub fn encode(self, game: &Env, agent: usize) -> u32 {
         let cfg = game.config();
         let (rows, cols) = (cfg.rows as i32, cfg.cols as i32);
         let other = 1 - (agent & 1);

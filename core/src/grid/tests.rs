@@ -4,12 +4,12 @@
 
 use super::dp::Enumerator;
 use super::*;
-use crate::env::{Env, StepError};
+use crate::env::{Env as _, StepError};
 
 type Outcomes = heapless::Vec<(Board, Option<Side>, f32), 64>;
 
 fn board(cfg: &Config, cells: &[(i8, i8)], owner: usize) -> Board {
-    let mut g = Game::new(*cfg).unwrap();
+    let mut g = Env::new(*cfg).unwrap();
     let pos: heapless::Vec<Cell, 22> = cells.iter().map(|&(r, c)| Cell::new(r, c)).collect();
     g.set_board(&pos, owner).unwrap();
     *g.board()
@@ -235,7 +235,7 @@ fn pass_beyond_the_pass_distance_is_a_hold() {
 
 #[test]
 fn after_a_goal_everyone_goes_home_and_the_conceding_side_kicks_off() {
-    let mut g = Game::new(gss()).unwrap();
+    let mut g = Env::new(gss()).unwrap();
     g.reset(3);
     g.set_board(&[Cell::new(3, 8), Cell::new(1, 1)], 0).unwrap();
     let mut r = [0.0; 2];
@@ -251,15 +251,93 @@ fn after_a_goal_everyone_goes_home_and_the_conceding_side_kicks_off() {
 
 #[test]
 fn first_kickoff_belongs_to_the_left_team() {
-    let mut g = Game::new(gss()).unwrap();
+    let mut g = Env::new(gss()).unwrap();
     g.reset(99);
     assert_eq!(g.board().owner, 0);
-    assert_eq!(g.homes(), &[Cell::new(2, 2), Cell::new(5, 7)]);
+    // GSS's default home of uniform number 1 is (1, 1); the right team's is rotated.
+    assert_eq!(g.homes(), &[Cell::new(1, 1), Cell::new(6, 8)]);
+}
+
+#[test]
+fn home_cells_follow_each_client_and_gss_protocol() {
+    let homes = |h: Homes, n: u8, rows: u8, cols: u8| {
+        let mut out = [Cell::default(); 11];
+        let refused = h.resolve(n, rows, cols, &mut out);
+        (out, refused)
+    };
+    // GSS's defaults go down the first column, with the row-0 fix for unum = rows.
+    let (d, _) = homes(Homes::Gss, 7, 6, 8);
+    assert_eq!(
+        d[..7],
+        [(1, 1), (2, 1), (3, 1), (4, 1), (5, 1), (6, 1), (1, 2)].map(|(r, c)| Cell::new(r, c))
+    );
+    let (h, refused) = homes(Homes::HandCoded, 3, 6, 8);
+    assert_eq!(refused, 0);
+    assert_eq!(h[..3], [Cell::new(2, 2), Cell::new(5, 2), Cell::new(4, 4)]);
+    let (r, _) = homes(Homes::RandomClient, 3, 6, 8);
+    assert_eq!(r[..3], [Cell::new(2, 2), Cell::new(4, 2), Cell::new(3, 3)]);
+    // A request for another player's default cell swaps the two.
+    let mut cells = [Cell::default(); 11];
+    cells[0] = Cell::new(2, 1);
+    let (x, refused) = homes(Homes::Cells(cells), 2, 6, 8);
+    assert_eq!(refused, 1, "player 2 asked for (0, 0), off the field");
+    assert_eq!(x[..2], [Cell::new(2, 1), Cell::new(1, 1)]);
+    // A request off the field or for a cell someone already asked for is refused.
+    let (t, refused) = homes(Homes::HandCoded, 3, 3, 8);
+    assert_eq!(refused, 1, "(rows - 1, 2) = (2, 2) is player 1's home");
+    assert_eq!(t[..3], [Cell::new(2, 2), Cell::new(2, 1), Cell::new(2, 4)]);
+    // Explicit cells are validated by the configuration.
+    let mut c = gss();
+    c.team_size = 2;
+    let mut cells = [Cell::new(1, 1); 11];
+    c.homes[1] = Homes::Cells(cells);
+    assert_eq!(c.validate(), Err(ConfigError::Homes));
+    cells[1] = Cell::new(3, 3);
+    c.homes[1] = Homes::Cells(cells);
+    assert!(c.validate().is_ok());
+    let g = Env::new(c).unwrap();
+    // The right team's own-frame cells, rotated into the absolute frame.
+    assert_eq!(&g.homes()[2..], &[Cell::new(6, 8), Cell::new(4, 6)]);
+}
+
+#[test]
+fn the_kickoff_rule_decides_who_starts_each_episode() {
+    // Conceding: the side that conceded the last goal kicks off the next episode.
+    let mut c = gss();
+    c.kickoff = Kickoff::Conceding;
+    let mut g = Env::new(c).unwrap();
+    g.reset(3);
+    assert_eq!(g.kickoff(), Side::Left);
+    g.set_board(&[Cell::new(3, 8), Cell::new(1, 1)], 0).unwrap();
+    let mut r = [0.0; 2];
+    assert!(g.step(&[1, 0], &mut r).unwrap().terminated);
+    g.reset(4);
+    assert_eq!(g.kickoff(), Side::Right);
+    assert_eq!(g.board().owner, 1);
+    // Left: always the left team.
+    c.kickoff = Kickoff::Left;
+    let mut g = Env::new(c).unwrap();
+    g.set_board(&[Cell::new(3, 8), Cell::new(1, 1)], 0).unwrap();
+    assert!(g.step(&[1, 0], &mut r).unwrap().terminated);
+    g.reset(4);
+    assert_eq!(g.board().owner, 0);
+    // Random: both sides, from the seed alone.
+    c.kickoff = Kickoff::Random;
+    let mut g = Env::new(c).unwrap();
+    let mut sides = [0u32; 2];
+    for seed in 0..200 {
+        g.reset(seed);
+        let first = g.kickoff();
+        g.reset(seed);
+        assert_eq!(g.kickoff(), first);
+        sides[first.index()] += 1;
+    }
+    assert!(sides[0] > 70 && sides[1] > 70, "{sides:?}");
 }
 
 #[test]
 fn right_team_actions_are_mirrored() {
-    let mut g = Game::new(gss()).unwrap();
+    let mut g = Env::new(gss()).unwrap();
     g.reset(1);
     let before = g.board().pos[1];
     let mut r = [0.0; 2];
@@ -269,7 +347,7 @@ fn right_team_actions_are_mirrored() {
 
 #[test]
 fn out_of_range_actions_are_refused_and_leave_the_state_alone() {
-    let mut g = Game::new(Config::preset(Preset::Paper)).unwrap();
+    let mut g = Env::new(Config::preset(Preset::Paper)).unwrap();
     g.reset(1);
     let d = g.digest();
     let mut r = [0.0; 2];
@@ -325,7 +403,7 @@ fn impossible_fields_are_rejected() {
 fn a_game_that_reaches_the_step_cap_is_truncated() {
     let mut c = gss();
     c.step_cap = 5;
-    let mut g = Game::new(c).unwrap();
+    let mut g = Env::new(c).unwrap();
     g.reset(1);
     let mut r = [0.0; 2];
     for _ in 0..4 {
@@ -345,7 +423,7 @@ fn random_rollouts_keep_one_player_per_cell_and_finite_observations() {
         c.rows = 10;
         c.cols = 18;
         c.moves = MoveSet::Kings;
-        let mut g = Game::new(c).unwrap();
+        let mut g = Env::new(c).unwrap();
         g.reset(team as u64);
         let mut rng = Rng::from_seed(42);
         let n = g.agents();
@@ -393,14 +471,13 @@ fn dp_model_probabilities_sum_to_one_with_the_terminal_mass() {
 
 #[test]
 fn hand_coded_agent_dribbles_to_goal_and_scores_against_a_holder() {
-    let mut g = Game::new(gss()).unwrap();
+    let mut g = Env::new(gss()).unwrap();
     g.reset(1);
-    let mut rng = crate::rng::Rng::from_seed(1);
     let mut r = [0.0; 2];
     g.set_board(&[Cell::new(2, 2), Cell::new(6, 1)], 0).unwrap();
     let mut steps = 0;
     loop {
-        let a = Agent::HandCoded.act(&g, 0, &mut rng);
+        let a = agents::hand_coded(&g, 0).index(g.config());
         let s = g.step(&[a, 0], &mut r).unwrap();
         steps += 1;
         if s.done() {
@@ -487,7 +564,7 @@ fn state_encodings_stay_inside_their_tables_on_every_board() {
         Encoding::Relative { window: 1 },
     ] {
         let cfg = Config::preset(Preset::Paper);
-        let mut g = Game::new(cfg).unwrap();
+        let mut g = Env::new(cfg).unwrap();
         let states = enc.states(cfg.rows, cfg.cols);
         let mut seen = heapless::Vec::<u32, 8>::new();
         for a in 0..48i8 {
@@ -521,9 +598,9 @@ fn state_encodings_stay_inside_their_tables_on_every_board() {
 #[test]
 fn reward_strategy_three_pays_the_papers_terms() {
     let cfg = Config::preset(Preset::Paper); // strategy 3
-    let mut g = Game::new(cfg).unwrap();
+    let mut g = Env::new(cfg).unwrap();
     let mut r = [0.0f32; 2];
-    let mut step = |g: &mut Game, cells: [(i8, i8); 2], owner: usize, a: [Action; 2]| {
+    let mut step = |g: &mut Env, cells: [(i8, i8); 2], owner: usize, a: [Action; 2]| {
         g.reset(1);
         g.set_board(
             &[
@@ -554,7 +631,7 @@ fn a_steal_from_behind_is_told_apart_from_one_in_front() {
     let mut cfg = Config::preset(Preset::Paper);
     cfg.ownership = Ownership::Tackle { p_steal: 1.0 };
     cfg.rewards = Rewards::STRATEGY_1;
-    let mut g = Game::new(cfg).unwrap();
+    let mut g = Env::new(cfg).unwrap();
     let mut r = [0.0f32; 2];
     // Left owner at (3, 4) holds... the learner has no Hold in the paper, but the rules do.
     // Right player behind it (west, col 3) steps east into it: a tackle from behind.

@@ -21,6 +21,35 @@ impl Params {
         alpha: 0.05,
         gamma: 0.3,
     };
+
+    /// Checks `alpha` in (0, 1] and `gamma` in [0, 1].
+    pub fn validate(&self) -> Result<(), ParamsError> {
+        if !(self.alpha > 0.0 && self.alpha <= 1.0) {
+            return Err(ParamsError::Alpha(self.alpha));
+        }
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return Err(ParamsError::Gamma(self.gamma));
+        }
+        Ok(())
+    }
+}
+
+/// Why Q-learning parameters were refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParamsError {
+    /// The step size is outside (0, 1].
+    Alpha(f32),
+    /// The discount is outside [0, 1].
+    Gamma(f32),
+}
+
+impl core::fmt::Display for ParamsError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            ParamsError::Alpha(a) => write!(f, "alpha must be in (0, 1], got {a}"),
+            ParamsError::Gamma(g) => write!(f, "gamma must be in [0, 1], got {g}"),
+        }
+    }
 }
 
 /// Applies one update. `next` is `None` for a terminal transition.

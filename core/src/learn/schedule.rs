@@ -39,6 +39,32 @@ impl Epsilon {
         decay_every: 1_000,
     };
 
+    /// Checks the schedule: every value finite, `start` and `knee` in [0, 1], a positive
+    /// linear step, a factor in [0, 1), both intervals at least one step.
+    pub fn validate(&self) -> Result<(), ScheduleError> {
+        let unit = |v: f32| (0.0..=1.0).contains(&v);
+        if !(unit(self.start) && unit(self.knee) && self.step > 0.0 && self.step <= 1.0) {
+            return Err(ScheduleError::Values);
+        }
+        if !(0.0..1.0).contains(&self.factor) {
+            return Err(ScheduleError::Factor);
+        }
+        if self.linear_every == 0 || self.decay_every == 0 {
+            return Err(ScheduleError::Interval);
+        }
+        Ok(())
+    }
+
+    /// The number of linear decrements until epsilon reaches the knee (capped at a million,
+    /// so that a tiny step cannot make it loop for long).
+    fn linear_decrements(&self) -> u64 {
+        let mut n_linear = 0u64;
+        while self.start - n_linear as f32 * self.step > self.knee && n_linear < 1_000_000 {
+            n_linear += 1;
+        }
+        n_linear
+    }
+
     /// Epsilon after `steps` environment steps.
     ///
     /// ```
@@ -50,11 +76,7 @@ impl Epsilon {
     /// ```
     pub fn at(&self, steps: u64) -> f32 {
         let every = self.linear_every.max(1) as u64;
-        // Number of decrements until eps <= knee.
-        let mut n_linear = 0u64;
-        while self.start - n_linear as f32 * self.step > self.knee && n_linear < 1_000_000 {
-            n_linear += 1;
-        }
+        let n_linear = self.linear_decrements();
         let k = steps / every;
         if k < n_linear {
             return self.start - k as f32 * self.step;
@@ -64,11 +86,41 @@ impl Epsilon {
         let decays = after / self.decay_every.max(1) as u64;
         let mut eps = knee_eps;
         let mut i = 0;
-        while i < decays && eps > 0.0 {
-            eps *= self.factor;
+        // A factor below 1 takes any f32 down to a fixed point (0, or the smallest subnormal
+        // when rounding keeps it there) within about 1,100 multiplications, so this loop is
+        // short whatever `steps` is.
+        while i < decays {
+            let next = eps * self.factor;
+            if next == eps {
+                break;
+            }
+            eps = next;
             i += 1;
         }
         eps
+    }
+}
+
+/// Why an exploration schedule was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScheduleError {
+    /// `start`, `knee` or `step` outside [0, 1] (or not finite, or a zero step).
+    Values,
+    /// The decay factor is outside [0, 1).
+    Factor,
+    /// An interval of zero steps.
+    Interval,
+}
+
+impl core::fmt::Display for ScheduleError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            ScheduleError::Values => {
+                "epsilon start, knee and step must lie in [0, 1] (the step above 0)"
+            }
+            ScheduleError::Factor => "the epsilon decay factor must lie in [0, 1)",
+            ScheduleError::Interval => "epsilon schedule intervals must be at least 1 step",
+        })
     }
 }
 
@@ -84,17 +136,17 @@ pub struct Tracker {
 impl Tracker {
     /// A tracker at step 0.
     pub fn new(schedule: Epsilon) -> Tracker {
-        let mut n_linear = 0u64;
-        while schedule.start - n_linear as f32 * schedule.step > schedule.knee
-            && n_linear < 1_000_000
-        {
-            n_linear += 1;
-        }
+        Tracker::at_step(schedule, 0)
+    }
+
+    /// A tracker after `steps` steps, in time independent of `steps` (what a resumed run
+    /// uses): the same epsilon, bit for bit, as `steps` calls of [`Tracker::tick`].
+    pub fn at_step(schedule: Epsilon, steps: u64) -> Tracker {
         Tracker {
             schedule,
-            steps: 0,
-            eps: schedule.start,
-            n_linear,
+            steps,
+            eps: schedule.at(steps),
+            n_linear: schedule.linear_decrements(),
         }
     }
 
@@ -112,7 +164,7 @@ impl Tracker {
     /// Counts one step; the same values as [`Epsilon::at`] without its loop.
     #[inline]
     pub fn tick(&mut self) {
-        self.steps += 1;
+        self.steps = self.steps.saturating_add(1);
         let s = &self.schedule;
         let every = s.linear_every.max(1) as u64;
         if self.steps.is_multiple_of(every) {
@@ -146,6 +198,55 @@ mod tests {
         for step in 1..5_000u64 {
             t.tick();
             assert_eq!(t.epsilon().to_bits(), e.at(step).to_bits(), "step {step}");
+        }
+    }
+
+    #[test]
+    fn a_tracker_resumed_at_any_step_continues_bit_for_bit() {
+        let e = Epsilon {
+            linear_every: 2,
+            decay_every: 3,
+            ..Epsilon::PAPER
+        };
+        let mut t = Tracker::new(e);
+        for step in 1..4_000u64 {
+            t.tick();
+            let r = Tracker::at_step(e, step);
+            assert_eq!(r.epsilon().to_bits(), t.epsilon().to_bits(), "step {step}");
+            let (mut a, mut b) = (r, t);
+            for _ in 0..7 {
+                a.tick();
+                b.tick();
+            }
+            assert_eq!(a.epsilon().to_bits(), b.epsilon().to_bits(), "step {step}");
+        }
+        // A huge step count resumes at once (the decay has long reached its fixed point).
+        assert!(Tracker::at_step(Epsilon::PAPER, u64::MAX).epsilon() < 1e-40);
+    }
+
+    #[test]
+    fn bad_schedules_are_refused() {
+        assert!(Epsilon::PAPER.validate().is_ok());
+        let bad = [
+            Epsilon {
+                linear_every: 0,
+                ..Epsilon::PAPER
+            },
+            Epsilon {
+                factor: 1.0,
+                ..Epsilon::PAPER
+            },
+            Epsilon {
+                start: f32::NAN,
+                ..Epsilon::PAPER
+            },
+            Epsilon {
+                step: 0.0,
+                ..Epsilon::PAPER
+            },
+        ];
+        for e in bad {
+            assert!(e.validate().is_err(), "{e:?}");
         }
     }
 

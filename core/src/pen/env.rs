@@ -4,9 +4,10 @@
 //!
 //! # Agents, actions, observations
 //!
-//! - [`Mode::TwoPlayer`]: agents 0 (red) and 1 (blue). [`Mode::Versus`], [`Mode::Drill`]
-//!   and [`Mode::Curriculum`]: agent 0 (red) only; blue acts inside the environment (the
-//!   bot, or in drills the no-op `DummyPolicy` fixed at (230, −150)).
+//! - [`Mode::TwoPlayer`]: agents 0 (red) and 1 (blue); to play against a bot or a frozen
+//!   policy, wrap it in [`crate::policy::Versus`] with [`crate::policy::pen::Bot`].
+//!   [`Mode::Drill`] and [`Mode::Curriculum`]: agent 0 (red) only; blue is the no-op
+//!   `DummyPolicy` fixed at (230, −150), inside the environment.
 //! - Action: one `u32` in `0..8` per agent, three independent bits in the agent's **own**
 //!   frame: bit 0 (1) left, bit 1 (2) right, bit 2 (4) jump. Blue's left/right are mirrored
 //!   into game keys (§9): blue's own-frame "right" presses the game's left key, toward the
@@ -18,7 +19,7 @@
 //!
 //! | setting | reward | terminated | truncated |
 //! |---|---|---|---|
-//! | two-player, versus | [`Reward`] per side | first goal when `end_on_goal` (default, §7), else 10 goals | `t >= max_ticks` (default 1800) or `t >= match_cap` |
+//! | two-player | [`Reward`] per side | first goal when `end_on_goal` (default, §7), else 10 goals | `t >= max_ticks` (default 1800) or `t >= match_cap` |
 //! | drill, curriculum | the drill's (§11, [`super::drill`]) | per drill | per drill, and `max_ticks` / `match_cap` |
 //!
 //! Drill start states draw velocities from normal distributions (§11), so the first ticks
@@ -32,19 +33,13 @@
 //! else a draw (with `end_on_goal` this is the original's `info["result"]`). `match_cap`
 //! is the rating-game cap (500 steps in the original's Elo scripts; unfinished = draw).
 //!
-//! # Bots
-//!
-//! [`Bot::Dummy`] holds no key; [`Bot::Random`] presses three uniform bits from the
-//! environment's own `Purpose::OPPONENT` stream; [`Bot::Atul`] runs [`super::atul`] on
-//! blue's mirrored observation and its keys are mirrored back.
-//!
 //! # Digest and render
 //!
 //! The digest is FNV-1a over little-endian bytes, in this order: the fixed-point bit patterns
 //! (`to_bits()`, i64) of red, blue and ball (`x, y, vx, vy`), the players' jump flags,
 //! scores, `time_steps`, the over flag and the result, the active drill (index, `par` bits),
-//! the drill history (kicked flag, minimum-distance bits), the episode seed, and the states
-//! of both RNG streams.
+//! the drill history (kicked flag, minimum-distance bits), the episode seed, and the state
+//! of the RNG stream.
 //!
 //! The render is a 48 × 16 character side view, 10 units per column and 20 per row (x from
 //! −240 to 240, y from 160 at the top down to −160), under a header line
@@ -63,50 +58,16 @@
 use super::drill::{self, Drill, DrillError, History};
 use super::reward::{Reward, RewardError};
 use super::{Game, Keys, Preset, Rules, Side, TickEvents};
-use crate::env::{self as envtrait, ObserveError, Status, StepError};
+use crate::env::{self, Bounds, ObserveError, Status, StepError};
 use crate::rng::{Purpose, Rng};
 use crate::trace::Fnv64;
-
-/// A built-in opponent (blue) for [`Mode::Versus`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Bot {
-    /// `DummyPolicy`: no key.
-    Dummy,
-    /// Three uniform bits per tick from the environment's opponent stream.
-    Random,
-    /// `atulPolicy` (§12) on blue's mirrored observation.
-    Atul,
-}
-
-impl Bot {
-    /// Every bot.
-    pub const ALL: [Bot; 3] = [Bot::Dummy, Bot::Random, Bot::Atul];
-
-    /// `dummy`, `random`, `atul`.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Bot::Dummy => "dummy",
-            Bot::Random => "random",
-            Bot::Atul => "atul",
-        }
-    }
-
-    /// The bot of a name ([`Bot::name`]).
-    pub fn from_name(name: &str) -> Option<Bot> {
-        Bot::ALL.iter().copied().find(|b| b.name() == name)
-    }
-}
 
 /// Who controls what.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Mode {
-    /// Red and blue are both agents (0 and 1).
+    /// Red and blue are both agents (0 and 1). To play one of them with a policy (a bot,
+    /// a frozen checkpoint), wrap the environment in [`crate::policy::Versus`].
     TwoPlayer,
-    /// Red is the agent; blue is a bot.
-    Versus {
-        /// Blue's bot.
-        opponent: Bot,
-    },
     /// One drill with a fixed parameter; red is the agent.
     Drill {
         /// The drill.
@@ -183,13 +144,6 @@ impl Config {
             end_on_goal: true,
             match_cap: None,
         }
-    }
-
-    /// Red against a bot.
-    pub const fn versus(preset: Preset, opponent: Bot) -> Config {
-        let mut c = Config::two_player(preset);
-        c.mode = Mode::Versus { opponent };
-        c
     }
 
     /// One drill.
@@ -296,20 +250,20 @@ const NO_EVENTS: TickEvents = TickEvents {
 /// The Pen Football environment (see the [module docs](self)).
 ///
 /// ```
-/// use soccerlab_core::pen::{Preset, env::{Config, Env, Bot}};
+/// use soccerlab_core::pen::{self, Preset, env::Config};
 /// use soccerlab_core::Env as _;
-/// let mut env = Env::new(Config::versus(Preset::Default, Bot::Atul)).unwrap();
+/// let mut env = pen::Env::new(Config::two_player(Preset::Default)).unwrap();
 /// env.reset(1);
-/// let mut r = [0.0];
-/// let status = env.step(&[2], &mut r).unwrap(); // red holds right
+/// let mut r = [0.0; 2];
+/// let status = env.step(&[2, 0], &mut r).unwrap(); // red holds right, blue nothing
 /// assert!(!status.done());
+/// assert_eq!(r, [0.0, 0.0]);
 /// ```
 #[derive(Clone, Debug)]
 pub struct Env {
     cfg: Config,
     game: Game,
     rng: Rng,
-    opponent_rng: Rng,
     seed: u64,
     /// The active drill and its `par` (drill and curriculum modes).
     drill: Option<(Drill, f32)>,
@@ -328,7 +282,6 @@ impl Env {
             cfg,
             game: Game::new(cfg.preset),
             rng: Rng::from_seed(0),
-            opponent_rng: Rng::from_seed(0),
             seed: 0,
             drill: None,
             history: History::START,
@@ -337,7 +290,7 @@ impl Env {
             over: false,
             result: None,
         };
-        envtrait::Env::reset(&mut e, 0);
+        env::Env::reset(&mut e, 0);
         Ok(e)
     }
 
@@ -406,23 +359,6 @@ impl Env {
         }
     }
 
-    /// Blue's game keys when blue is not an agent.
-    fn inner_blue(&mut self) -> Keys {
-        match self.cfg.mode {
-            Mode::TwoPlayer => Keys::NONE,
-            Mode::Versus { opponent } => match opponent {
-                Bot::Dummy => Keys::NONE,
-                Bot::Random => Keys::from_bits(self.opponent_rng.below(ACTIONS) as u8).mirrored(),
-                Bot::Atul => {
-                    let mut o = [0.0f32; 12];
-                    self.game.observation_for(Side::Blue, &mut o);
-                    super::atul(&o).mirrored()
-                }
-            },
-            Mode::Drill { .. } | Mode::Curriculum => Keys::NONE,
-        }
-    }
-
     /// One step with typed own-frame keys (`blue` is used only in two-player mode). The
     /// state is unchanged on error.
     pub fn step_keys(
@@ -432,11 +368,12 @@ impl Env {
         rewards: &mut [f32],
     ) -> Result<Status, StepError> {
         let n = self.cfg.agents();
-        envtrait::check_step(self.over, n, rewards)?;
+        env::check_step(self.over, n, rewards)?;
         let red_keys = red;
+        // In drills blue is the no-op `DummyPolicy`.
         let blue_keys = match self.cfg.mode {
             Mode::TwoPlayer => blue.mirrored(),
-            _ => self.inner_blue(),
+            Mode::Drill { .. } | Mode::Curriculum => Keys::NONE,
         };
         let ball_before = self.game.ball;
         let red_before = self.game.red;
@@ -501,7 +438,6 @@ impl Env {
         )?;
         match self.cfg.mode {
             Mode::TwoPlayer => w.write_str(" two-player")?,
-            Mode::Versus { opponent } => write!(w, " vs {}", opponent.name())?,
             Mode::Drill { .. } | Mode::Curriculum => {}
         }
         if let Some((d, par)) = self.drill {
@@ -560,27 +496,88 @@ impl Env {
         put(f(g.red.x), f(g.red.y), b'R');
         put(f(g.blue.x), f(g.blue.y), b'B');
         put(f(g.ball.x), f(g.ball.y), b'o');
-        envtrait::write_rows(w, &grid)
+        env::write_rows(w, &grid)
     }
 }
 
-impl envtrait::Env for Env {
+/// The agents' names: `red`, `blue`.
+const AGENT_NAMES: [&str; 2] = ["red", "blue"];
+
+/// The names of the 8 own-frame actions (bit 0 left, bit 1 right, bit 2 jump).
+pub const ACTION_NAMES: [&str; ACTIONS as usize] = [
+    "none",
+    "left",
+    "right",
+    "left+right",
+    "jump",
+    "left+jump",
+    "right+jump",
+    "left+right+jump",
+];
+
+impl env::Env for Env {
     fn agents(&self) -> usize {
         self.cfg.agents()
+    }
+
+    fn agent_name(&self, agent: usize) -> &'static str {
+        if agent < self.cfg.agents() {
+            AGENT_NAMES[agent]
+        } else {
+            ""
+        }
     }
 
     fn action_count(&self, _agent: usize) -> u32 {
         ACTIONS
     }
 
+    fn action_name(&self, agent: usize, action: u32) -> &'static str {
+        match ACTION_NAMES.get(action as usize) {
+            Some(n) if agent < self.cfg.agents() => n,
+            _ => "",
+        }
+    }
+
     fn observation_len(&self) -> usize {
         OBS_LEN
+    }
+
+    /// [`super::DEFAULT_OBS_BOUND`] in two-player play (both presets: the physics is the
+    /// same; the classic preset's declared ±1.5 is exceeded, quirk 9),
+    /// [`super::DRILL_OBS_BOUND`] in the drills and the curriculum.
+    fn observation_bounds(&self, index: usize) -> Bounds {
+        let b = match self.cfg.mode {
+            Mode::TwoPlayer => super::DEFAULT_OBS_BOUND,
+            Mode::Drill { .. } | Mode::Curriculum => super::DRILL_OBS_BOUND,
+        };
+        match b.get(index) {
+            Some(&v) => Bounds::symmetric(v),
+            None => Bounds::new(f32::NEG_INFINITY, f32::INFINITY),
+        }
+    }
+
+    fn max_episode_steps(&self) -> u32 {
+        let mut cap = self.cfg.max_ticks;
+        if let Some(c) = self.cfg.match_cap {
+            cap = cap.min(c);
+        }
+        match self.cfg.mode {
+            Mode::TwoPlayer => cap,
+            Mode::Drill { drill, .. } => cap.min(drill.limit()),
+            Mode::Curriculum => {
+                let mut longest = 0;
+                for d in Drill::ALL {
+                    longest = longest.max(d.limit());
+                }
+                cap.min(longest)
+            }
+        }
     }
 
     fn reset(&mut self, seed: u64) {
         self.seed = seed;
         self.rng = Rng::stream(seed, 0, Purpose::ENV);
-        self.opponent_rng = Rng::stream(seed, 0, Purpose::OPPONENT);
         self.game = Game::new(self.cfg.preset);
         self.history = History::START;
         self.last = NO_EVENTS;
@@ -599,7 +596,7 @@ impl envtrait::Env for Env {
     }
 
     fn step(&mut self, actions: &[u32], rewards: &mut [f32]) -> Result<Status, StepError> {
-        envtrait::check_actions(self, actions)?;
+        env::check_actions(self, actions)?;
         let red = Env::keys_of(Side::Red, actions[0]);
         // Own-frame bits; `step_keys` mirrors blue.
         let blue = match actions.get(1) {
@@ -610,7 +607,7 @@ impl envtrait::Env for Env {
     }
 
     fn observe(&self, agent: usize, out: &mut [f32]) -> Result<(), ObserveError> {
-        let out = envtrait::observation_slot(out, agent, self.cfg.agents(), OBS_LEN)?;
+        let out = env::observation_slot(out, agent, self.cfg.agents(), OBS_LEN)?;
         let side = if agent == 0 { Side::Red } else { Side::Blue };
         let mut o = [0.0f32; OBS_LEN];
         self.game.observation_for(side, &mut o);
@@ -655,9 +652,6 @@ impl envtrait::Env for Env {
         h.f32(self.history.min_red_ball_dist);
         h.u64(self.seed);
         for w in self.rng.state() {
-            h.u64(w);
-        }
-        for w in self.opponent_rng.state() {
             h.u64(w);
         }
         h.finish()

@@ -1,11 +1,12 @@
 //! Behaviour tests of the Pen Football environment, drills, rewards and batching.
 
-use super::batch::{self, BatchError, Buffer};
 use super::drill::{self, BlockReject, Drill, DrillError, History};
-use super::env::{Bot, Config, ConfigError, Env, MatchResult, Mode};
+use super::env::{Config, ConfigError, Env, MatchResult, Mode};
 use super::reward::{Reward, RewardError};
 use super::*;
+use crate::batch::{self, BatchError, Buffer, Buffers, Slot};
 use crate::env::{Env as _, StepError};
+use crate::policy::{Seats, Versus, pen::Bot};
 use crate::rng::{Purpose, Rng};
 
 fn events() -> TickEvents {
@@ -26,9 +27,10 @@ fn events() -> TickEvents {
 fn all_configs() -> [Config; 14] {
     let mut v = [Config::two_player(Preset::Default); 14];
     v[1] = Config::two_player(Preset::Classic);
-    v[2] = Config::versus(Preset::Default, Bot::Random);
-    v[3] = Config::versus(Preset::Classic, Bot::Atul);
-    v[4] = Config::versus(Preset::Default, Bot::Dummy);
+    v[2].reward = Reward::PAPER;
+    v[3] = Config::two_player(Preset::Classic);
+    v[3].end_on_goal = false;
+    v[4].match_cap = Some(500);
     v[5] = Config::curriculum(Preset::Default);
     for (i, d) in Drill::ALL.iter().enumerate() {
         v[6 + i] = Config::drill(Preset::Default, *d, if d.uses_par() { -0.5 } else { 0.0 });
@@ -510,10 +512,10 @@ fn schedule_a_through_the_environment_matches_the_golden_observations() {
 #[test]
 fn atul_against_atul_classic_ends_at_tick_76_with_blue() {
     let mut two = Env::new(Config::two_player(Preset::Classic)).unwrap();
-    let mut vs = Env::new(Config::versus(Preset::Classic, Bot::Atul)).unwrap();
-    for env in [&mut two, &mut vs] {
-        env.reset(3);
-    }
+    let inner = Env::new(Config::two_player(Preset::Classic)).unwrap();
+    let mut vs = Versus::new(inner, Bot::Atul, Seats::one(1)).unwrap();
+    two.reset(3);
+    vs.reset(3);
     let mut r = [0.0f32; 2];
     let mut o = [0.0f32; 12];
     loop {
@@ -524,7 +526,7 @@ fn atul_against_atul_classic_ends_at_tick_76_with_blue() {
         let st = two.step(&[ra, ba], &mut r).unwrap();
         let st2 = vs.step(&[ra], &mut r[..1]).unwrap();
         assert_eq!(st, st2);
-        assert_eq!(two.game(), vs.game());
+        assert_eq!(two.game(), vs.inner().game());
         if st.done() {
             break;
         }
@@ -638,15 +640,15 @@ fn bad_configurations_are_refused() {
 
 #[test]
 fn caps_truncate_and_unfinished_games_are_draws() {
-    let mut c = Config::versus(Preset::Default, Bot::Dummy);
+    let mut c = Config::two_player(Preset::Default);
     c.match_cap = Some(500);
     let mut env = Env::new(c).unwrap();
     env.reset(0);
-    let mut r = [0.0];
+    let mut r = [0.0; 2];
     let mut n = 0;
     loop {
         n += 1;
-        if env.step(&[0], &mut r).unwrap().done() {
+        if env.step(&[0, 0], &mut r).unwrap().done() {
             break;
         }
     }
@@ -658,7 +660,7 @@ fn caps_truncate_and_unfinished_games_are_draws() {
     let mut n = 0;
     loop {
         n += 1;
-        let st = env.step(&[0], &mut r).unwrap();
+        let st = env.step(&[0, 0], &mut r).unwrap();
         if st.done() {
             assert!(st.truncated && !st.terminated);
             break;
@@ -694,19 +696,23 @@ fn without_end_on_goal_play_continues_after_a_goal() {
 
 #[test]
 fn batched_stepping_equals_stepping_each_env_alone() {
+    // Every setting in one batch; the seed rule of `crate::rng` for the solo copies.
     let cfgs = all_configs();
-    let mut batch_envs: [Env; 14] = core::array::from_fn(|i| {
+    let mut slots: [Slot<Env>; 14] =
+        core::array::from_fn(|i| Slot::new(Env::new(cfgs[i]).unwrap()));
+    let agents: usize = cfgs.iter().map(|c| c.agents()).sum();
+    let mut obs = [0.0f32; 32 * 12];
+    batch::reset(&mut slots, 100, &mut obs[..agents * 12]).unwrap();
+    let mut solo: [Env; 14] = core::array::from_fn(|i| {
         let mut e = Env::new(cfgs[i]).unwrap();
         e.reset(100 + i as u64);
         e
     });
-    let mut solo = batch_envs.clone();
-    let agents: usize = cfgs.iter().map(|c| c.agents()).sum();
+    let mut episodes = [0u64; 14];
     let mut actions = [0u32; 32];
     let mut rewards = [0.0f32; 32];
     let mut term = [0u8; 14];
     let mut trunc = [0u8; 14];
-    let mut obs = [0.0f32; 32 * 12];
     let mut fin = [0.0f32; 32 * 12];
     let mut rng = Rng::stream(8, 0, Purpose::SCRIPT);
     let mut resets = 0;
@@ -719,14 +725,16 @@ fn batched_stepping_equals_stepping_each_env_alone() {
         } else {
             None
         };
-        batch::step_batch_final(
-            &mut batch_envs,
-            &actions[..agents],
-            &mut rewards[..agents],
-            &mut term,
-            &mut trunc,
-            &mut obs[..agents * 12],
-            fo,
+        batch::step(
+            &mut slots,
+            Buffers {
+                actions: &actions[..agents],
+                rewards: &mut rewards[..agents],
+                terminated: &mut term,
+                truncated: &mut trunc,
+                obs: &mut obs[..agents * 12],
+                final_obs: fo,
+            },
         )
         .unwrap();
         let mut k = 0;
@@ -746,13 +754,15 @@ fn batched_stepping_equals_stepping_each_env_alone() {
             }
             if st.done() {
                 resets += 1;
-                e.reset(batch::next_seed(e.seed()));
+                episodes[i] += 1;
+                e.reset(crate::rng::episode_seed(100 + i as u64, episodes[i]));
             }
             for j in 0..n {
                 e.observe(j, &mut o).unwrap();
                 assert_eq!(&o[..], &obs[(k + j) * 12..(k + j + 1) * 12]);
             }
-            assert_eq!(e.digest(), batch_envs[i].digest());
+            assert_eq!(e.digest(), slots[i].env.digest());
+            assert_eq!(slots[i].episode(), episodes[i]);
             k += n;
         }
     }
@@ -761,16 +771,29 @@ fn batched_stepping_equals_stepping_each_env_alone() {
 
 #[test]
 fn batch_errors_leave_every_env_unchanged() {
-    let mut envs = [
-        Env::new(Config::two_player(Preset::Default)).unwrap(),
-        Env::new(Config::drill(Preset::Default, Drill::Volley, 0.0)).unwrap(),
+    let mut slots = [
+        Slot::new(Env::new(Config::two_player(Preset::Default)).unwrap()),
+        Slot::new(Env::new(Config::drill(Preset::Default, Drill::Volley, 0.0)).unwrap()),
     ];
-    let digests = [envs[0].digest(), envs[1].digest()];
+    let digests = [slots[0].env.digest(), slots[1].env.digest()];
     let mut rewards = [0.0f32; 3];
     let (mut te, mut tr) = ([0u8; 2], [0u8; 2]);
     let mut obs = [0.0f32; 36];
+    let mut step = |slots: &mut [Slot<Env>], actions: &[u32], te_len: usize, obs_len: usize| {
+        batch::step(
+            slots,
+            Buffers {
+                actions,
+                rewards: &mut rewards,
+                terminated: &mut te[..te_len],
+                truncated: &mut tr,
+                obs: &mut obs[..obs_len],
+                final_obs: None,
+            },
+        )
+    };
     assert_eq!(
-        batch::step_batch(&mut envs, &[0, 0], &mut rewards, &mut te, &mut tr, &mut obs),
+        step(&mut slots, &[0, 0], 2, 36),
         Err(BatchError::Length {
             buffer: Buffer::Actions,
             expected: 3,
@@ -778,44 +801,23 @@ fn batch_errors_leave_every_env_unchanged() {
         })
     );
     assert!(matches!(
-        batch::step_batch(
-            &mut envs,
-            &[0, 0, 0],
-            &mut rewards,
-            &mut te,
-            &mut tr,
-            &mut obs[..30]
-        ),
+        step(&mut slots, &[0, 0, 0], 2, 30),
         Err(BatchError::Length {
             buffer: Buffer::Observations,
             ..
         })
     ));
     assert!(matches!(
-        batch::step_batch(
-            &mut envs,
-            &[0, 0, 0],
-            &mut rewards,
-            &mut te[..1],
-            &mut tr,
-            &mut obs
-        ),
+        step(&mut slots, &[0, 0, 0], 1, 36),
         Err(BatchError::Length {
             buffer: Buffer::Terminated,
             ..
         })
     ));
     assert_eq!(
-        batch::step_batch(
-            &mut envs,
-            &[1, 2, 9],
-            &mut rewards,
-            &mut te,
-            &mut tr,
-            &mut obs
-        ),
+        step(&mut slots, &[1, 2, 9], 2, 36),
         Err(BatchError::Step {
-            env: 1,
+            copy: 1,
             error: StepError::ActionOutOfRange {
                 agent: 0,
                 action: 9,
@@ -823,31 +825,26 @@ fn batch_errors_leave_every_env_unchanged() {
             }
         })
     );
-    assert_eq!([envs[0].digest(), envs[1].digest()], digests);
-    batch::step_batch(
-        &mut envs,
-        &[1, 2, 7],
-        &mut rewards,
-        &mut te,
-        &mut tr,
-        &mut obs,
-    )
-    .unwrap();
-    assert_ne!(envs[0].digest(), digests[0]);
+    assert_eq!([slots[0].env.digest(), slots[1].env.digest()], digests);
+    step(&mut slots, &[1, 2, 7], 2, 36).unwrap();
+    assert_ne!(slots[0].env.digest(), digests[0]);
 }
 
 // ---------------------------------------------------------------- conformance
 
 #[test]
 fn default_observations_stay_within_the_declared_bounds() {
-    for cfg in [
-        Config::two_player(Preset::Default),
-        Config::versus(Preset::Default, Bot::Atul),
-        Config::versus(Preset::Default, Bot::Random),
-    ] {
-        let mut env = Env::new(cfg).unwrap();
-        let bound = env.rules().obs_bound();
-        let n = cfg.agents();
+    let two = || Env::new(Config::two_player(Preset::Default)).unwrap();
+    let envs = [
+        crate::systems::AnyEnv::Pen(two()),
+        Versus::new(two(), Bot::Atul, Seats::one(1)).unwrap().into(),
+        Versus::new(two(), Bot::from_name("random").unwrap(), Seats::one(1))
+            .unwrap()
+            .into(),
+    ];
+    for mut env in envs {
+        let bound = super::DEFAULT_OBS_BOUND;
+        let n = env.agents();
         let mut rng = Rng::stream(77, 0, Purpose::SCRIPT);
         let mut r = [0.0f32; 2];
         let mut o = [0.0f32; 12];
@@ -908,7 +905,7 @@ fn random_rollouts_are_finite_reset_after_the_end_and_reproducible() {
         let (a, episodes) = run(5);
         assert_eq!(run(5).0, a);
         assert_ne!(run(6).0, a);
-        if !matches!(cfg.mode, Mode::TwoPlayer | Mode::Versus { .. }) {
+        if !matches!(cfg.mode, Mode::TwoPlayer) {
             assert!(episodes >= 10, "{:?}: {episodes}", cfg.mode);
         }
     }

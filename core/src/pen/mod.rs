@@ -77,10 +77,11 @@
 
 use crate::math::Fx;
 
-pub mod batch;
 pub mod drill;
 pub mod env;
 pub mod reward;
+
+pub use env::Env;
 
 #[cfg(test)]
 mod env_tests;
@@ -124,6 +125,17 @@ pub const CLASSIC_OBS_BOUND: [f32; 12] = [1.5; 12];
 /// (a kick gives |vx| < 9·20/5 + 20/5) → 1.94; ball vy in [−29, 21] → 1.5.
 pub const DEFAULT_OBS_BOUND: [f32; 12] = [
     1.0, 1.007, 0.46, 1.25, 1.0, 1.007, 0.46, 1.25, 1.0, 1.007, 1.95, 1.5,
+];
+
+/// Per-component bounds that hold in the drills and the curriculum too. A drill's start
+/// draws red's velocities from normal distributions (Box–Muller on 24-bit uniforms, so
+/// |z| ≤ √(48 ln 2) = 5.77 standard deviations): red's |vx/20| ≤ 5.77 · 3/20 = 0.866 at the
+/// start (play never raises it: damping takes it down towards 9/20), and a kick from such a
+/// red gives the ball |vx| < 0.97 · (16.5 · 20/5 + 20/5) = 68 units, 3.4 normalised. The
+/// ball's start vy (σ 5/20, at most 1.44) stays inside play's 1.5. Everything else as
+/// [`DEFAULT_OBS_BOUND`].
+pub const DRILL_OBS_BOUND: [f32; 12] = [
+    1.0, 1.007, 0.87, 1.25, 1.0, 1.007, 0.46, 1.25, 1.0, 1.007, 3.5, 1.5,
 ];
 
 /// `a · k` for `k >= 0`, rounded on the magnitude (mirror-symmetric in `a`).
@@ -271,6 +283,28 @@ pub enum Preset {
     Classic,
     /// The original with quirks 1 (tie rule) and 9 (observation bounds) changed.
     Default,
+}
+
+impl Preset {
+    /// Every preset's name, for help texts and errors.
+    pub const NAMES: [&'static str; 2] = ["classic", "default"];
+
+    /// `classic` or `default`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Preset::Classic => "classic",
+            Preset::Default => "default",
+        }
+    }
+
+    /// The preset of a name ([`Preset::name`]).
+    pub fn from_name(name: &str) -> Option<Preset> {
+        match name {
+            "classic" => Some(Preset::Classic),
+            "default" => Some(Preset::Default),
+            _ => None,
+        }
+    }
 }
 
 /// How simultaneous touches are resolved (quirk 1).

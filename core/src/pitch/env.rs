@@ -133,7 +133,7 @@ use super::physics::{
 };
 use super::reward::{self, Events, RewardConfig};
 use super::{ATTACKERS, Action, DEFENDERS, KEEPER, Owner, Positions, X_SCALE, Y_SCALE};
-use crate::env::{self as envtrait, ObserveError, Status, StepError};
+use crate::env::{self, Bounds, ObserveError, Status, StepError};
 use crate::math::Fx;
 use crate::rng::{Purpose, Rng};
 use crate::trace::Fnv64;
@@ -1156,7 +1156,7 @@ impl Env {
         actions: &[Action; ATTACKERS],
         rewards: &mut [f32],
     ) -> Result<Status, StepError> {
-        envtrait::check_step(self.over, ATTACKERS, rewards)?;
+        env::check_step(self.over, ATTACKERS, rewards)?;
         Ok(self.advance(actions, rewards))
     }
 
@@ -1216,21 +1216,69 @@ impl Env {
         }
         let (r, c) = cell(self.ball.xy());
         grid[r][c] = b'o';
-        envtrait::write_rows(w, &grid)
+        env::write_rows(w, &grid)
     }
 }
 
-impl envtrait::Env for Env {
+/// Proven bounds of the observation (GRF units; the ball's z in metres), what
+/// [`crate::Env::observation_bounds`] reports:
+///
+/// - players (0–43): clamped to |x| ≤ 58 m, |y| ≤ 37.37 m ([`physics::PLAYER_MAX`]),
+///   which [`Env::reset_to`] also enforces on start frames: |x| ≤ 1.067, |y| ≤ 0.448; the
+///   absent slots hold −1 (x and y), so y's range is [−1, 0.448];
+/// - the ball (44–45): before a step it is in play (|x| ≤ 55.17 m, |y| ≤ 36.17 m) or at the
+///   feet of a start frame's holder (≤ 58.93 m, 38.3 m), and a step moves it at most a tenth
+///   of the fastest kick, a ground pass between the farthest attackers
+///   (7.5 + 0.68 · 138 m = 101.3 m/s): |x| ≤ (58.93 + 10.13) / 54.4 ≤ 1.28,
+///   |y| ≤ (38.3 + 10.13) / 83.6 ≤ 0.58;
+/// - the ball's height (46): at most the apex of the fastest high pass
+///   (vz = 0.424 · (8.2 + 0.42 · 138) m/s = 28.1 m/s: 40.3 m): [0, 41];
+/// - the one-hots (47–60): [0, 1].
+pub fn observation_bounds(index: usize) -> Bounds {
+    match index {
+        0..=43 if index.is_multiple_of(2) => Bounds::symmetric(1.067),
+        0..=43 => Bounds::new(-1.0, 0.448),
+        44 => Bounds::symmetric(1.28),
+        45 => Bounds::symmetric(0.58),
+        46 => Bounds::new(0.0, 41.0),
+        47..OBS_LEN => Bounds::new(0.0, 1.0),
+        _ => Bounds::new(f32::NEG_INFINITY, f32::INFINITY),
+    }
+}
+
+/// The agents' names: `attacker_0` … `attacker_3`.
+const AGENT_NAMES: [&str; ATTACKERS] = ["attacker_0", "attacker_1", "attacker_2", "attacker_3"];
+
+impl env::Env for Env {
     fn agents(&self) -> usize {
         ATTACKERS
+    }
+
+    fn agent_name(&self, agent: usize) -> &'static str {
+        AGENT_NAMES.get(agent).copied().unwrap_or("")
     }
 
     fn action_count(&self, _agent: usize) -> u32 {
         ACTIONS
     }
 
+    fn action_name(&self, agent: usize, action: u32) -> &'static str {
+        match Action::from_index(action) {
+            Some(a) if agent < ATTACKERS => a.name(),
+            _ => "",
+        }
+    }
+
     fn observation_len(&self) -> usize {
         OBS_LEN
+    }
+
+    fn observation_bounds(&self, index: usize) -> Bounds {
+        observation_bounds(index)
+    }
+
+    fn max_episode_steps(&self) -> u32 {
+        self.cfg.max_steps
     }
 
     fn reset(&mut self, seed: u64) {
@@ -1248,7 +1296,7 @@ impl envtrait::Env for Env {
     }
 
     fn step(&mut self, actions: &[u32], rewards: &mut [f32]) -> Result<Status, StepError> {
-        envtrait::check_actions(self, actions)?;
+        env::check_actions(self, actions)?;
         let mut typed = [Action::Idle; ATTACKERS];
         for (t, &a) in typed.iter_mut().zip(actions) {
             *t = Action::from_index(a).unwrap_or(Action::Idle);
@@ -1257,7 +1305,7 @@ impl envtrait::Env for Env {
     }
 
     fn observe(&self, agent: usize, out: &mut [f32]) -> Result<(), ObserveError> {
-        let out = envtrait::observation_slot(out, agent, ATTACKERS, OBS_LEN)?;
+        let out = env::observation_slot(out, agent, ATTACKERS, OBS_LEN)?;
         out.fill(-1.0);
         for (i, b) in self.att.iter().enumerate() {
             let u = to_u(b.pos);

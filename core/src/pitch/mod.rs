@@ -35,6 +35,8 @@ pub mod heuristic;
 pub mod physics;
 pub mod reward;
 
+pub use env::Env;
+
 #[cfg(test)]
 mod tests;
 
@@ -133,6 +135,24 @@ impl Action {
     /// The index (0..12).
     pub const fn index(self) -> u32 {
         self as u32
+    }
+
+    /// The action's name (`idle`, `top_right`, `short_pass`, `shot`, …).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Action::Idle => "idle",
+            Action::Left => "left",
+            Action::TopLeft => "top_left",
+            Action::Top => "top",
+            Action::TopRight => "top_right",
+            Action::Right => "right",
+            Action::BottomRight => "bottom_right",
+            Action::Bottom => "bottom",
+            Action::BottomLeft => "bottom_left",
+            Action::HighPass => "high_pass",
+            Action::ShortPass => "short_pass",
+            Action::Shot => "shot",
+        }
     }
 
     /// The GRF action index.

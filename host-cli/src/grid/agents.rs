@@ -3,7 +3,8 @@
 use super::config::EncodingKind;
 use super::train::{KIND as QKIND, QRun};
 use anyhow::{Context, Result, bail};
-use soccerlab_core::grid::{Agent, Config, Encoding};
+use soccerlab_core::grid::{Config, Encoding};
+use soccerlab_core::policy::grid::{Bot, Dp, GreedyQ};
 use std::path::PathBuf;
 
 /// An agent name, parsed.
@@ -112,17 +113,17 @@ impl Loaded {
         Ok(l)
     }
 
-    /// The core agent.
-    pub fn agent(&self) -> Agent<'_> {
+    /// The core policy.
+    pub fn agent(&self) -> Bot<'_> {
         match self.spec {
-            Spec::Random => Agent::Random,
-            Spec::HandCoded => Agent::HandCoded,
-            Spec::Dp | Spec::DpFile(_) => Agent::Dp(&self.policy),
-            Spec::Q(_) => Agent::Greedy {
+            Spec::Random => Bot::random(),
+            Spec::HandCoded => Bot::HandCoded,
+            Spec::Dp | Spec::DpFile(_) => Bot::Dp(Dp(&self.policy)),
+            Spec::Q(_) => Bot::Greedy(GreedyQ {
                 values: &self.values,
                 encoding: self.encoding,
                 actions: &self.actions,
-            },
+            }),
         }
     }
 }

@@ -2,10 +2,10 @@
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
-use soccerlab_core::grid::experiment::Learner;
 use soccerlab_core::grid::{Config, Encoding, MoveSet, Ownership, Preset, Rewards};
 use soccerlab_core::learn::q;
 use soccerlab_core::learn::schedule::Epsilon;
+use soccerlab_core::train::grid_q::Learner;
 
 /// Who the learner trains against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -3,8 +3,8 @@
 use super::agents::{Loaded, Spec};
 use anyhow::{Result, anyhow};
 use soccerlab_core::Env;
-use soccerlab_core::grid::{Config, Game, Side};
-use soccerlab_core::rng::{Purpose, Rng};
+use soccerlab_core::grid::{self, Config, Side};
+use soccerlab_core::policy::{self, Policy};
 
 /// Match tallies.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -19,7 +19,10 @@ pub struct Tally {
     pub steps: u64,
 }
 
-/// Plays `games` games; with `show`, renders every step and sleeps `delay_ms`.
+/// Plays a match of `games` games (the conceding side kicks off the next one, the field's
+/// random stream runs on); with `show`, renders every step and sleeps `delay_ms`. Each
+/// team is played by its agent, which brings its GSS client's home cells, and draws from
+/// its own stream (`policy::stream(seed, 0)` left, `(seed, 1)` right).
 pub fn play(
     cfg: Config,
     left: &Spec,
@@ -31,9 +34,17 @@ pub fn play(
 ) -> Result<Tally> {
     let l = Loaded::new(left, &cfg)?;
     let r = Loaded::new(right, &cfg)?;
-    let mut game = Game::new(cfg).map_err(|e| anyhow!("{e}"))?;
+    let (mut lp, mut rp) = (l.agent(), r.agent());
+    let mut cfg = cfg;
+    for (team, p) in [(0, &lp), (1, &rp)] {
+        if let Some(h) = p.homes() {
+            cfg.homes[team] = h;
+        }
+    }
+    let mut game = grid::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
     game.reset(seed);
-    let mut rng = Rng::stream(seed, 0, Purpose::OPPONENT);
+    lp.reset(policy::stream(seed, 0));
+    rp.reset(policy::stream(seed, 1));
     let n = game.agents();
     let half = n / 2;
     let mut actions = vec![0u32; n];
@@ -57,8 +68,11 @@ pub fn play(
                 std::thread::sleep(std::time::Duration::from_millis(delay_ms));
             }
             for (i, a) in actions.iter_mut().enumerate() {
-                let agent = if i < half { l.agent() } else { r.agent() };
-                *a = agent.act(&game, i, &mut rng);
+                *a = if i < half {
+                    lp.act(&game, i)
+                } else {
+                    rp.act(&game, i)
+                };
             }
             let s = game
                 .step(&actions, &mut rewards)

@@ -61,9 +61,15 @@ pub fn solve(cfg: &Config) -> Result<Solved> {
     let mut values = vec![0f32; states];
     let mut policy = vec![0u8; states];
     let t1 = Instant::now();
-    let report = dp::solve(cfg, &mut storage, Settings::GSS, &mut values, &mut policy)
-        .map_err(|e| anyhow!("{e}"))?;
-    // `dp::solve` rebuilt the model; count the solve proper from the second clock.
+    let report = soccerlab_core::train::grid_dp::solve(
+        cfg,
+        &mut storage,
+        Settings::GSS,
+        &mut values,
+        &mut policy,
+    )
+    .map_err(|e| anyhow!("{e}"))?;
+    // `grid_dp::solve` rebuilt the model; count the solve proper from the second clock.
     let solve_time = t1.elapsed().saturating_sub(build_time);
     Ok(Solved {
         policy,

@@ -16,9 +16,9 @@ use super::config::{OpponentKind, RunConfig};
 use crate::plot::{Chart, Series};
 use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
-use soccerlab_core::grid::Agent;
-use soccerlab_core::grid::experiment::{GameResult, Opponent, Snapshot, Trainer};
+use soccerlab_core::policy::grid::{Bot, Dp};
 use soccerlab_core::trace;
+use soccerlab_core::train::grid_q::{GameResult, Opponent, Snapshot, Trainer};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -209,12 +209,12 @@ impl OpponentStore {
     }
 
     /// The core opponent.
-    pub fn opponent(&self) -> Opponent<'_> {
+    pub fn opponent(&self) -> Opponent<Bot<'_>> {
         match self.kind {
             OpponentKind::SelfPlay => Opponent::SelfPlay,
-            OpponentKind::Hc => Opponent::Fixed(Agent::HandCoded),
-            OpponentKind::Random => Opponent::Fixed(Agent::Random),
-            OpponentKind::Dp => Opponent::Fixed(Agent::Dp(&self.dp_policy)),
+            OpponentKind::Hc => Opponent::Fixed(Bot::HandCoded),
+            OpponentKind::Random => Opponent::Fixed(Bot::random()),
+            OpponentKind::Dp => Opponent::Fixed(Bot::Dp(Dp(&self.dp_policy))),
         }
     }
 }

@@ -2,16 +2,14 @@
 //!
 //! Every agent acts on its own observation (§8: itself first, attacking toward +x) and
 //! returns an action in its own frame, `0..8`: bit 0 left, bit 1 right, bit 2 jump — the
-//! action space of `soccerlab_core::pen::env` and the bit layout of
-//! [`Keys::from_bits`](soccerlab_core::pen::Keys::from_bits). [`game_keys`] turns it into
-//! the keys a side holds in the game (blue's are mirrored, §9).
+//! action space of `soccerlab_core::pen::env`. A name parses into a [`Spec`]; [`Spec::policy`]
+//! makes the core policy ([`soccerlab_core::policy::pen::Bot`]) that plays it, on the stream
+//! of its seat (`soccerlab_core::play`).
 //!
 //! Extension point: learned policies (checkpoint files) arrive with the learning work as a
-//! new [`Spec`] variant parsed from a `KIND:FILE` name (as `grid`'s `q:FILE`), loaded into
-//! [`Agent`] once, before play; nothing here accepts such a name yet.
+//! new [`Spec`] variant parsed from a `KIND:FILE` name (as `grid`'s `q:FILE`).
 
-use soccerlab_core::pen::{Keys, Side, atul};
-use soccerlab_core::rng::{Purpose, Rng};
+use soccerlab_core::policy::pen::Bot;
 
 /// An agent name, parsed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -36,6 +34,11 @@ impl Spec {
             Spec::Atul => "atul",
         }
     }
+
+    /// The core policy that plays this agent.
+    pub fn policy(self) -> Bot {
+        Bot::from_name(self.name()).unwrap_or(Bot::Dummy)
+    }
 }
 
 impl std::fmt::Display for Spec {
@@ -51,48 +54,18 @@ impl std::str::FromStr for Spec {
             "dummy" => Ok(Spec::Dummy),
             "random" => Ok(Spec::Random),
             "atul" => Ok(Spec::Atul),
-            _ => Err(format!("unknown pen agent {s:?}; known: {NAMES}")),
+            _ => Err(format!("unknown pen agent {:?}; known: {NAMES}", clip(s))),
         }
     }
 }
 
-/// An agent ready to act, with its own random stream.
-#[derive(Clone, Debug)]
-pub struct Agent {
-    spec: Spec,
-    rng: Rng,
-}
-
-impl Agent {
-    /// The agent `spec` playing `side` in the episode seeded `episode_seed` (its stream is
-    /// `Rng::stream(episode_seed, side, Purpose::OPPONENT)`, red 0, blue 1).
-    pub fn new(spec: Spec, side: Side, episode_seed: u64) -> Agent {
-        let worker = match side {
-            Side::Red => 0,
-            Side::Blue => 1,
-        };
-        Agent {
-            spec,
-            rng: Rng::stream(episode_seed, worker, Purpose::OPPONENT),
-        }
-    }
-
-    /// The action (own frame, `0..8`) for the agent's own observation.
-    pub fn act(&mut self, obs: &[f32; 12]) -> u32 {
-        match self.spec {
-            Spec::Dummy => 0,
-            Spec::Random => self.rng.below(8),
-            Spec::Atul => atul(obs).bits() as u32,
-        }
-    }
-}
-
-/// The game keys `side` holds for its own-frame `action` (blue's left and right swap).
-pub fn game_keys(side: Side, action: u32) -> Keys {
-    let k = Keys::from_bits(action as u8);
-    match side {
-        Side::Red => k,
-        Side::Blue => k.mirrored(),
+/// At most 64 characters of a user's string, for error messages (a 50 MB name is not
+/// echoed in full).
+pub fn clip(s: &str) -> String {
+    const MAX: usize = 64;
+    match s.char_indices().nth(MAX) {
+        Some((i, _)) => format!("{}... ({} bytes)", &s[..i], s.len()),
+        None => s.to_string(),
     }
 }
 
@@ -104,30 +77,12 @@ mod tests {
     fn names_round_trip_and_unknown_ones_list_the_known() {
         for s in [Spec::Dummy, Spec::Random, Spec::Atul] {
             assert_eq!(s.name().parse::<Spec>().unwrap(), s);
+            assert_eq!(s.policy().name(), s.name());
         }
         let e = "ppo".parse::<Spec>().unwrap_err();
         assert!(e.contains("\"ppo\"") && e.contains(NAMES), "{e}");
-    }
-
-    #[test]
-    fn blue_keys_are_mirrored() {
-        assert_eq!(game_keys(Side::Red, 2), Keys::from_bits(2));
-        assert_eq!(game_keys(Side::Blue, 2), Keys::from_bits(1));
-        assert_eq!(game_keys(Side::Blue, 4), Keys::from_bits(4));
-    }
-
-    #[test]
-    fn random_agents_are_reproducible_and_use_every_action() {
-        let obs = [0.0; 12];
-        let mut a = Agent::new(Spec::Random, Side::Red, 5);
-        let mut b = Agent::new(Spec::Random, Side::Red, 5);
-        let xs: Vec<u32> = (0..200).map(|_| a.act(&obs)).collect();
-        let ys: Vec<u32> = (0..200).map(|_| b.act(&obs)).collect();
-        assert_eq!(xs, ys);
-        assert!((0..8).all(|k| xs.contains(&k)));
-        assert!(xs.iter().all(|&k| k < 8));
-        let mut blue = Agent::new(Spec::Random, Side::Blue, 5);
-        let zs: Vec<u32> = (0..200).map(|_| blue.act(&obs)).collect();
-        assert_ne!(xs, zs, "red and blue draw from different streams");
+        let long = "x".repeat(1_000_000);
+        let e = long.parse::<Spec>().unwrap_err();
+        assert!(e.len() < 200 && e.contains("1000000 bytes"), "{}", e.len());
     }
 }

@@ -7,11 +7,11 @@
 //! | `soccerlab pen watch` | one game rendered as a GIF (and SVG), optionally recorded | [`play`], [`render`], [`trajectory`] |
 //! | `soccerlab pen replay` | a recorded game re-simulated, verified, rendered | [`trajectory`], [`render`] |
 //!
-//! Seeds: episode `g` of a match with seed `s` uses the episode seed
-//! `Rng::derive_seed(s, g)`; an agent's random stream is
-//! `Rng::stream(episode_seed, side, Purpose::OPPONENT)` with side 0 red, 1 blue. `watch` with
-//! seed `s` plays exactly episode 0 of `match` with seed `s` (and goes on past the first
-//! goal unless `--first-goal`).
+//! Seeds follow the one rule of `soccerlab_core::rng` (`soccerlab_core::play`): game `g` of
+//! a match with seed `s` is seeded `episode_seed(s, g)` (`s` itself for game 0), and each
+//! agent draws from the stream of its seat (red 0, blue 1). `watch` with seed `s` plays
+//! exactly game 0 of `match` with seed `s` (and goes on past the first goal unless
+//! `--first-goal`).
 
 pub mod agents;
 pub mod drills;
@@ -26,24 +26,21 @@ use std::fmt::Write as _;
 use std::path::Path;
 use trajectory::{Replayed, Trajectory};
 
-/// The names [`parse_preset`] knows.
-pub const PRESETS: &str = "classic, default";
-
 /// A preset by name: `classic` (every quirk of the original) or `default`.
 pub fn parse_preset(s: &str) -> Result<Preset> {
-    match s {
-        "classic" => Ok(Preset::Classic),
-        "default" => Ok(Preset::Default),
-        _ => bail!("unknown pen preset {s:?} (known: {PRESETS})"),
+    match Preset::from_name(s) {
+        Some(p) => Ok(p),
+        None => bail!(
+            "unknown pen preset {:?} (known: {})",
+            agents::clip(s),
+            Preset::NAMES.join(", ")
+        ),
     }
 }
 
 /// The name of a preset, as [`parse_preset`] reads it.
 pub const fn preset_name(p: Preset) -> &'static str {
-    match p {
-        Preset::Classic => "classic",
-        Preset::Default => "default",
-    }
+    p.name()
 }
 
 /// [`parse_preset`] for clap's `value_parser`.

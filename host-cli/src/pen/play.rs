@@ -1,29 +1,30 @@
 //! Playing Pen Football: `pen match` (many first-goal episodes, tallied) and the recorded
 //! game of `pen watch`.
 
-use super::agents::{Agent, Spec, game_keys};
+use super::agents::Spec;
 use super::preset_name;
 use super::trajectory::{Mode, Trajectory};
-use anyhow::{Result, bail};
-use soccerlab_core::pen::{Game, Preset, Side};
-use soccerlab_core::rng::Rng;
+use anyhow::{Result, anyhow, bail};
+use soccerlab_core::pen::{self, Keys, Preset, env::Config};
+pub use soccerlab_core::play::Tally;
 
-/// The seed of episode `g` of a match seeded `seed`.
-pub const fn episode_seed(seed: u64, g: u64) -> u64 {
-    Rng::derive_seed(seed, g)
+/// The most ticks one recorded game may last: an hour of play at 30 ticks per second
+/// (what a GIF can reasonably hold; `--ticks` is checked against it before anything is
+/// allocated).
+pub const MAX_RECORD_TICKS: u32 = 108_000;
+
+/// The game keys `side` holds for its own-frame `action` (blue's left and right swap).
+pub fn game_keys(side: pen::Side, action: u32) -> Keys {
+    let k = Keys::from_bits(action as u8);
+    match side {
+        pen::Side::Red => k,
+        pen::Side::Blue => k.mirrored(),
+    }
 }
 
-/// The agents of an episode, red and blue.
-fn agents(red: Spec, blue: Spec, episode_seed: u64) -> [Agent; 2] {
-    [
-        Agent::new(red, Side::Red, episode_seed),
-        Agent::new(blue, Side::Blue, episode_seed),
-    ]
-}
-
-/// Plays one game from kickoff on the physics and records it: with [`Mode::FirstGoal`]
-/// until the first goal, with [`Mode::Rounds`] until a side has 10 goals; in both at most
-/// `ticks` ticks. The agents are seeded as in episode 0 of a match with the same `seed`.
+/// Plays one game from kickoff and records it: with [`Mode::FirstGoal`] until the first
+/// goal, with [`Mode::Rounds`] until a side has 10 goals; in both at most `ticks` ticks. It
+/// is game 0 of a match with the same `seed` ([`soccerlab_core::play`]).
 pub fn record(
     preset: Preset,
     seed: u64,
@@ -35,21 +36,23 @@ pub fn record(
     if ticks == 0 {
         bail!("--ticks must be at least 1");
     }
-    let mut game = Game::new(preset);
-    let mut ag = agents(red, blue, episode_seed(seed, 0));
-    let mut keys = Vec::with_capacity(ticks as usize);
-    let mut obs = [0.0f32; 12];
-    for _ in 0..ticks {
-        game.observation_for(Side::Red, &mut obs);
-        let r = game_keys(Side::Red, ag[0].act(&obs));
-        game.observation_for(Side::Blue, &mut obs);
-        let b = game_keys(Side::Blue, ag[1].act(&obs));
-        keys.push([r.bits(), b.bits()]);
-        let ev = game.step(r, b);
-        if ev.terminated || (mode == Mode::FirstGoal && ev.scored.is_some()) {
-            break;
-        }
+    if ticks > MAX_RECORD_TICKS {
+        bail!("--ticks {ticks} is above the limit of {MAX_RECORD_TICKS} (an hour of play)");
     }
+    let mut cfg = Config::two_player(preset);
+    cfg.max_ticks = ticks;
+    cfg.end_on_goal = mode == Mode::FirstGoal;
+    let mut env = pen::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
+    let mut keys = Vec::new();
+    let (mut r, mut b) = (red.policy(), blue.policy());
+    soccerlab_core::play::pen_game(&mut env, &mut r, &mut b, seed, |_, a| {
+        let k = [
+            game_keys(pen::Side::Red, a[0]),
+            game_keys(pen::Side::Blue, a[1]),
+        ];
+        keys.push([k[0].bits(), k[1].bits()]);
+    })
+    .map_err(|e| anyhow!("{e}"))?;
     Ok(Trajectory {
         preset: preset_name(preset).into(),
         seed,
@@ -57,7 +60,7 @@ pub fn record(
         red: red.name().into(),
         blue: blue.name().into(),
         keys,
-        digest: super::game_digest(&game),
+        digest: super::game_digest(env.game()),
     })
 }
 
@@ -72,7 +75,7 @@ pub struct MatchSpec {
     pub blue: Spec,
     /// Episodes.
     pub games: u64,
-    /// Base seed (episode `g` uses [`episode_seed`]`(seed, g)`).
+    /// Base seed (game `g` is seeded `episode_seed(seed, g)`).
     pub seed: u64,
     /// Truncation (`time_steps >= max_ticks`; the original's 1800).
     pub max_ticks: u32,
@@ -80,84 +83,22 @@ pub struct MatchSpec {
     pub cap: Option<u32>,
 }
 
-/// Match tallies.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Tally {
-    /// Episodes red won.
-    pub red: u64,
-    /// Episodes blue won.
-    pub blue: u64,
-    /// Episodes nobody won (truncated).
-    pub draws: u64,
-    /// Ticks over all episodes.
-    pub ticks: u64,
-    /// Shortest and longest episode.
-    pub min_len: u32,
-    /// Longest episode.
-    pub max_len: u32,
-}
-
-impl Tally {
-    /// Episodes tallied.
-    pub const fn games(&self) -> u64 {
-        self.red + self.blue + self.draws
-    }
-
-    /// Mean episode length in ticks.
-    pub fn mean_len(&self) -> f64 {
-        self.ticks as f64 / self.games().max(1) as f64
-    }
-}
-
-/// Plays the match: `games` two-player episodes of `soccerlab_core::pen::env` (first goal
-/// ends one, §7), each agent acting on its own observation. `tick` is called after each
-/// episode (progress).
+/// Plays the match: `games` two-player games of `soccerlab_core::pen::env` (first goal
+/// ends one, §7) between the two agents ([`soccerlab_core::play::pen_match`]). `tick` is
+/// called after each game (progress).
 pub fn play_match(m: &MatchSpec, mut tick: impl FnMut(u64)) -> Result<Tally> {
-    use soccerlab_core::Env as _;
-    use soccerlab_core::pen::env::{Config, Env, MatchResult};
     if m.games == 0 {
         bail!("--games must be at least 1");
     }
     let mut cfg = Config::two_player(m.preset);
     cfg.max_ticks = m.max_ticks;
     cfg.match_cap = m.cap;
-    let mut env = Env::new(cfg).map_err(|e| anyhow::anyhow!("pen match: {e}"))?;
-    let mut t = Tally {
-        min_len: u32::MAX,
-        ..Tally::default()
-    };
-    let mut obs = [0.0f32; 12];
-    let mut rewards = [0.0f32; 2];
-    for g in 0..m.games {
-        let s = episode_seed(m.seed, g);
-        env.reset(s);
-        let mut ag = agents(m.red, m.blue, s);
-        loop {
-            let mut actions = [0u32; 2];
-            for (i, a) in ag.iter_mut().enumerate() {
-                env.observe(i, &mut obs)
-                    .map_err(|e| anyhow::anyhow!("observing agent {i}: {e}"))?;
-                actions[i] = a.act(&obs);
-            }
-            let st = env
-                .step(&actions, &mut rewards)
-                .map_err(|e| anyhow::anyhow!("episode {g}: {e}"))?;
-            if st.done() {
-                break;
-            }
-        }
-        match env.result() {
-            Some(MatchResult::Red) => t.red += 1,
-            Some(MatchResult::Blue) => t.blue += 1,
-            Some(MatchResult::Draw) | None => t.draws += 1,
-        }
-        let len = env.ticks();
-        t.ticks += u64::from(len);
-        t.min_len = t.min_len.min(len);
-        t.max_len = t.max_len.max(len);
-        tick(g + 1);
-    }
-    Ok(t)
+    let mut env = pen::Env::new(cfg).map_err(|e| anyhow!("pen match: {e}"))?;
+    let (mut r, mut b) = (m.red.policy(), m.blue.policy());
+    soccerlab_core::play::pen_match(&mut env, &mut r, &mut b, m.seed, m.games, |g, _| {
+        tick(g + 1)
+    })
+    .map_err(|e| anyhow!("pen match: {e}"))
 }
 
 /// The tally as the command prints it.
@@ -172,7 +113,7 @@ pub fn report(m: &MatchSpec, t: &Tally) -> String {
         t.red,
         t.blue,
         t.draws,
-        t.mean_len(),
+        t.ticks as f64 / t.games().max(1) as f64,
         t.min_len,
         t.max_len
     )

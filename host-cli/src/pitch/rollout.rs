@@ -11,7 +11,7 @@ use super::demos::DemoSet;
 use anyhow::{Result, anyhow, bail};
 use soccerlab_core::Env as _;
 use soccerlab_core::pitch::{ATTACKERS, Action, Positions, env};
-use soccerlab_core::rng::{Purpose, Rng};
+use soccerlab_core::rng::Rng;
 use std::collections::BTreeMap;
 
 /// The policy of a rollout (command-line values: the variant names in lower case, as for
@@ -192,7 +192,7 @@ pub fn run(
             .entry(grf_outcome(&d.shot_subtype))
             .or_default() += 1;
         t.demo_tackle_risk += path_tackle_risk(d, first);
-        let mut rng = Rng::stream(ep_seed, 0, Purpose::OPPONENT);
+        let mut rng = soccerlab_core::policy::stream(ep_seed, 0);
         let mut step = first;
         let mut shot = false;
         // The last kick of the episode, for naming interceptions.

@@ -17,9 +17,9 @@ Same seed, same actions: the same states, bit for bit, on every platform — the
 ``Env.digest()`` are those of the golden fixtures.
 """
 
-from ._core import Env, VecEnv, __version__, derive_seed, fixtures
+from ._core import Env, VecEnv, __version__, copy_root, derive_seed, episode_seed, fixtures
 
-__all__ = ["Env", "VecEnv", "__version__", "derive_seed", "fixtures"]
+__all__ = ["Env", "VecEnv", "__version__", "copy_root", "derive_seed", "episode_seed", "fixtures"]
 
 
 def _register() -> None:

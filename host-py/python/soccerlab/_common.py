@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from gymnasium import spaces
 
-from ._core import Env, derive_seed
+from ._core import Env, episode_seed
 
 RENDER_MODES = ["ansi"]
 
@@ -17,19 +19,29 @@ def check_render_mode(render_mode: str | None) -> str | None:
 
 
 def observation_space(core: Env) -> spaces.Box:
-    """The core's proven bounds where it has them, else ``Box(-inf, inf)``."""
-    bounds = core.observation_bounds
-    if bounds is None:
-        n = core.observation_len
-        return spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
-    low, high = (np.asarray(b, dtype=np.float32) for b in bounds)
+    """A ``Box`` of the bounds the core proves for every observation component."""
+    low, high = (np.asarray(b, dtype=np.float32) for b in core.observation_bounds)
     return spaces.Box(low, high, dtype=np.float32)
 
 
+def check_action(a: Any, n: int, who: str) -> int:
+    """An action as the core's index: an integer (Python or NumPy) in ``0..n``; floats and
+    other types are refused rather than truncated."""
+    if isinstance(a, (bool, np.bool_)) or not isinstance(a, (int, np.integer)):
+        if isinstance(a, np.ndarray) and a.shape == () and np.issubdtype(a.dtype, np.integer):
+            a = int(a)
+        else:
+            raise ValueError(f"action {a!r} of {who} is not an integer")
+    a = int(a)
+    if not 0 <= a < n:
+        raise ValueError(f"action {a} of {who} is out of range (0..{n})")
+    return a
+
+
 class EpisodeSeeds:
-    """``reset(seed=s)`` starts from ``s``; each reset without a seed continues with
-    ``derive_seed(s, k)`` for the k-th following episode, so a run is reproducible from its
-    first seed alone."""
+    """The core's seed rule: ``reset(seed=s)`` plays episode 0 of the sequence rooted at
+    ``s`` (seeded ``s`` itself); each reset without a seed plays the next episode,
+    ``episode_seed(s, k)``, so a run is reproducible from its first seed alone."""
 
     def __init__(self) -> None:
         self._seed, self._episode = 0, 0
@@ -37,6 +49,6 @@ class EpisodeSeeds:
     def next(self, seed: int | None) -> int:
         if seed is not None:
             self._seed, self._episode = int(seed), 0
-            return self._seed
-        self._episode += 1
-        return derive_seed(self._seed, self._episode)
+        else:
+            self._episode += 1
+        return episode_seed(self._seed, self._episode)

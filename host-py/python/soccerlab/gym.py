@@ -15,9 +15,10 @@ Registered ids:
 ``soccerlab.Env.pen``. Multi-agent settings (Grid Soccer, two-player Pen Football, the pitch)
 are in ``soccerlab.pettingzoo``.
 
-Seeding: ``reset(seed=s)`` starts the core episode from ``s``; ``reset()`` without a seed
-continues a seed sequence derived from the last explicit seed (``derive_seed(s, k)`` for the
-k-th following episode), so a run is reproducible from its first seed alone.
+Seeding follows the core's one rule: ``reset(seed=s)`` plays the episode of seed ``s``;
+``reset()`` without a seed plays the next episode of the sequence rooted at the last explicit
+seed (``episode_seed(s, k)`` for the k-th following one), so a run is reproducible from its
+first seed alone, and ``soccerlab.VecEnv`` copy 0 reset with ``s`` plays the same episodes.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from typing import Any
 import gymnasium
 from gymnasium import spaces
 
-from ._common import RENDER_MODES, EpisodeSeeds, check_render_mode, observation_space
+from ._common import RENDER_MODES, EpisodeSeeds, check_action, check_render_mode, observation_space
 from ._core import Env
 
 IDS: dict[str, dict[str, Any]] = {
@@ -52,9 +53,9 @@ def make_core(system: str, **kwargs: Any) -> Env:
 class SoccerEnv(gymnasium.Env):
     """A one-agent soccerlab environment as a Gymnasium ``Env``.
 
-    Observations are the core's float32 vector, in a ``Box`` of the core's proven bounds
-    where it has them (Grid Soccer, Pen Football) and ``Box(-inf, inf)`` otherwise; actions
-    ``Discrete(n)``.
+    Observations are the core's float32 vector, in a ``Box`` of the bounds the core proves
+    (its environment spec); actions ``Discrete(n)``; ``spec.max_episode_steps`` the core's
+    longest episode.
     """
 
     metadata = {"render_modes": RENDER_MODES}
@@ -77,7 +78,8 @@ class SoccerEnv(gymnasium.Env):
         return self.core.observe(0), {"digest": self.core.digest()}
 
     def step(self, action):
-        rewards, terminated, truncated = self.core.step([int(action)])
+        a = check_action(action, int(self.action_space.n), "the agent")
+        rewards, terminated, truncated = self.core.step([a])
         obs = self.core.observe(0)
         return obs, float(rewards[0]), terminated, truncated, {"digest": self.core.digest()}
 

@@ -1,6 +1,7 @@
 """PettingZoo parallel environments for the multi-agent settings of soccerlab.
 
-``SoccerParallelEnv`` wraps any core environment; agents are named by system:
+``SoccerParallelEnv`` wraps any core environment; agents carry the names of the core's
+environment spec:
 
 - Grid Soccer: ``left_0 … left_{n-1}``, ``right_0 …`` (``soccerlab.pettingzoo.grid(preset=...,
   team_size=...)``); with ``opponent="hc"`` or ``"random"`` only the left team,
@@ -20,21 +21,8 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from ._common import RENDER_MODES, EpisodeSeeds, check_render_mode, observation_space
+from ._common import RENDER_MODES, EpisodeSeeds, check_action, check_render_mode, observation_space
 from ._core import Env
-
-
-def _names(core: Env) -> list[str]:
-    n = core.agents
-    if core.system == "grid" and core.opponent is not None:
-        return [f"left_{i}" for i in range(n)]
-    if core.system == "grid":
-        return [f"left_{i}" for i in range(n // 2)] + [f"right_{i}" for i in range(n // 2)]
-    if core.system == "pen" and n == 2:
-        return ["red", "blue"]
-    if core.system == "pitch":
-        return [f"attacker_{i}" for i in range(n)]
-    return [f"agent_{i}" for i in range(n)]
 
 
 class SoccerParallelEnv(ParallelEnv):
@@ -45,7 +33,7 @@ class SoccerParallelEnv(ParallelEnv):
     def __init__(self, core: Env, render_mode: str | None = None):
         self.core = core
         self.render_mode = check_render_mode(render_mode)
-        self.possible_agents = _names(core)
+        self.possible_agents = list(core.agent_names)
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         counts = core.action_counts
@@ -75,8 +63,11 @@ class SoccerParallelEnv(ParallelEnv):
         missing = [a for a in self.possible_agents if a not in actions]
         if missing:
             raise ValueError(f"no action for {missing}: every agent acts every step")
+        extra = [a for a in actions if a not in self._index]
+        if extra:
+            raise ValueError(f"actions for unknown agents {extra!r} (agents: {self.possible_agents})")
         rewards, terminated, truncated = self.core.step(
-            [int(actions[a]) for a in self.possible_agents]
+            [check_action(actions[a], self._action_spaces[a].n, a) for a in self.possible_agents]
         )
         obs = self._observations()
         digest = self.core.digest()

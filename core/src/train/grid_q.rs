@@ -2,27 +2,25 @@
 //! game after game against an opponent and learns after every step.
 //!
 //! One [`Trainer`] owns the game, borrows the Q-table and holds every random stream
-//! (exploration, opponent) derived from one seed, so a run is reproducible bit for bit, and
-//! it can be stopped between games and resumed from a [`Snapshot`].
+//! (exploration, and the opponent's own stream) derived from one seed, so a run is
+//! reproducible bit for bit, and it can be stopped between games and resumed from a
+//! [`Snapshot`]. The games of a run form one match: the conceding side kicks off the next
+//! game and the environment's random stream runs on across games, as in GSS.
 
-use super::agents::Agent;
-use super::config::{Config, ConfigError};
-use super::game::Game;
-use super::rules::Side;
-use super::state::Encoding;
-use crate::env::Env;
+use crate::env::Env as _;
+use crate::grid::{self, Config, ConfigError, Encoding, Side};
 use crate::learn::q;
 use crate::learn::schedule::{Epsilon, Tracker};
-use crate::policy::{QTable, TableError};
+use crate::policy::{self, Policy, QTable, TableError};
 use crate::rng::{Purpose, Rng};
 
 /// Who the learner plays.
-#[derive(Clone, Copy, Debug)]
-pub enum Opponent<'a> {
+#[derive(Clone, Debug)]
+pub enum Opponent<P> {
     /// Itself: both players act from and update the same table.
     SelfPlay,
-    /// A fixed agent.
-    Fixed(Agent<'a>),
+    /// A fixed policy (the right player, seat 1), on its own stream.
+    Fixed(P),
 }
 
 /// The learner's settings.
@@ -63,6 +61,35 @@ impl Learner {
             self.action_count as u32,
         )
     }
+
+    /// Checks the learner against the rules it will play: a 1-v-1 game, at least one and at
+    /// most nine table columns, each an action of the rules, the Q-learning parameters and
+    /// the exploration schedule valid (the checks every host runs before a run starts).
+    pub fn validate(&self, cfg: &Config) -> Result<(), TrainerError> {
+        cfg.validate().map_err(TrainerError::Config)?;
+        if cfg.team_size != 1 {
+            return Err(TrainerError::NotOneVersusOne);
+        }
+        if self.action_count == 0 || self.action_count as usize > self.actions.len() {
+            return Err(TrainerError::NoActions);
+        }
+        if let Some(&a) = self.actions().iter().find(|&&a| a >= cfg.action_count()) {
+            return Err(TrainerError::Action(a));
+        }
+        if let Some(k) =
+            (1..self.actions().len()).find(|&i| self.actions()[..i].contains(&self.actions()[i]))
+        {
+            return Err(TrainerError::DuplicateAction(self.actions()[k]));
+        }
+        self.params.validate().map_err(TrainerError::Params)?;
+        self.epsilon.validate().map_err(TrainerError::Schedule)?;
+        if let Encoding::Relative { window } = self.encoding
+            && window == 0
+        {
+            return Err(TrainerError::Window);
+        }
+        Ok(())
+    }
 }
 
 /// How a game ended for the learner.
@@ -92,7 +119,7 @@ pub struct GameRecord {
 }
 
 /// Why a trainer could not be made.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TrainerError {
     /// The rules are invalid.
     Config(ConfigError),
@@ -102,9 +129,18 @@ pub enum TrainerError {
     Table(TableError),
     /// A learner action is not an action of the rules.
     Action(u32),
-    /// The learner has no actions.
+    /// A learner action appears twice among the table's columns.
+    DuplicateAction(u32),
+    /// The learner has no actions (or more columns than it can hold).
     NoActions,
-    /// A snapshot holds an impossible RNG state (all zero).
+    /// Alpha or gamma out of range.
+    Params(q::ParamsError),
+    /// A bad exploration schedule.
+    Schedule(crate::learn::schedule::ScheduleError),
+    /// A relative encoding with a window of 0.
+    Window,
+    /// A snapshot that cannot belong to this run (an all-zero RNG state, a kick-off side
+    /// other than 0 or 1).
     Snapshot,
 }
 
@@ -119,10 +155,16 @@ impl core::fmt::Display for TrainerError {
             TrainerError::Action(a) => {
                 write!(f, "learner action {a} is not an action of the rules")
             }
-            TrainerError::NoActions => f.write_str("the learner needs at least one action"),
-            TrainerError::Snapshot => {
-                f.write_str("the snapshot holds an invalid (all-zero) RNG state")
+            TrainerError::DuplicateAction(a) => {
+                write!(f, "learner action {a} is listed twice")
             }
+            TrainerError::NoActions => f.write_str("the learner needs 1 to 9 actions"),
+            TrainerError::Params(e) => e.fmt(f),
+            TrainerError::Schedule(e) => e.fmt(f),
+            TrainerError::Window => f.write_str("the relative encoding's window must be at least 1"),
+            TrainerError::Snapshot => f.write_str(
+                "the snapshot cannot belong to this run (an all-zero RNG state or a kick-off side other than 0 or 1)",
+            ),
         }
     }
 }
@@ -136,7 +178,7 @@ pub struct Snapshot {
     pub steps: u64,
     /// Exploration RNG state.
     pub explore: [u64; 4],
-    /// Opponent RNG state.
+    /// The opponent policy's RNG state (its stream's state when it draws nothing).
     pub opponent: [u64; 4],
     /// Environment RNG state.
     pub env: [u64; 4],
@@ -148,41 +190,41 @@ pub struct Snapshot {
 
 /// A running experiment.
 #[derive(Debug)]
-pub struct Trainer<'a, 't> {
-    game: Game,
+pub struct Trainer<'t, P> {
+    game: grid::Env,
     table: QTable<'t>,
-    opponent: Opponent<'a>,
+    opponent: Opponent<P>,
     learner: Learner,
     eps: Tracker,
     explore: Rng,
-    opp_rng: Rng,
+    /// The opponent's stream as handed to it (policies that draw nothing keep no stream, so
+    /// the snapshot stores this one for them).
+    opp_stream: Rng,
     games: u64,
 }
 
-impl<'a, 't> Trainer<'a, 't> {
+impl<'t, P: Policy<grid::Env>> Trainer<'t, P> {
     /// A fresh run: `values` must hold `learner.table_shape(cfg)` values (their content is
-    /// the starting table, usually zeros).
+    /// the starting table, usually zeros). The opponent plays seat 1 on the stream
+    /// `policy::stream(seed, 0)`.
     pub fn new(
         cfg: Config,
         learner: Learner,
-        opponent: Opponent<'a>,
+        mut opponent: Opponent<P>,
         values: &'t mut [f32],
         seed: u64,
     ) -> Result<Self, TrainerError> {
-        cfg.validate().map_err(TrainerError::Config)?;
-        if cfg.team_size != 1 {
-            return Err(TrainerError::NotOneVersusOne);
-        }
-        if learner.action_count == 0 || learner.action_count as usize > learner.actions.len() {
-            return Err(TrainerError::NoActions);
-        }
-        if let Some(&a) = learner.actions().iter().find(|&&a| a >= cfg.action_count()) {
-            return Err(TrainerError::Action(a));
-        }
+        learner.validate(&cfg)?;
         let (states, actions) = learner.table_shape(&cfg);
         let table = QTable::new(values, states, actions).map_err(TrainerError::Table)?;
-        let mut game = Game::new(cfg).map_err(TrainerError::Config)?;
+        let mut game = grid::Env::new(cfg).map_err(TrainerError::Config)?;
         game.reset(seed);
+        // Worker 0 of the run's seed: the stream the opponent has drawn from since the
+        // first version of this trainer (the fixtures pin it).
+        let opp_stream = policy::stream(seed, 0);
+        if let Opponent::Fixed(p) = &mut opponent {
+            p.reset(opp_stream.clone());
+        }
         Ok(Trainer {
             game,
             table,
@@ -190,43 +232,45 @@ impl<'a, 't> Trainer<'a, 't> {
             learner,
             eps: Tracker::new(learner.epsilon),
             explore: Rng::stream(seed, 0, Purpose::EXPLORE),
-            opp_rng: Rng::stream(seed, 0, Purpose::OPPONENT),
+            opp_stream,
             games: 0,
         })
     }
 
-    /// Continues a run from a snapshot (taken from a trainer with the same settings).
+    /// Continues a run from a snapshot (taken from a trainer with the same settings), in
+    /// time independent of the run's length.
     pub fn resume(&mut self, snap: &Snapshot) -> Result<(), TrainerError> {
         let bad = TrainerError::Snapshot;
-        self.games = snap.games;
-        self.eps = Tracker::new(self.learner.epsilon);
-        // Replaying the schedule's ticks is exact and cheap (integer counting plus a few
-        // multiplications), and avoids storing a float that could disagree with it.
-        for _ in 0..snap.steps {
-            self.eps.tick();
-        }
-        self.explore = Rng::from_state(snap.explore).ok_or(bad)?;
-        self.opp_rng = Rng::from_state(snap.opponent).ok_or(bad)?;
+        let kickoff = match snap.kickoff {
+            0 => Side::Left,
+            1 => Side::Right,
+            _ => return Err(bad),
+        };
+        let explore = Rng::from_state(snap.explore).ok_or(bad)?;
+        let opponent = Rng::from_state(snap.opponent).ok_or(bad)?;
         let env_rng = Rng::from_state(snap.env).ok_or(bad)?;
-        self.game.restore_match(
-            env_rng,
-            snap.score,
-            if snap.kickoff == 0 {
-                Side::Left
-            } else {
-                Side::Right
-            },
-        );
+        self.games = snap.games;
+        self.eps = Tracker::at_step(self.learner.epsilon, snap.steps);
+        self.explore = explore;
+        self.opp_stream = opponent.clone();
+        if let Opponent::Fixed(p) = &mut self.opponent {
+            p.reset(opponent);
+        }
+        self.game.restore_match(env_rng, snap.score, kickoff);
         Ok(())
     }
 
     /// The state to save between games.
     pub fn snapshot(&self) -> Snapshot {
+        let opponent = match &self.opponent {
+            Opponent::Fixed(p) => p.rng().unwrap_or(&self.opp_stream).state(),
+            Opponent::SelfPlay => self.opp_stream.state(),
+        };
         Snapshot {
             games: self.games,
             steps: self.eps.steps(),
             explore: self.explore.state(),
-            opponent: self.opp_rng.state(),
+            opponent,
             env: self.game.rng_state(),
             score: self.game.score(),
             kickoff: self.game.kickoff().index() as u8,
@@ -249,7 +293,7 @@ impl<'a, 't> Trainer<'a, 't> {
     }
 
     /// The game (for rendering).
-    pub fn game(&self) -> &Game {
+    pub fn game(&self) -> &grid::Env {
         &self.game
     }
 
@@ -267,12 +311,12 @@ impl<'a, 't> Trainer<'a, 't> {
         loop {
             let eps = self.eps.epsilon();
             let a_left = self.table.epsilon_greedy(s_left, eps, &mut self.explore);
-            let (a_right, right_action) = match self.opponent {
+            let (a_right, right_action) = match &mut self.opponent {
                 Opponent::SelfPlay => {
                     let a = self.table.epsilon_greedy(s_right, eps, &mut self.explore);
                     (a, self.learner.actions[a as usize])
                 }
-                Opponent::Fixed(agent) => (0, agent.act(&self.game, 1, &mut self.opp_rng)),
+                Opponent::Fixed(agent) => (0, agent.act(&self.game, 1)),
             };
             let actions = [self.learner.actions[a_left as usize], right_action];
             // Actions were validated against the rules in `new`, and the game is not over.

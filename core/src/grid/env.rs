@@ -1,8 +1,8 @@
 //! The Grid Soccer environment: a [`Rules`] set, the board, the score and the RNG.
 
-use super::config::{Config, ConfigError, Rewards};
+use super::config::{Config, ConfigError, Kickoff, MAX_TEAM, Rewards};
 use super::rules::{Action, Board, Cell, Chance, MAX_PLAYERS, Resolution, Rules, Side};
-use crate::env::{self, ObserveError, Status, StepError};
+use crate::env::{self, Bounds, ObserveError, Status, StepError};
 use crate::rng::{Purpose, Rng};
 use crate::trace::Fnv64;
 
@@ -107,54 +107,21 @@ impl Events {
     }
 }
 
-/// The home cell of uniform number `unum` (1-based) of the left team.
-///
-/// The first three players take the hand-coded client's homes ((2, 2), (rows - 1, 2),
-/// (rows / 2 + 1, 4)) when the field has room for them; everyone else fills the half
-/// column by column from the goal line. That is GSS's default-home formula with its row
-/// fixed: GSS computes `row = unum % rows`, which puts uniform number `rows` on row 0, off
-/// the field; here `row = (unum - 1) % rows + 1`.
-fn home_cells(cfg: &Config, out: &mut [Cell; MAX_PLAYERS]) {
-    let rows = cfg.rows as i8;
-    let n = cfg.team_size as usize;
-    for (taken, u) in (1..=n).enumerate() {
-        let hc = match u {
-            1 => Cell::new(2, 2),
-            2 => Cell::new(rows - 1, 2),
-            _ => Cell::new(rows / 2 + 1, 4),
-        };
-        let hc_fits = cfg.rows >= 4 && cfg.cols >= 8 && u <= 3;
-        let mut cell = hc;
-        if !hc_fits || out[..taken].contains(&hc) {
-            let mut k = 0i32;
-            loop {
-                let c = Cell::new((k % rows as i32) as i8 + 1, (k / rows as i32) as i8 + 1);
-                if !out[..taken].contains(&c) {
-                    cell = c;
-                    break;
-                }
-                k += 1;
-            }
-        }
-        out[taken] = cell;
-    }
-}
-
 /// Grid Soccer (Iravanian and Araghi's Grid Soccer Simulator; Desai 2015), one game per
 /// episode. See the [module docs](super) for the rules, parameters and render legend.
 ///
 /// ```
-/// use soccerlab_core::grid::{Config, Preset, Game};
-/// use soccerlab_core::Env;
-/// let mut g = Game::new(Config::preset(Preset::Gss)).unwrap();
+/// use soccerlab_core::grid::{self, Config, Preset};
+/// use soccerlab_core::Env as _;
+/// let mut g = grid::Env::new(Config::preset(Preset::Paper)).unwrap();
 /// g.reset(1);
 /// let mut rewards = [0.0; 2];
 /// let status = g.step(&[1, 0], &mut rewards).unwrap(); // left moves east, right holds
 /// assert!(!status.done());
-/// assert_eq!(g.board().pos[0].col, 3);
+/// assert_eq!(g.board().pos[0].col, 3); // from its home (2, 2)
 /// ```
 #[derive(Clone, Debug)]
-pub struct Game {
+pub struct Env {
     rules: Rules,
     /// Action index -> absolute-frame action, for the left and the right team (mirrored).
     decode: [[Action; MAX_ACTIONS]; 2],
@@ -182,16 +149,17 @@ pub struct Outcome {
     pub scorer: Option<Side>,
 }
 
-impl Game {
+impl Env {
     /// A game with the given rules, reset with seed 0.
-    pub fn new(cfg: Config) -> Result<Game, ConfigError> {
+    pub fn new(cfg: Config) -> Result<Env, ConfigError> {
         cfg.validate()?;
         let rules = Rules::new(cfg);
         let n = cfg.team_size as usize;
         let mut homes = [Cell::default(); MAX_PLAYERS];
-        home_cells(&cfg, &mut homes);
-        for i in 0..n {
-            homes[n + i] = rules.rotate(homes[i]);
+        cfg.homes[0].resolve(cfg.team_size, cfg.rows, cfg.cols, &mut homes[..n]);
+        cfg.homes[1].resolve(cfg.team_size, cfg.rows, cfg.cols, &mut homes[n..2 * n]);
+        for h in &mut homes[n..2 * n] {
+            *h = rules.rotate(*h);
         }
         // GSS `ChooseDefaultPlayers`: the home nearest the centre (rows / 2, cols / 2),
         // lowest index on ties, kicks off for its team.
@@ -218,7 +186,7 @@ impl Game {
             decode[0][index as usize] = a;
             decode[1][index as usize] = a.mirrored();
         }
-        let mut g = Game {
+        let mut g = Env {
             rules,
             decode,
             action_count: cfg.action_count(),
@@ -461,7 +429,7 @@ impl Game {
     }
 }
 
-/// Why [`Game::set_board`] refused a board.
+/// Why [`Env::set_board`] refused a board.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SetBoardError {
     /// Not one cell per player, or no such owner.
@@ -482,13 +450,64 @@ impl core::fmt::Display for SetBoardError {
     }
 }
 
-impl env::Env for Game {
+/// The players' names: the left team's `left_0` … `left_10`, then the right team's.
+const AGENT_NAMES: [[&str; MAX_TEAM as usize]; 2] = [
+    [
+        "left_0", "left_1", "left_2", "left_3", "left_4", "left_5", "left_6", "left_7", "left_8",
+        "left_9", "left_10",
+    ],
+    [
+        "right_0", "right_1", "right_2", "right_3", "right_4", "right_5", "right_6", "right_7",
+        "right_8", "right_9", "right_10",
+    ],
+];
+
+/// The action names: the moves (Hold, then the compass and king directions), then one pass
+/// per teammate, `pass_k` to the `k`-th teammate (teammates in team order, skipping oneself,
+/// numbered from 1).
+const MOVE_NAMES: [&str; 9] = ["hold", "E", "S", "W", "N", "NE", "SE", "SW", "NW"];
+const PASS_NAMES: [&str; MAX_TEAM as usize - 1] = [
+    "pass_1", "pass_2", "pass_3", "pass_4", "pass_5", "pass_6", "pass_7", "pass_8", "pass_9",
+    "pass_10",
+];
+
+impl env::Env for Env {
     fn agents(&self) -> usize {
         self.board.players()
     }
 
+    fn agent_name(&self, agent: usize) -> &'static str {
+        let n = self.rules.cfg.team_size as usize;
+        if agent >= 2 * n {
+            return "";
+        }
+        AGENT_NAMES[agent / n][agent % n]
+    }
+
     fn action_count(&self, _agent: usize) -> u32 {
         self.rules.cfg.action_count()
+    }
+
+    fn action_name(&self, agent: usize, action: u32) -> &'static str {
+        let cfg = &self.rules.cfg;
+        if agent >= self.board.players() {
+            return "";
+        }
+        match Action::from_index(action, cfg) {
+            Some(Action::Hold) => MOVE_NAMES[0],
+            Some(Action::Move(_)) => MOVE_NAMES[action as usize],
+            Some(Action::Pass(k)) => PASS_NAMES[k as usize],
+            None => "",
+        }
+    }
+
+    /// Every component lies in [0, 1]: cells scaled by the field, then flags.
+    fn observation_bounds(&self, _index: usize) -> Bounds {
+        Bounds::new(0.0, 1.0)
+    }
+
+    fn max_episode_steps(&self) -> u32 {
+        self.rules.cfg.step_cap
     }
 
     /// For each player in the viewer's order (itself, teammates, opponents): row and column
@@ -501,7 +520,18 @@ impl env::Env for Game {
     fn reset(&mut self, seed: u64) {
         self.rng = Rng::stream(seed, 0, Purpose::ENV);
         self.score = [0; 2];
-        self.kickoff = Side::Left;
+        self.kickoff = match self.rules.cfg.kickoff {
+            Kickoff::Left => Side::Left,
+            // Set by the last goal (`step_absolute`); a draw keeps it.
+            Kickoff::Conceding => self.kickoff,
+            Kickoff::Random => {
+                if self.rng.coin() {
+                    Side::Right
+                } else {
+                    Side::Left
+                }
+            }
+        };
         self.next_game();
     }
 
@@ -537,11 +567,11 @@ impl env::Env for Game {
     }
 
     fn render(&self, out: &mut dyn core::fmt::Write) -> core::fmt::Result {
-        Game::render(self, out)
+        Env::render(self, out)
     }
 
     fn is_over(&self) -> bool {
-        Game::is_over(self)
+        Env::is_over(self)
     }
 
     fn digest(&self) -> u64 {
@@ -563,7 +593,7 @@ impl env::Env for Game {
     }
 }
 
-impl Game {
+impl Env {
     /// The environment RNG's state (for checkpoints).
     pub fn rng_state(&self) -> [u64; 4] {
         self.rng.state()
