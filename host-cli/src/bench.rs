@@ -1,7 +1,7 @@
 //! `soccerlab bench`: throughput of the core, measured (never asserted in tests).
 
 use crate::grid::config::{OpponentKind, RunConfig};
-use crate::grid::train;
+use crate::grid::run;
 use anyhow::{Result, anyhow};
 use soccerlab_core::Env;
 use soccerlab_core::grid::{self, Config, Preset};
@@ -375,7 +375,7 @@ fn grid_figures(min_time: Duration, games: u64) -> Result<Vec<Figure>> {
             ..RunConfig::default()
         };
         let t0 = Instant::now();
-        let s = train::train_in_memory(&cfg, &mut train::Silent)?;
+        let s = run::train_in_memory(&cfg, &mut run::Silent)?;
         let total = t0.elapsed();
         out.push(Figure {
             name: format!("Q-learning run vs {}: {games} games", op.name()),

@@ -1,15 +1,16 @@
 //! # soccerlab-cli
 //!
-//! The `soccerlab` command and the std glue that both hosts share: run folders, atomic
-//! files, versioned checkpoints, training drivers, fixtures, plots and benchmarks. The rules
-//! and the learning live in `soccerlab-core`; this crate only moves data in and out.
+//! The `soccerlab` command: training runs into run folders, the papers' experiment sets,
+//! plots and match renders, fixtures in their readable form, benchmarks. File formats, data
+//! loaders and drivers are `soccerlab-std` (shared with the Python host); the rules and the
+//! learning are `soccerlab-core`.
 
 pub mod bench;
-pub mod checkpoint;
 pub mod fixtures;
-pub mod fsutil;
 pub mod grid;
 pub mod pen;
 pub mod pitch;
 pub mod plot;
 pub mod progress;
+
+pub use soccerlab_std::{checkpoint, fsutil};

@@ -704,10 +704,10 @@ fn run_pen(cmd: PenCommand, progress: bool) -> Result<()> {
             if let Some(p) = &trajectory {
                 pen::trajectory::save(p, &t)?;
             }
-            let r =
+            let (r, frames) =
                 pen::render_trajectory(&t, "the recorded game", every, Some(&out), svg.as_deref())?;
             println!("{}", pen::summary(&t, &r));
-            println!("wrote {} ({} frames)", out.display(), r.snapshots.len());
+            println!("wrote {} ({frames} frames)", out.display());
             for p in svg.iter().chain(trajectory.iter()) {
                 println!("wrote {}", p.display());
             }
@@ -721,10 +721,10 @@ fn run_pen(cmd: PenCommand, progress: bool) -> Result<()> {
         } => {
             let t = pen::trajectory::load(&file)?;
             let name = file.display().to_string();
-            let r = pen::render_trajectory(&t, &name, every, Some(&out), svg.as_deref())?;
+            let (r, frames) = pen::render_trajectory(&t, &name, every, Some(&out), svg.as_deref())?;
             println!("{}", pen::summary(&t, &r));
             println!("replays bit for bit: digest {:016x}", t.digest);
-            println!("wrote {} ({} frames)", out.display(), r.snapshots.len());
+            println!("wrote {} ({frames} frames)", out.display());
             if let Some(p) = &svg {
                 println!("wrote {}", p.display());
             }

@@ -634,6 +634,31 @@ impl Game {
         }
     }
 
+    /// FNV-1a digest of the physics state: preset, then red, blue (x, y, vx, vy as the raw
+    /// I32F32 bits, little-endian i64; the two jump flags as bytes), the ball (x, y, vx,
+    /// vy), the scores and `time_steps` (u32). What recorded games (`.slpt`) store.
+    pub fn digest(&self) -> u64 {
+        let mut h = crate::trace::Fnv64::new();
+        h.u8(match self.rules.preset {
+            Preset::Classic => 0,
+            Preset::Default => 1,
+        });
+        for p in [&self.red, &self.blue] {
+            for v in [p.x, p.y, p.vx, p.vy] {
+                h.u64(v.to_bits() as u64);
+            }
+            h.u8(p.can_double_jump as u8);
+            h.u8(p.latch as u8);
+        }
+        for v in [self.ball.x, self.ball.y, self.ball.vx, self.ball.vy] {
+            h.u64(v.to_bits() as u64);
+        }
+        h.u32(self.score_red);
+        h.u32(self.score_blue);
+        h.u32(self.time_steps);
+        h.finish()
+    }
+
     /// The internal 12-dim observation (§8): red, blue, ball, each
     /// `x/230, y/150, vx/20, vy/20`, divided in fixed point, then converted to `f32`.
     pub fn observation(&self, out: &mut [f32; 12]) {

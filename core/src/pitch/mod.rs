@@ -184,6 +184,7 @@ impl Action {
 
 /// Where everyone is at one moment, in the attacking team's frame (it attacks +x).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Positions {
     /// The four attackers.
     pub attackers: [Vec2; ATTACKERS],

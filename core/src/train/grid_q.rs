@@ -14,6 +14,9 @@ use crate::learn::schedule::{Epsilon, Tracker};
 use crate::policy::{self, Policy, QTable, TableError};
 use crate::rng::{Purpose, Rng};
 
+/// The widest window of the relative encoding (its table grows with the square of it).
+pub const MAX_WINDOW: u8 = 20;
+
 /// Who the learner plays.
 #[derive(Clone, Debug)]
 pub enum Opponent<P> {
@@ -84,7 +87,7 @@ impl Learner {
         self.params.validate().map_err(TrainerError::Params)?;
         self.epsilon.validate().map_err(TrainerError::Schedule)?;
         if let Encoding::Relative { window } = self.encoding
-            && window == 0
+            && !(1..=MAX_WINDOW).contains(&window)
         {
             return Err(TrainerError::Window);
         }
@@ -137,7 +140,7 @@ pub enum TrainerError {
     Params(q::ParamsError),
     /// A bad exploration schedule.
     Schedule(crate::learn::schedule::ScheduleError),
-    /// A relative encoding with a window of 0.
+    /// A relative encoding's window outside `1..=MAX_WINDOW`.
     Window,
     /// A snapshot that cannot belong to this run (an all-zero RNG state, a kick-off side
     /// other than 0 or 1).
@@ -161,7 +164,10 @@ impl core::fmt::Display for TrainerError {
             TrainerError::NoActions => f.write_str("the learner needs 1 to 9 actions"),
             TrainerError::Params(e) => e.fmt(f),
             TrainerError::Schedule(e) => e.fmt(f),
-            TrainerError::Window => f.write_str("the relative encoding's window must be at least 1"),
+            TrainerError::Window => write!(
+                f,
+                "the relative encoding's window must be in 1..={MAX_WINDOW}"
+            ),
             TrainerError::Snapshot => f.write_str(
                 "the snapshot cannot belong to this run (an all-zero RNG state or a kick-off side other than 0 or 1)",
             ),
@@ -171,6 +177,7 @@ impl core::fmt::Display for TrainerError {
 
 /// Everything besides the Q-table needed to resume a run between games.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Snapshot {
     /// Games played.
     pub games: u64,

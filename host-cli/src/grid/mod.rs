@@ -1,9 +1,8 @@
-//! Grid Soccer on the host: run configuration, training runs, the paper's experiment set,
-//! the DP solver and watching games.
+//! Grid Soccer commands: a training run into a folder, the paper's experiment set, watching
+//! games. Formats, agents, the run driver and the DP solve are `soccerlab_std::grid`.
 
-pub mod agents;
-pub mod config;
 pub mod paper;
 pub mod play;
-pub mod solve;
 pub mod train;
+
+pub use soccerlab_std::grid::{agents, config, run, solve};

@@ -7,7 +7,8 @@
 //! folder; the comparison figures and `report.md` go to the top folder.
 
 use super::config::{EncodingKind, OpponentKind, RunConfig};
-use super::train::{self, Block, Observer, Summary, TABLE2_AT};
+use super::run::{self, Block, Observer, Summary, TABLE2_AT};
+use super::train;
 use crate::plot::{Chart, Series};
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
@@ -100,7 +101,7 @@ pub fn run(
                     };
                     let Some(v) = vars.get(i) else { break };
                     let mut obs = Shared(&bar);
-                    let r = train::train_in_memory(&v.config, &mut obs).and_then(|s| {
+                    let r = run::train_in_memory(&v.config, &mut obs).and_then(|s| {
                         let dir = out.join(v.name);
                         std::fs::create_dir_all(&dir)
                             .with_context(|| format!("creating {}", dir.display()))?;
@@ -267,7 +268,7 @@ pub fn report(set: &[(Variant, Summary)]) -> String {
         ("vs-dp", "DP", OpponentKind::Dp),
     ] {
         let s = by(set, name);
-        let paper = train::paper_table2(op).unwrap_or([0; 7]);
+        let paper = run::paper_table2(op).unwrap_or([0; 7]);
         let mut row = format!("| {label} |");
         for (i, (_, w)) in s.table2().iter().enumerate() {
             write!(row, " {w} / {} |", paper[i]).unwrap();

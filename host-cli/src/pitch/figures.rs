@@ -674,10 +674,11 @@ mod tests {
     }
 
     fn demo() -> Demo {
-        use super::super::prep::{Pos, Step};
+        use super::super::prep::Step;
+        use soccerlab_core::pitch::Positions;
         let step = |t: f32, actions: [u8; 4]| Step {
             frame: t,
-            pos: Pos {
+            pos: Positions {
                 attackers: [[0.5, -0.1], [0.6 + 0.01 * t, 0.05], [0.4, 0.2], [0.5, -0.3]],
                 defenders: std::array::from_fn(|k| [0.3 + 0.08 * k as f32, 0.1 - 0.02 * t]),
                 // A ball beyond the touchline and the goal line still fits the chart.

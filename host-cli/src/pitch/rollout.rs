@@ -111,7 +111,7 @@ pub fn path_tackle_risk(d: &super::prep::Demo, first: usize) -> f64 {
     let survive: f64 = d.steps[..end]
         .iter()
         .skip(first)
-        .filter_map(|st| pressure(&st.pos.into()))
+        .filter_map(|st| pressure(&st.pos))
         .map(|m| 1.0 - env::tackle_hazard(Fx::from_num(m * m)) as f64)
         .product();
     1.0 - survive
@@ -185,7 +185,7 @@ pub fn run(
                 (first, d.steps[first].pos, None)
             }
         };
-        let at: Positions = at.into();
+        let at: Positions = at;
         e.reset_to(ep_seed, &at, holder)
             .map_err(|err| anyhow!("sequence {} of {}: {err}", k, d.game))?;
         *t.demo_outcomes
@@ -232,7 +232,7 @@ pub fn run(
             if step + 1 < d.steps.len()
                 && let soccerlab_core::pitch::Owner::Attacker(_) = e.owner()
                 && let Some(pe) = pressure(&e.positions())
-                && let Some(pd) = pressure(&d.steps[step + 1].pos.into())
+                && let Some(pd) = pressure(&d.steps[step + 1].pos)
             {
                 t.pressure_env_m.push(pe);
                 t.pressure_demo_m.push(pd);

@@ -1,7 +1,7 @@
 //! Agents named on the command line: `random`, `hc`, `dp`, `dp:FILE`, `q:FILE`.
 
 use super::config::EncodingKind;
-use super::train::{KIND as QKIND, QRun};
+use super::run::{KIND as QKIND, QRun};
 use anyhow::{Context, Result, bail};
 use soccerlab_core::grid::{Config, Encoding};
 use soccerlab_core::policy::grid::{Bot, Dp, GreedyQ};

@@ -5,11 +5,12 @@
 //! length, postcard payload ([`Trajectory`]), FNV-1a checksum. The payload records the
 //! preset, the seed the agents were seeded from, the [`Mode`] (when the game stops), the
 //! agent names (for display), the keys per tick (`Keys::bits`, game key space: blue's are
-//! not mirrored) and the [`super::game_digest`] of the state after the last
-//! tick, which a replay must reproduce.
+//! not mirrored) and the physics digest ([`Game::digest`]) of the state after the last tick,
+//! which a replay must reproduce. A file is checked before it is replayed: a known preset,
+//! agent names of at most [`MAX_NAME`] bytes, at most [`super::play::MAX_RECORD_TICKS`]
+//! ticks, every key below 8.
 
-use super::render::Snapshot;
-use super::{game_digest, parse_preset};
+use super::parse_preset;
 use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 use soccerlab_core::pen::{Game, Keys, Side};
@@ -53,8 +54,43 @@ pub struct Trajectory {
     pub blue: String,
     /// Per tick, the game keys of red and blue (`Keys::bits`: 1 left, 2 right, 4 jump).
     pub keys: Vec<[u8; 2]>,
-    /// [`super::game_digest`] after the last tick.
+    /// [`Game::digest`] after the last tick.
     pub digest: u64,
+}
+
+/// The longest agent name a trajectory may carry, in bytes.
+pub const MAX_NAME: usize = 64;
+
+impl Trajectory {
+    /// Checks everything a replay relies on (module docs); `name` (the file) is used in
+    /// errors.
+    pub fn validate(&self, name: &str) -> Result<()> {
+        parse_preset(&self.preset).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+        for (side, n) in [("red", &self.red), ("blue", &self.blue)] {
+            if n.len() > MAX_NAME {
+                bail!(
+                    "{name} is corrupt: the {side} agent's name has {} bytes (at most {MAX_NAME})",
+                    n.len()
+                );
+            }
+        }
+        let max = super::play::MAX_RECORD_TICKS as usize;
+        if self.keys.len() > max {
+            bail!(
+                "{name} is corrupt: {} ticks (a recording holds at most {max})",
+                self.keys.len()
+            );
+        }
+        if let Some((i, [r, b])) = self
+            .keys
+            .iter()
+            .enumerate()
+            .find(|(_, [r, b])| *r > 7 || *b > 7)
+        {
+            bail!("{name} is corrupt: key bits {r}, {b} at tick {i} (each must be below 8)");
+        }
+        Ok(())
+    }
 }
 
 /// A trajectory re-simulated.
@@ -62,47 +98,45 @@ pub struct Trajectory {
 pub struct Replayed {
     /// The final state.
     pub game: Game,
-    /// One snapshot per `every` ticks (tick 0 first, the last tick always).
-    pub snapshots: Vec<Snapshot>,
     /// Every goal: who scored, after which tick.
     pub goals: Vec<(Side, u32)>,
 }
 
-/// Replays `t` through the physics, keeping a snapshot every `every` ticks (`every >= 1`),
-/// and checks the final digest. `name` (the file) is used in errors.
-pub fn replay(t: &Trajectory, name: &str, every: u32) -> Result<Replayed> {
+/// Replays `t` through the physics, handing `frame` the state at tick 0, every `every`
+/// ticks (`every >= 1`) and after the last tick, with the last goal so far, and checks the
+/// final digest. `name` (the file) is used in errors.
+pub fn replay(
+    t: &Trajectory,
+    name: &str,
+    every: u32,
+    mut frame: impl FnMut(&Game, Option<(Side, u32)>),
+) -> Result<Replayed> {
+    t.validate(name)?;
     let preset = parse_preset(&t.preset).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     let every = every.max(1);
     let mut game = Game::new(preset);
     let mut last_goal = None;
     let mut goals = Vec::new();
-    let mut snapshots = vec![Snapshot::of(&game, None)];
+    frame(&game, None);
     let n = t.keys.len();
     for (i, &[r, b]) in t.keys.iter().enumerate() {
-        if r > 7 || b > 7 {
-            bail!("{name} is corrupt: key bits {r}, {b} at tick {i} (each must be below 8)");
-        }
         let ev = game.step(Keys::from_bits(r), Keys::from_bits(b));
         if let Some(side) = ev.scored {
             last_goal = Some((side, ev.time_steps));
             goals.push((side, ev.time_steps));
         }
         if ev.time_steps.is_multiple_of(every) || i + 1 == n {
-            snapshots.push(Snapshot::of(&game, last_goal));
+            frame(&game, last_goal);
         }
     }
-    let got = game_digest(&game);
+    let got = game.digest();
     if got != t.digest {
         bail!(
             "{name}: trajectory does not replay: digest {got:016x} expected {:016x} after {n} ticks",
             t.digest
         );
     }
-    Ok(Replayed {
-        game,
-        snapshots,
-        goals,
-    })
+    Ok(Replayed { game, goals })
 }
 
 /// Writes `t` atomically.
@@ -132,17 +166,19 @@ mod tests {
             red: "random".into(),
             blue: "random".into(),
             keys,
-            digest: game_digest(&g),
+            digest: g.digest(),
         }
     }
 
     #[test]
     fn replays_and_snapshots_every_k_ticks_plus_the_last() {
         let t = recorded((0..10u8).map(|i| [i % 8, (i * 3) % 8]).collect());
-        let r = replay(&t, "t", 4).unwrap();
-        let ticks: Vec<u32> = r.snapshots.iter().map(|s| s.tick).collect();
+        let mut ticks = Vec::new();
+        let r = replay(&t, "t", 4, |g, _| ticks.push(g.time_steps)).unwrap();
         assert_eq!(ticks, vec![0, 4, 8, 10]);
-        assert_eq!(replay(&t, "t", 1).unwrap().snapshots.len(), 11);
+        let mut frames = 0;
+        replay(&t, "t", 1, |_, _| frames += 1).unwrap();
+        assert_eq!(frames, 11);
         assert_eq!(r.game.time_steps, 10);
     }
 
@@ -150,7 +186,7 @@ mod tests {
     fn a_changed_key_or_digest_is_refused() {
         let mut t = recorded(vec![[2, 1]; 40]);
         t.keys[3] = [0, 1];
-        let e = replay(&t, "x.slpt", 1).unwrap_err().to_string();
+        let e = replay(&t, "x.slpt", 1, |_, _| {}).unwrap_err().to_string();
         assert!(
             e.contains("x.slpt: trajectory does not replay: digest"),
             "{e}"
@@ -158,16 +194,28 @@ mod tests {
         assert!(e.contains("expected"), "{e}");
         let mut bad = recorded(vec![[2, 1]; 3]);
         bad.keys[1] = [9, 0];
-        let e = replay(&bad, "y", 1).unwrap_err().to_string();
+        let e = replay(&bad, "y", 1, |_, _| {}).unwrap_err().to_string();
         assert!(e.contains("y is corrupt: key bits 9"), "{e}");
         let mut p = recorded(vec![]);
         p.preset = "fancy".into();
         assert!(
-            replay(&p, "z", 1)
+            replay(&p, "z", 1, |_, _| {})
                 .unwrap_err()
                 .to_string()
                 .contains("unknown pen preset")
         );
+    }
+
+    #[test]
+    fn huge_names_and_recordings_are_refused_before_replay() {
+        let mut t = recorded(vec![[0, 0]; 2]);
+        t.red = "x".repeat(10_000_000);
+        let e = replay(&t, "n.slpt", 1, |_, _| {}).unwrap_err().to_string();
+        assert!(e.contains("red agent's name has 10000000 bytes"), "{e}");
+        let mut t = recorded(vec![]);
+        t.keys = vec![[0, 0]; super::super::play::MAX_RECORD_TICKS as usize + 1];
+        let e = replay(&t, "k.slpt", 1, |_, _| {}).unwrap_err().to_string();
+        assert!(e.contains("ticks (a recording holds at most"), "{e}");
     }
 
     #[test]

@@ -51,7 +51,7 @@ pub fn expectation(
         m += 1;
         let mut g = 1f64;
         for s in &d.steps {
-            let p: Positions = s.pos.into();
+            let p: Positions = s.pos;
             features::extract_all(&p, &mut phi);
             for k in 0..ATTACKERS {
                 for (j, v) in phi[k].iter().enumerate() {

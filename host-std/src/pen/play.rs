@@ -60,7 +60,7 @@ pub fn record(
         red: red.name().into(),
         blue: blue.name().into(),
         keys,
-        digest: super::game_digest(env.game()),
+        digest: env.game().digest(),
     })
 }
 
@@ -152,7 +152,7 @@ mod tests {
             let t = play_match(&spec(red, blue, 1, seed), |_| {}).unwrap();
             let traj = record(Preset::Classic, seed, red, blue, Mode::FirstGoal, 1800).unwrap();
             assert_eq!(traj.keys.len() as u64, t.ticks, "{red} vs {blue}");
-            let r = super::super::trajectory::replay(&traj, "t", 1).unwrap();
+            let r = super::super::trajectory::replay(&traj, "t", 1, |_, _| {}).unwrap();
             let won = (r.game.score_red, r.game.score_blue);
             assert_eq!(won, (t.red as u32, t.blue as u32), "{red} vs {blue}");
         }

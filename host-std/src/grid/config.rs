@@ -184,20 +184,9 @@ impl RunConfig {
         Ok(cfg)
     }
 
-    /// The learner this configuration means.
-    pub fn learner(&self) -> Result<Learner> {
-        if !(self.alpha > 0.0 && self.alpha <= 1.0) {
-            bail!("alpha must be in (0, 1], got {}", self.alpha);
-        }
-        if !(0.0..=1.0).contains(&self.gamma) {
-            bail!("gamma must be in [0, 1], got {}", self.gamma);
-        }
-        if self.eps_linear_every == 0 || self.eps_decay_every == 0 {
-            bail!("epsilon schedule intervals must be at least 1 step");
-        }
-        if self.window == 0 || self.window > 20 {
-            bail!("the relative window must be in 1..=20, got {}", self.window);
-        }
+    /// The learner this configuration means (checked against the rules by
+    /// [`RunConfig::validate`], with the core's [`Learner::validate`]).
+    pub fn learner(&self) -> Learner {
         let mut l = Learner::PAPER;
         l.encoding = match self.encoding {
             EncodingKind::Relative => Encoding::Relative {
@@ -214,22 +203,22 @@ impl RunConfig {
             decay_every: self.eps_decay_every,
             ..Epsilon::PAPER
         };
-        Ok(l)
+        l
     }
 
-    /// Checks everything, before any file is touched.
+    /// Checks everything, before any file is touched: the rules, the learner against them
+    /// (the core's checks, the same the trainer makes), the run's length.
     pub fn validate(&self) -> Result<(Config, Learner)> {
         let cfg = self.rules()?;
-        if cfg.team_size != 1 {
-            bail!("the Q-learning experiment is 1 v 1");
-        }
+        let learner = self.learner();
+        learner.validate(&cfg).map_err(|e| anyhow::anyhow!("{e}"))?;
         if self.games == 0 {
             bail!("--games must be at least 1");
         }
         if self.checkpoint_every == 0 {
             bail!("checkpoint_every must be at least 1 game");
         }
-        Ok((cfg, self.learner()?))
+        Ok((cfg, learner))
     }
 }
 

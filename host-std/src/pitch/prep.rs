@@ -334,44 +334,13 @@ pub fn read_sequence_index(path: &Path) -> Result<Vec<SeqSpec>> {
     Ok(out)
 }
 
-/// A snapshot of the 4 + 8 players and the ball (the serialised form of [`Positions`]).
-#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
-pub struct Pos {
-    /// The four attackers (see the module table for their order).
-    pub attackers: [Vec2; 4],
-    /// The eight defenders; index 7 is the keeper.
-    pub defenders: [Vec2; 8],
-    /// The ball.
-    pub ball: Vec2,
-}
-
-impl From<Pos> for Positions {
-    fn from(p: Pos) -> Positions {
-        Positions {
-            attackers: p.attackers,
-            defenders: p.defenders,
-            ball: p.ball,
-        }
-    }
-}
-
-impl From<&Positions> for Pos {
-    fn from(p: &Positions) -> Pos {
-        Pos {
-            attackers: p.attackers,
-            defenders: p.defenders,
-            ball: p.ball,
-        }
-    }
-}
-
 /// One step of a demonstration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Step {
     /// The source frame (fractional when resampled between frames).
     pub frame: f32,
     /// Where everyone is.
-    pub pos: Pos,
+    pub pos: Positions,
     /// Each attacker's inferred action (an [`Action`] index).
     pub actions: [u8; 4],
 }
@@ -404,7 +373,7 @@ pub struct Demo {
     /// In the test split.
     pub test: bool,
     /// Positions at the reception (the environment's initial state).
-    pub start: Pos,
+    pub start: Positions,
     /// Steps from the reception to the shot, at 10 Hz.
     pub steps: Vec<Step>,
 }
@@ -635,12 +604,12 @@ pub fn extract(
     let outfield = nearest(other, &[keeper], 7);
     let mut def = [keeper; 8];
     def[..7].copy_from_slice(&outfield);
-    let pos_at = |s: &Sample| Pos {
+    let pos_at = |s: &Sample| Positions {
         attackers: att.map(|c| at(s, side, c)),
         defenders: def.map(|c| at(s, other, c)),
         ball: orient(prep.mapping.to_pitch(s.ball), right),
     };
-    let pos: Vec<Pos> = samples.iter().map(pos_at).collect();
+    let pos: Vec<Positions> = samples.iter().map(pos_at).collect();
     let mut steps = Vec::with_capacity(last + 1);
     for t in 0..=last {
         let mut actions = [0u8; 4];

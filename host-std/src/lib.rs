@@ -1,0 +1,21 @@
+//! # soccerlab-std
+//!
+//! The std layer under both hosts (the `soccerlab` command and the Python package): every
+//! file format and every std driver is written once here, so Python reads what the CLI
+//! wrote with the same code. The rules and the learning live in `soccerlab-core`; this
+//! crate moves data in and out and runs the core's drivers with std's allocator, files and
+//! threads. No command-line parsing, progress bars or plots (those are the CLI's).
+//!
+//! | module | what it holds |
+//! |---|---|
+//! | [`checkpoint`] | versioned, checksummed checkpoint files (magic, kind, version, FNV-1a), written atomically |
+//! | [`fsutil`] | atomic writes, run folders that refuse to overwrite |
+//! | [`grid`] | Grid Soccer: run configurations (JSON), agents by name, the Q-learning run format and driver, the DP solve |
+//! | [`pen`] | Pen Football: agents by name, matches and recorded games, `.slpt` trajectories, drill runs |
+//! | [`pitch`] | the pitch: Metrica loaders, demonstration extraction, demonstration sets (`.sldm`), the shot-rate grid, feature expectations |
+
+pub mod checkpoint;
+pub mod fsutil;
+pub mod grid;
+pub mod pen;
+pub mod pitch;
