@@ -35,6 +35,7 @@ pub mod pen;
 pub mod pitch;
 pub mod play;
 pub mod policy;
+pub mod rating;
 pub mod rng;
 pub mod systems;
 pub mod trace;
