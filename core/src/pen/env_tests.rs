@@ -6,7 +6,6 @@ use super::reward::{Reward, RewardError};
 use super::*;
 use crate::batch::{self, BatchError, Buffer, Buffers, Slot};
 use crate::env::{Env as _, StepError};
-use crate::policy::{Seats, Versus, pen::Bot};
 use crate::rng::{Purpose, Rng};
 
 fn events() -> TickEvents {
@@ -511,11 +510,9 @@ fn schedule_a_through_the_environment_matches_the_golden_observations() {
 
 #[test]
 fn atul_against_atul_classic_ends_at_tick_76_with_blue() {
+    // The versus wrapper plays the same game: `policy::versus`'s tests.
     let mut two = Env::new(Config::two_player(Preset::Classic)).unwrap();
-    let inner = Env::new(Config::two_player(Preset::Classic)).unwrap();
-    let mut vs = Versus::new(inner, Bot::Atul, Seats::one(1)).unwrap();
     two.reset(3);
-    vs.reset(3);
     let mut r = [0.0f32; 2];
     let mut o = [0.0f32; 12];
     loop {
@@ -523,11 +520,7 @@ fn atul_against_atul_classic_ends_at_tick_76_with_blue() {
         let ra = atul(&o).bits() as u32;
         two.observe(1, &mut o).unwrap();
         let ba = atul(&o).bits() as u32;
-        let st = two.step(&[ra, ba], &mut r).unwrap();
-        let st2 = vs.step(&[ra], &mut r[..1]).unwrap();
-        assert_eq!(st, st2);
-        assert_eq!(two.game(), vs.inner().game());
-        if st.done() {
+        if two.step(&[ra, ba], &mut r).unwrap().done() {
             break;
         }
     }
@@ -832,43 +825,8 @@ fn batch_errors_leave_every_env_unchanged() {
 
 // ---------------------------------------------------------------- conformance
 
-#[test]
-fn default_observations_stay_within_the_declared_bounds() {
-    let two = || Env::new(Config::two_player(Preset::Default)).unwrap();
-    let envs = [
-        crate::systems::AnyEnv::Pen(two()),
-        Versus::new(two(), Bot::Atul, Seats::one(1)).unwrap().into(),
-        Versus::new(two(), Bot::from_name("random").unwrap(), Seats::one(1))
-            .unwrap()
-            .into(),
-    ];
-    for mut env in envs {
-        let bound = super::DEFAULT_OBS_BOUND;
-        let n = env.agents();
-        let mut rng = Rng::stream(77, 0, Purpose::SCRIPT);
-        let mut r = [0.0f32; 2];
-        let mut o = [0.0f32; 12];
-        let mut seed = 0;
-        let mut max = [0.0f32; 12];
-        for _ in 0..150_000 {
-            let a = [rng.below(8), rng.below(8)];
-            // Mix in atul-like runs so that hard kicks happen.
-            if env.step(&a[..n], &mut r).unwrap().done() {
-                seed += 1;
-                env.reset(seed);
-            }
-            for agent in 0..n {
-                env.observe(agent, &mut o).unwrap();
-                for i in 0..12 {
-                    let v = crate::math::abs(o[i]);
-                    assert!(v <= bound[i], "obs[{i}] = {} > {}", o[i], bound[i]);
-                    max[i] = crate::math::max(max[i], v);
-                }
-            }
-        }
-        assert!(max[10] > 0.5, "ball vx never large: {max:?}");
-    }
-}
+// The spec's bounds over random play, for every setting and preset: the conformance
+// crate's `tests/conformance.rs` (run on every target).
 
 #[test]
 fn random_rollouts_are_finite_reset_after_the_end_and_reproducible() {

@@ -254,3 +254,45 @@ impl<E: Env, P: Policy<E>> Env for Versus<E, P> {
         self.env.render(out)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pen::{self, Preset, env::Config};
+    use crate::policy::pen::{Atul, Bot};
+
+    #[test]
+    fn a_seated_bot_plays_as_if_its_actions_were_given_by_hand() {
+        // Classic atul against atul: blue scores at tick 76 (the tie-break bias), whether
+        // blue's atul is seated in the wrapper or its actions are given to the two-player
+        // environment directly.
+        let mut two = pen::Env::new(Config::two_player(Preset::Classic)).unwrap();
+        let inner = pen::Env::new(Config::two_player(Preset::Classic)).unwrap();
+        let mut vs = Versus::new(inner, Bot::Atul, Seats::one(1)).unwrap();
+        two.reset(3);
+        vs.reset(3);
+        let mut r = [0.0f32; 2];
+        loop {
+            let (ra, ba) = (Atul.act(&two, 0), Atul.act(&two, 1));
+            let st = two.step(&[ra, ba], &mut r).unwrap();
+            let st2 = vs.step(&[ra], &mut r[..1]).unwrap();
+            assert_eq!(st, st2);
+            assert_eq!(two.digest(), vs.inner().digest());
+            if st.done() {
+                break;
+            }
+        }
+        assert_eq!(two.ticks(), 76);
+        assert_eq!(vs.agent_name(0), "red");
+    }
+
+    #[test]
+    fn seats_must_leave_at_least_one_agent_and_take_at_least_one() {
+        let env = || pen::Env::new(Config::two_player(Preset::Default)).unwrap();
+        assert!(Versus::new(env(), Atul, Seats(0)).is_err());
+        assert!(Versus::new(env(), Atul, Seats::range(0, 2)).is_err());
+        assert!(Versus::new(env(), Atul, Seats::one(5)).is_err());
+        let v = Versus::new(env(), Atul, Seats::one(0)).unwrap();
+        assert_eq!((v.agents(), v.seat_of(0), v.agent_name(0)), (1, 1, "blue"));
+    }
+}

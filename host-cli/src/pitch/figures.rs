@@ -423,7 +423,7 @@ where
     root.draw(&PathElement::new(vec![a, b], ASSIST.stroke_width(2)))
         .map_err(e)?;
     let (dx, dy) = (f64::from(b.0 - a.0), f64::from(b.1 - a.1));
-    let len = dx.hypot(dy);
+    let len = soccerlab_core::math::sqrt_f64(dx * dx + dy * dy);
     if len > 1.0 {
         let (ux, uy) = (dx / len, dy / len);
         let tip = (f64::from(b.0), f64::from(b.1));
