@@ -6,6 +6,7 @@
 //! learning are `soccerlab-core`.
 
 pub mod bench;
+pub mod cmd;
 pub mod fixtures;
 pub mod grid;
 pub mod pen;

@@ -1,0 +1,44 @@
+//! `soccerlab bench`: throughput figures (library: [`crate::bench`]).
+
+use super::Ui;
+use crate::{bench, fsutil};
+use anyhow::{Result, bail};
+use clap::Args;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// `bench`'s flags.
+#[derive(Args)]
+pub struct BenchArgs {
+    /// Minimum seconds per environment measurement.
+    #[arg(long, default_value_t = 1.0)]
+    seconds: f64,
+    /// Games per Q-learning run measured.
+    #[arg(long, default_value_t = 100_000)]
+    games: u64,
+    /// Also write the figures as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Measure only one system's figures.
+    #[arg(long, value_enum, default_value = "all")]
+    only: bench::Systems,
+}
+
+/// Runs `bench`.
+pub fn run(args: BenchArgs, _ui: Ui) -> Result<()> {
+    let BenchArgs {
+        seconds,
+        games,
+        json,
+        only,
+    } = args;
+    if !(seconds > 0.0 && seconds.is_finite()) {
+        bail!("--seconds must be a positive number");
+    }
+    let figures = bench::run(only, Duration::from_secs_f64(seconds), games)?;
+    bench::print(&figures);
+    if let Some(p) = json {
+        fsutil::write_text(&p, &serde_json::to_string_pretty(&figures)?)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,228 @@
+//! `soccerlab pen …`: matches, watching a game, replaying a recording, drills (library:
+//! [`crate::pen`]).
+
+use super::Ui;
+use crate::pen;
+use crate::pen::agents::Spec;
+use anyhow::{Result, bail};
+use clap::Subcommand;
+use soccerlab_core::pen::Preset;
+use std::path::PathBuf;
+
+/// The `pen` subcommands.
+#[derive(Subcommand)]
+pub enum PenCommand {
+    /// Play episodes (the first goal ends one) and tally red wins, blue wins and draws.
+    Match {
+        /// Red's agent (starts left, attacks right): dummy, random, atul.
+        #[arg(long, default_value = "atul")]
+        red: Spec,
+        /// Blue's agent: dummy, random, atul.
+        #[arg(long, default_value = "random")]
+        blue: Spec,
+        /// Episodes.
+        #[arg(long, default_value_t = 100)]
+        games: u64,
+        /// Physics preset: classic (the original, every quirk) or default (symmetric kick ties).
+        #[arg(long, default_value = "classic", value_parser = pen::preset_arg)]
+        preset: Preset,
+        /// Base seed (episode g uses a seed derived from it and g).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Truncation: an episode is a draw once it reaches this many ticks (the original's 1800).
+        #[arg(long, default_value_t = 1800)]
+        max_ticks: u32,
+        /// Rating-game cap (the original's Elo scripts use 500); unfinished = draw.
+        #[arg(long)]
+        cap: Option<u32>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Play one game and write it as an animated GIF (and optionally SVG and a trajectory).
+    ///
+    /// The game is the human two-player one: rounds restart after each goal, it stops when a
+    /// side has 10 goals or after --ticks ticks (or at the first goal with --first-goal,
+    /// which is then exactly episode 0 of `pen match` with the same seed).
+    Watch {
+        /// Red's agent: dummy, random, atul.
+        #[arg(long, default_value = "atul")]
+        red: Spec,
+        /// Blue's agent: dummy, random, atul.
+        #[arg(long, default_value = "random")]
+        blue: Spec,
+        /// The GIF to write.
+        #[arg(long, default_value = "match.gif")]
+        out: PathBuf,
+        /// Also write an SVG animation here.
+        #[arg(long)]
+        svg: Option<PathBuf>,
+        /// Also record the game here (a .slpt trajectory for `pen replay`).
+        #[arg(long)]
+        trajectory: Option<PathBuf>,
+        /// Seed of the agents' random streams.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Physics preset: classic or default.
+        #[arg(long, default_value = "classic", value_parser = pen::preset_arg)]
+        preset: Preset,
+        /// Most ticks to play (30 ticks per second).
+        #[arg(long, default_value_t = 1800)]
+        ticks: u32,
+        /// Stop at the first goal (the training episode).
+        #[arg(long)]
+        first_goal: bool,
+        /// One frame every K ticks (the delays keep real time).
+        #[arg(long, default_value_t = 1)]
+        every: u32,
+    },
+    /// Re-simulate a recorded game, verify its digest and write it as a GIF.
+    Replay {
+        /// A .slpt trajectory (from `pen watch --trajectory`).
+        file: PathBuf,
+        /// The GIF to write.
+        #[arg(long, default_value = "replay.gif")]
+        out: PathBuf,
+        /// Also write an SVG animation here.
+        #[arg(long)]
+        svg: Option<PathBuf>,
+        /// One frame every K ticks.
+        #[arg(long, default_value_t = 1)]
+        every: u32,
+    },
+    /// Run an agent (as red) on a drill: block, block_nobounce, shoot_left, shoot_right,
+    /// hit_left_wall, hit_right_wall, volley, prepare, or the curriculum mix.
+    Drill {
+        /// The drill, or `curriculum`.
+        #[arg(long)]
+        drill: String,
+        /// The drill's target parameter (shoot and wall drills: target height in [-1, 1];
+        /// volley: ball height; prepare: x; default 0); block drills take none (0), the
+        /// curriculum draws its own.
+        #[arg(long, allow_negative_numbers = true)]
+        par: Option<f32>,
+        /// The agent: dummy, random, atul.
+        #[arg(long, default_value = "atul")]
+        agent: Spec,
+        /// Episodes.
+        #[arg(long, default_value_t = 100)]
+        episodes: u32,
+        /// Physics preset.
+        #[arg(long, default_value = "default", value_parser = pen::preset_arg)]
+        preset: Preset,
+        /// Base seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+}
+
+/// Runs a `pen` subcommand.
+pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
+    match cmd {
+        PenCommand::Match {
+            red,
+            blue,
+            games,
+            preset,
+            seed,
+            max_ticks,
+            cap,
+            quiet,
+        } => {
+            let m = pen::play::MatchSpec {
+                preset,
+                red,
+                blue,
+                games,
+                seed,
+                max_ticks,
+                cap,
+            };
+            let bar = (ui.progress && !quiet && games > 1)
+                .then(|| crate::progress::bar(games, &format!("{red} v {blue}"), "games"));
+            let t = pen::play::play_match(&m, |g| {
+                if let Some(b) = &bar {
+                    b.set_position(g);
+                }
+            })?;
+            if let Some(b) = &bar {
+                b.finish_and_clear();
+            }
+            print!("{}", pen::play::report(&m, &t));
+            Ok(())
+        }
+        PenCommand::Watch {
+            red,
+            blue,
+            out,
+            svg,
+            trajectory,
+            seed,
+            preset,
+            ticks,
+            first_goal,
+            every,
+        } => {
+            if every == 0 {
+                bail!("--every must be at least 1");
+            }
+            let mode = if first_goal {
+                pen::trajectory::Mode::FirstGoal
+            } else {
+                pen::trajectory::Mode::Rounds
+            };
+            let t = pen::play::record(preset, seed, red, blue, mode, ticks)?;
+            if let Some(p) = &trajectory {
+                pen::trajectory::save(p, &t)?;
+            }
+            let (r, frames) =
+                pen::render_trajectory(&t, "the recorded game", every, Some(&out), svg.as_deref())?;
+            println!("{}", pen::summary(&t, &r));
+            println!("wrote {} ({frames} frames)", out.display());
+            for p in svg.iter().chain(trajectory.iter()) {
+                println!("wrote {}", p.display());
+            }
+            Ok(())
+        }
+        PenCommand::Replay {
+            file,
+            out,
+            svg,
+            every,
+        } => {
+            let t = pen::trajectory::load(&file)?;
+            let name = file.display().to_string();
+            let (r, frames) = pen::render_trajectory(&t, &name, every, Some(&out), svg.as_deref())?;
+            println!("{}", pen::summary(&t, &r));
+            println!("replays bit for bit: digest {:016x}", t.digest);
+            println!("wrote {} ({frames} frames)", out.display());
+            if let Some(p) = &svg {
+                println!("wrote {}", p.display());
+            }
+            Ok(())
+        }
+        PenCommand::Drill {
+            drill,
+            par,
+            agent,
+            episodes,
+            preset,
+            seed,
+        } => {
+            let cfg = pen::drills::config(preset, &drill, par)?;
+            let t = pen::drills::run(cfg, agent, episodes, seed)?;
+            let par = match cfg.mode {
+                soccerlab_core::pen::env::Mode::Drill { par, .. } => format!("par {par}"),
+                _ => "par drawn per episode".into(),
+            };
+            println!(
+                "drill {drill} ({par}): {} episodes, mean return {:.3}, ended by the drill's rule {} times, mean length {:.1} steps",
+                t.episodes,
+                t.total_return / t.episodes as f64,
+                t.terminated,
+                t.steps as f64 / t.episodes as f64
+            );
+            Ok(())
+        }
+    }
+}
