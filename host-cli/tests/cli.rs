@@ -16,6 +16,111 @@ fn scratch(name: &str) -> PathBuf {
     common::scratch("cli", name)
 }
 
+/// Runs `soccerlab args`, asserts it exits with `code` and did not panic, returns standard
+/// error.
+fn refused(args: &[&str], code: i32) -> String {
+    let out = soccerlab(args);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    let shown: Vec<String> = args
+        .iter()
+        .map(|a| soccerlab_std::pen::agents::clip(a))
+        .collect();
+    assert_eq!(out.status.code(), Some(code), "{shown:?}:\n{err}");
+    assert!(!err.contains("panicked"), "{shown:?} panicked:\n{err}");
+    err
+}
+
+#[test]
+fn exit_status_is_0_for_help_2_for_usage_errors_1_for_failed_work() {
+    // 0: help and version, on standard output.
+    for args in [
+        &["--help"][..],
+        &["-h"],
+        &["grid", "train", "--help"],
+        &["help", "pen"],
+    ] {
+        let out = soccerlab(args);
+        assert_eq!(out.status.code(), Some(0), "{args:?}");
+        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage: soccerlab"));
+    }
+    let top = String::from_utf8(soccerlab(&["--help"]).stdout).unwrap();
+    assert!(
+        top.contains("Exit status:") && top.contains("2  usage error"),
+        "{top}"
+    );
+    let out = soccerlab(&["--version"]);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("soccerlab "));
+
+    // 2: the command line is refused by the parser (clap's message).
+    let d = scratch("exit-status");
+    let run = d.join("run");
+    for (args, needle) in [
+        (
+            &["grid", "train", "--bogus", "--out", s(&run)][..],
+            "unexpected argument '--bogus' found",
+        ),
+        (
+            &["grid", "train", "--out"],
+            "a value is required for '--out <OUT>'",
+        ),
+        (
+            &["grid", "train", "--games", "many", "--out", s(&run)],
+            "invalid value 'many' for '--games <GAMES>'",
+        ),
+        (
+            &["grid", "play", "--left", "wizard", "--quiet"],
+            "unknown agent \"wizard\"",
+        ),
+        (&["grid", "train"], "the following required arguments"),
+        (&["chess"], "unrecognized subcommand 'chess'"),
+        (&[], "Usage: soccerlab <COMMAND>"),
+    ] {
+        let err = refused(args, 2);
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected {needle:?} in\n{err}"
+        );
+        assert!(
+            err.contains("--help"),
+            "{args:?}: clap points to --help\n{err}"
+        );
+    }
+
+    // 1: the command line parsed, the work failed (one `error:` line naming the problem).
+    let missing = d.join("missing.json");
+    let slpt = d.join("missing.slpt");
+    let sldm = d.join("missing.sldm");
+    for (args, needle) in [
+        (
+            &["grid", "train", "--config", s(&missing), "--out", s(&run)][..],
+            "missing.json",
+        ),
+        (&["pen", "replay", s(&slpt)], "missing.slpt"),
+        (
+            &["pitch", "features", "--demos", s(&sldm), "--out", s(&d)],
+            "missing.sldm",
+        ),
+        (
+            &["grid", "play", "--preset", "nope", "--quiet"],
+            "unknown grid preset",
+        ),
+        (
+            &["pen", "watch", "--every", "0"],
+            "--every must be at least 1",
+        ),
+    ] {
+        let err = refused(args, 1);
+        assert!(err.starts_with("error: "), "{args:?}:\n{err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected {needle:?} in\n{err}"
+        );
+        assert!(!err.contains("Usage:"), "{args:?}:\n{err}");
+    }
+    assert!(!run.exists(), "no run folder for a refused command");
+}
+
 #[test]
 fn unknown_preset_is_named() {
     let d = scratch("preset");
@@ -261,6 +366,20 @@ fn an_existing_run_is_not_overwritten_without_resume_or_force() {
         "already holds a run",
     );
     assert_eq!(std::fs::read(run.join("metrics.csv")).unwrap(), before);
+    // A refused overwrite is a failure of the work, not a usage error.
+    let err = refused(
+        &[
+            "grid",
+            "train",
+            "--quiet",
+            "--games",
+            "100",
+            "--out",
+            s(&run),
+        ],
+        1,
+    );
+    assert!(err.contains("already holds a run"), "{err}");
     // --resume with another configuration is refused too.
     fails_with(
         &[

@@ -1,4 +1,5 @@
-//! The command line of `soccerlab`: the top-level [`Cli`] and one module per system.
+//! The command line of `soccerlab`: the top-level [`Cli`], one module per system, and the
+//! exit-status rule every command follows.
 //!
 //! | command | module |
 //! |---|---|
@@ -13,6 +14,22 @@
 //! single command) and its handler, `run`. A new subcommand of a system touches only that
 //! system's module (and the library code it calls); a new system adds a module and one
 //! [`Command`] variant here. Arguments shared between systems are groups here ([`Jobs`]).
+//!
+//! # Exit status
+//!
+//! One rule, the common Unix convention (and clap's own):
+//!
+//! - **0**: success, and `--help` / `--version`.
+//! - **2**: usage error — the command line was refused by the parser before any work began:
+//!   an unknown subcommand or flag, a missing value or required flag, conflicting flags, or a
+//!   value the flag's parser rejects (a number that is not one, an unknown agent or opponent
+//!   name, a value outside a flag's list). The message is clap's.
+//! - **1**: the work failed — everything after the command line parsed: an input file that is
+//!   missing or damaged, an output the command refuses to overwrite, a check the command makes
+//!   on its settings (an unknown grid preset, `--games 0`, `--every 0`, a configuration file's
+//!   fields), or a runtime error. The message starts `error: ` and names the problem.
+//!
+//! `soccerlab --help` ends with the rule ([`AFTER_HELP`]).
 
 pub mod bench;
 pub mod demo;
@@ -24,13 +41,29 @@ pub mod pitch;
 use clap::{Args, Parser, Subcommand};
 use std::process::ExitCode;
 
+/// Exit status of a failed command (the work itself failed).
+pub const FAILURE: u8 = 1;
+
+/// Exit status of a usage error (clap's, for a refused command line).
+pub const USAGE: u8 = 2;
+
+/// The exit-status rule, at the end of `soccerlab --help`.
+pub const AFTER_HELP: &str = "\
+Exit status:
+  0  success (and --help, --version)
+  1  the work failed: a missing or damaged input file, an output it refuses to overwrite, a
+     setting it rejects (an unknown grid preset, --games 0), a runtime error
+  2  usage error: the command line was refused before any work began (an unknown subcommand
+     or flag, a missing or unparsable value, conflicting flags)";
+
 /// The `soccerlab` command line.
 #[derive(Parser)]
 #[command(
     name = "soccerlab",
     version,
     about = "Train soccer-playing agents on deterministic engines",
-    long_about = None
+    long_about = None,
+    after_help = AFTER_HELP
 )]
 pub struct Cli {
     /// The command.
@@ -108,9 +141,9 @@ pub fn run(cli: Cli, ui: Ui) -> anyhow::Result<()> {
     }
 }
 
-/// The whole program: parses the command line (clap prints its refusals and exits 2, or 0 for
-/// `--help` and `--version`), runs it, and on failure prints `error: …` with its causes and
-/// exits 1.
+/// The whole program: parses the command line (a refusal prints clap's message and exits
+/// [`USAGE`]; `--help` and `--version` print and exit 0), runs it, and on failure prints
+/// `error: …` with its causes and exits [`FAILURE`].
 pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -120,7 +153,7 @@ pub fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(1)
+            ExitCode::from(FAILURE)
         }
     }
 }
