@@ -122,6 +122,117 @@ fn exit_status_is_0_for_help_2_for_usage_errors_1_for_failed_work() {
 }
 
 #[test]
+fn echoed_user_strings_are_clipped_to_64_characters_and_a_byte_count() {
+    // One argument is at most 128 KiB on Linux (MAX_ARG_STRLEN), so the command line carries
+    // 100,000 bytes; the 50 MB name arrives through a configuration file below.
+    let long = "x".repeat(100_000);
+    let flag = format!("--{long}");
+    let (long, flag) = (long.as_str(), flag.as_str());
+    let d = scratch("clip");
+    let run = d.join("run");
+    let events = d.join("events.csv");
+    for (args, code, needle, bytes) in [
+        (
+            &["grid", "train", "--preset", long, "--out", s(&run)][..],
+            1,
+            "unknown grid preset",
+            100_000,
+        ),
+        (
+            &["grid", "solve", "--preset", long],
+            1,
+            "unknown grid preset",
+            100_000,
+        ),
+        (
+            &["grid", "play", "--left", long, "--quiet"],
+            2,
+            "unknown agent",
+            100_000,
+        ),
+        (
+            &["grid", "train", "--opponent", long, "--out", s(&run)],
+            2,
+            "unknown opponent",
+            100_000,
+        ),
+        (
+            &["pen", "match", "--red", long],
+            2,
+            "unknown pen agent",
+            100_000,
+        ),
+        (
+            &["pen", "match", "--preset", long],
+            2,
+            "unknown pen preset",
+            100_000,
+        ),
+        (
+            &["pen", "drill", "--drill", long],
+            1,
+            "unknown drill",
+            100_000,
+        ),
+        (
+            &[
+                "pitch",
+                "shot-grid",
+                "--events",
+                s(&events),
+                "--mapping",
+                long,
+            ],
+            2,
+            "unknown mapping",
+            100_000,
+        ),
+        (&["bench", "--only", long], 2, "possible values", 100_000),
+        (
+            &["grid", "train", "--out", s(&run), flag],
+            2,
+            "unexpected argument",
+            100_002,
+        ),
+        (&["pen", "replay", "a.slpt", flag], 2, "as a value", 100_002),
+        (&[long], 2, "unrecognized subcommand", 100_000),
+    ] {
+        let err = refused(args, code);
+        let shown: Vec<String> = args
+            .iter()
+            .map(|a| soccerlab_std::pen::agents::clip(a))
+            .collect();
+        assert!(err.len() < 600, "{shown:?}: {} bytes of message", err.len());
+        assert!(
+            err.contains(needle),
+            "{shown:?}: expected {needle:?} in\n{err}"
+        );
+        assert!(
+            err.contains(&format!("... ({bytes} bytes)")),
+            "{shown:?}: the byte count\n{err}"
+        );
+        let echoed = args.iter().find(|a| a.len() > 64).unwrap();
+        assert!(
+            err.contains(&soccerlab_std::pen::agents::clip(echoed)),
+            "{shown:?}: its first 64 characters\n{err}"
+        );
+    }
+
+    // 50 MB of preset name, from the run configuration.
+    let big = "p".repeat(50 << 20);
+    let cfg = d.join("big.json");
+    std::fs::write(&cfg, format!("{{\"preset\": \"{big}\"}}")).unwrap();
+    drop(big);
+    let err = refused(&["grid", "train", "--config", s(&cfg), "--out", s(&run)], 1);
+    assert!(err.len() < 600, "{} bytes of message", err.len());
+    assert!(
+        err.contains("unknown grid preset") && err.contains("... (52428800 bytes)"),
+        "{err}"
+    );
+    assert!(!run.exists(), "no run folder for a refused configuration");
+}
+
+#[test]
 fn unknown_preset_is_named() {
     let d = scratch("preset");
     fails_with(

@@ -1,13 +1,15 @@
 //! `soccerlab grid …`: train, reproduce the paper, solve, play (library: [`crate::grid`]).
 
-use super::{Jobs, Ui};
+use super::{Jobs, Ui, clip_echoes, clipping};
 use crate::grid::agents::Spec;
 use crate::grid::config::{EncodingKind, OpponentKind, Overrides, RunConfig};
 use crate::{checkpoint, grid};
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, anyhow};
 use clap::{Args, Subcommand};
 use soccerlab_core::grid::{Config, Ownership, dp};
+use soccerlab_std::pen::agents::clip;
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 
 /// The `grid` subcommands.
 #[derive(Subcommand)]
@@ -47,10 +49,10 @@ pub enum GridCommand {
         #[command(flatten)]
         rules: RulesArgs,
         /// Left agent: random, hc, dp, dp:FILE, q:FILE.
-        #[arg(long, default_value = "hc")]
+        #[arg(long, default_value = "hc", value_parser = clipping(Spec::from_str))]
         left: Spec,
         /// Right agent.
-        #[arg(long, default_value = "random")]
+        #[arg(long, default_value = "random", value_parser = clipping(Spec::from_str))]
         right: Spec,
         /// Games.
         #[arg(long, default_value_t = 1)]
@@ -108,6 +110,7 @@ impl RulesArgs {
             kings: self.kings,
         }
         .apply(&self.preset)
+        .map_err(|e| anyhow!(clip_echoes(format!("{e:#}"), &self.preset)))
     }
 }
 
@@ -180,7 +183,8 @@ fn parse_opponent(s: &str) -> Result<OpponentKind, String> {
         "dp" => Ok(OpponentKind::Dp),
         "random" => Ok(OpponentKind::Random),
         _ => Err(format!(
-            "unknown opponent {s:?} (known: self, hc, dp, random)"
+            "unknown opponent {:?} (known: self, hc, dp, random)",
+            clip(s)
         )),
     }
 }
@@ -190,7 +194,8 @@ fn parse_encoding(s: &str) -> Result<EncodingKind, String> {
         "relative" => Ok(EncodingKind::Relative),
         "absolute" => Ok(EncodingKind::Absolute),
         _ => Err(format!(
-            "unknown encoding {s:?} (known: relative, absolute)"
+            "unknown encoding {:?} (known: relative, absolute)",
+            clip(s)
         )),
     }
 }
@@ -224,7 +229,8 @@ impl TrainArgs {
         if self.step_cap.is_some() {
             c.step_cap = self.step_cap;
         }
-        c.validate()?;
+        c.validate()
+            .map_err(|e| anyhow!(clip_echoes(format!("{e:#}"), &c.preset)))?;
         Ok(c)
     }
 }

@@ -1,5 +1,5 @@
-//! The command line of `soccerlab`: the top-level [`Cli`], one module per system, and the
-//! exit-status rule every command follows.
+//! The command line of `soccerlab`: the top-level [`Cli`], one module per system, and the two
+//! rules every command follows (exit status, echoed user strings).
 //!
 //! | command | module |
 //! |---|---|
@@ -30,6 +30,14 @@
 //!   fields), or a runtime error. The message starts `error: ` and names the problem.
 //!
 //! `soccerlab --help` ends with the rule ([`AFTER_HELP`]).
+//!
+//! # Echoed user strings
+//!
+//! An error that repeats a string the user typed (a preset, agent, drill or mapping name, an
+//! unknown flag or value) shows at most 64 characters of it and its length in bytes
+//! (`soccerlab_std::pen::agents::clip`): a 50 MB name gives a short message. [`clip_echoes`]
+//! applies the rule to a message built elsewhere, [`clipping`] to a clap value parser, and
+//! [`main`] to clap's own errors.
 
 pub mod bench;
 pub mod demo;
@@ -38,7 +46,10 @@ pub mod grid;
 pub mod pen;
 pub mod pitch;
 
+use clap::error::{ContextKind, ContextValue};
 use clap::{Args, Parser, Subcommand};
+use soccerlab_std::pen::agents::clip;
+use std::fmt::Display;
 use std::process::ExitCode;
 
 /// Exit status of a failed command (the work itself failed).
@@ -147,7 +158,10 @@ pub fn run(cli: Cli, ui: Ui) -> anyhow::Result<()> {
 pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) => e.exit(),
+        Err(mut e) => {
+            clip_clap_error(&mut e);
+            e.exit()
+        }
     };
     match run(cli, Ui::detect()) {
         Ok(()) => ExitCode::SUCCESS,
@@ -155,6 +169,62 @@ pub fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             ExitCode::from(FAILURE)
         }
+    }
+}
+
+/// `message` with every echo of the user's string `input` (quoted as `{:?}` prints it, or
+/// bare) clipped to 64 characters and its byte count; unchanged when `input` is short.
+pub fn clip_echoes(message: impl Display, input: &str) -> String {
+    let message = message.to_string();
+    let short = clip(input);
+    if short == input {
+        return message;
+    }
+    message
+        .replace(&format!("{input:?}"), &format!("{short:?}"))
+        .replace(input, &short)
+}
+
+/// The clap value parser `parse` with its error messages under the echo rule
+/// ([`clip_echoes`]).
+pub fn clipping<T: 'static, E: Display + 'static>(
+    parse: fn(&str) -> Result<T, E>,
+) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static {
+    move |s| parse(s).map_err(|e| clip_echoes(e, s))
+}
+
+/// Clips the user's strings clap repeats in a refusal (the bad value, the unknown flag or
+/// subcommand, and the tip quoting it); a value parser's own message is clipped by the
+/// parser ([`clipping`]).
+fn clip_clap_error(e: &mut clap::Error) {
+    let mut long = Vec::new();
+    for kind in [
+        ContextKind::InvalidValue,
+        ContextKind::InvalidArg,
+        ContextKind::InvalidSubcommand,
+    ] {
+        if let Some(ContextValue::String(s)) = e.get(kind) {
+            let short = clip(s);
+            if short != *s {
+                long.push(s.clone());
+                e.insert(kind, ContextValue::String(short));
+            }
+        }
+    }
+    if long.is_empty() {
+        return;
+    }
+    if let Some(ContextValue::StyledStrs(tips)) = e.get(ContextKind::Suggested) {
+        let tips = tips
+            .iter()
+            .map(|t| {
+                let text = long.iter().fold(t.ansi().to_string(), |text, s| {
+                    text.replace(s.as_str(), &clip(s))
+                });
+                clap::builder::StyledStr::from(text)
+            })
+            .collect();
+        e.insert(ContextKind::Suggested, ContextValue::StyledStrs(tips));
     }
 }
 
@@ -166,5 +236,44 @@ mod tests {
     #[test]
     fn the_command_tree_is_consistent() {
         Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn long_echoes_are_clipped_and_short_ones_kept() {
+        let long = "p".repeat(100_000);
+        let m = clip_echoes(format!("preset {long:?}: unknown"), &long);
+        assert!(m.len() < 120 && m.contains("100000 bytes"), "{m}");
+        assert!(
+            m.starts_with("preset \"ppp") && m.ends_with("\": unknown"),
+            "{m}"
+        );
+        assert_eq!(
+            clip_echoes("preset \"littman\": unknown", "littman"),
+            "preset \"littman\": unknown"
+        );
+        let e = clipping(|s: &str| s.parse::<u8>().map_err(|_| format!("not a byte: {s}")))(&long)
+            .unwrap_err();
+        assert!(e.len() < 120 && e.contains("100000 bytes"), "{e}");
+    }
+
+    #[test]
+    fn clap_refusals_clip_the_value_and_the_flag() {
+        let long = "z".repeat(10_000);
+        for args in [
+            vec!["soccerlab", "bench", "--only", long.as_str()],
+            vec!["soccerlab", "grid", "play", "--left", long.as_str()],
+        ] {
+            let mut e = Cli::try_parse_from(&args).err().unwrap();
+            clip_clap_error(&mut e);
+            let text = e.render().to_string();
+            assert!(text.len() < 1_000 && text.contains("10000 bytes"), "{text}");
+        }
+        let flag = format!("--{long}");
+        let mut e = Cli::try_parse_from(["soccerlab", "pen", "replay", "a.slpt", flag.as_str()])
+            .err()
+            .unwrap();
+        clip_clap_error(&mut e);
+        let text = e.render().to_string();
+        assert!(text.len() < 1_000 && text.contains("10002 bytes"), "{text}");
     }
 }

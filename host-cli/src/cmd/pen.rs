@@ -1,13 +1,14 @@
 //! `soccerlab pen …`: matches, watching a game, replaying a recording, drills (library:
 //! [`crate::pen`]).
 
-use super::Ui;
+use super::{Ui, clip_echoes, clipping};
 use crate::pen;
 use crate::pen::agents::Spec;
-use anyhow::{Result, bail};
+use anyhow::{Result, anyhow, bail};
 use clap::Subcommand;
 use soccerlab_core::pen::Preset;
 use std::path::PathBuf;
+use std::str::FromStr;
 
 /// The `pen` subcommands.
 #[derive(Subcommand)]
@@ -15,16 +16,16 @@ pub enum PenCommand {
     /// Play episodes (the first goal ends one) and tally red wins, blue wins and draws.
     Match {
         /// Red's agent (starts left, attacks right): dummy, random, atul.
-        #[arg(long, default_value = "atul")]
+        #[arg(long, default_value = "atul", value_parser = clipping(Spec::from_str))]
         red: Spec,
         /// Blue's agent: dummy, random, atul.
-        #[arg(long, default_value = "random")]
+        #[arg(long, default_value = "random", value_parser = clipping(Spec::from_str))]
         blue: Spec,
         /// Episodes.
         #[arg(long, default_value_t = 100)]
         games: u64,
         /// Physics preset: classic (the original, every quirk) or default (symmetric kick ties).
-        #[arg(long, default_value = "classic", value_parser = pen::preset_arg)]
+        #[arg(long, default_value = "classic", value_parser = clipping(pen::preset_arg))]
         preset: Preset,
         /// Base seed (episode g uses a seed derived from it and g).
         #[arg(long, default_value_t = 1)]
@@ -46,10 +47,10 @@ pub enum PenCommand {
     /// which is then exactly episode 0 of `pen match` with the same seed).
     Watch {
         /// Red's agent: dummy, random, atul.
-        #[arg(long, default_value = "atul")]
+        #[arg(long, default_value = "atul", value_parser = clipping(Spec::from_str))]
         red: Spec,
         /// Blue's agent: dummy, random, atul.
-        #[arg(long, default_value = "random")]
+        #[arg(long, default_value = "random", value_parser = clipping(Spec::from_str))]
         blue: Spec,
         /// The GIF to write.
         #[arg(long, default_value = "match.gif")]
@@ -64,7 +65,7 @@ pub enum PenCommand {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Physics preset: classic or default.
-        #[arg(long, default_value = "classic", value_parser = pen::preset_arg)]
+        #[arg(long, default_value = "classic", value_parser = clipping(pen::preset_arg))]
         preset: Preset,
         /// Most ticks to play (30 ticks per second).
         #[arg(long, default_value_t = 1800)]
@@ -102,13 +103,13 @@ pub enum PenCommand {
         #[arg(long, allow_negative_numbers = true)]
         par: Option<f32>,
         /// The agent: dummy, random, atul.
-        #[arg(long, default_value = "atul")]
+        #[arg(long, default_value = "atul", value_parser = clipping(Spec::from_str))]
         agent: Spec,
         /// Episodes.
         #[arg(long, default_value_t = 100)]
         episodes: u32,
         /// Physics preset.
-        #[arg(long, default_value = "default", value_parser = pen::preset_arg)]
+        #[arg(long, default_value = "default", value_parser = clipping(pen::preset_arg))]
         preset: Preset,
         /// Base seed.
         #[arg(long, default_value_t = 1)]
@@ -209,7 +210,8 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
             preset,
             seed,
         } => {
-            let cfg = pen::drills::config(preset, &drill, par)?;
+            let cfg = pen::drills::config(preset, &drill, par)
+                .map_err(|e| anyhow!(clip_echoes(format!("{e:#}"), &drill)))?;
             let t = pen::drills::run(cfg, agent, episodes, seed)?;
             let par = match cfg.mode {
                 soccerlab_core::pen::env::Mode::Drill { par, .. } => format!("par {par}"),

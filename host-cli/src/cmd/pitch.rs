@@ -1,7 +1,7 @@
 //! `soccerlab pitch …`: demonstrations, the shot-rate grid, feature expectations, rollouts
 //! (library: [`crate::pitch`]).
 
-use super::{Jobs, Ui};
+use super::{Jobs, Ui, clipping};
 use crate::fsutil;
 use crate::pitch::{self, Input, MappingChoice};
 use anyhow::{Context, Result, bail};
@@ -30,7 +30,7 @@ pub enum PitchCommand {
         #[arg(long, default_value = "runs/pitch-demos")]
         out: PathBuf,
         /// Coordinate mapping: auto (grf for the GRF built-in data, else linear), grf, linear.
-        #[arg(long, default_value = "auto", value_parser = pitch::mapping_arg)]
+        #[arg(long, default_value = "auto", value_parser = clipping(pitch::mapping_arg))]
         mapping: MappingChoice,
         /// Pitch length in metres (linear mapping; speeds and headings).
         #[arg(long, default_value_t = 105.0)]
@@ -68,7 +68,7 @@ pub enum PitchCommand {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Coordinate mapping: grf or linear (auto means linear here).
-        #[arg(long, default_value = "linear", value_parser = pitch::mapping_arg)]
+        #[arg(long, default_value = "linear", value_parser = clipping(pitch::mapping_arg))]
         mapping: MappingChoice,
         /// Pseudo-shots at the pooled success rate.
         #[arg(long, default_value_t = pitch::shotgrid::PRIOR_SHOTS)]
