@@ -16,6 +16,222 @@ fn scratch(name: &str) -> PathBuf {
     common::scratch("cli", name)
 }
 
+/// Runs `soccerlab args`, asserts it exits with `code` and did not panic, returns standard
+/// error.
+fn refused(args: &[&str], code: i32) -> String {
+    let out = soccerlab(args);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    let shown: Vec<String> = args
+        .iter()
+        .map(|a| soccerlab_std::pen::agents::clip(a))
+        .collect();
+    assert_eq!(out.status.code(), Some(code), "{shown:?}:\n{err}");
+    assert!(!err.contains("panicked"), "{shown:?} panicked:\n{err}");
+    err
+}
+
+#[test]
+fn exit_status_is_0_for_help_2_for_usage_errors_1_for_failed_work() {
+    // 0: help and version, on standard output.
+    for args in [
+        &["--help"][..],
+        &["-h"],
+        &["grid", "train", "--help"],
+        &["help", "pen"],
+    ] {
+        let out = soccerlab(args);
+        assert_eq!(out.status.code(), Some(0), "{args:?}");
+        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage: soccerlab"));
+    }
+    let top = String::from_utf8(soccerlab(&["--help"]).stdout).unwrap();
+    assert!(
+        top.contains("Exit status:") && top.contains("2  usage error"),
+        "{top}"
+    );
+    let out = soccerlab(&["--version"]);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("soccerlab "));
+
+    // 2: the command line is refused by the parser (clap's message).
+    let d = scratch("exit-status");
+    let run = d.join("run");
+    for (args, needle) in [
+        (
+            &["grid", "train", "--bogus", "--out", s(&run)][..],
+            "unexpected argument '--bogus' found",
+        ),
+        (
+            &["grid", "train", "--out"],
+            "a value is required for '--out <OUT>'",
+        ),
+        (
+            &["grid", "train", "--games", "many", "--out", s(&run)],
+            "invalid value 'many' for '--games <GAMES>'",
+        ),
+        (
+            &["grid", "play", "--left", "wizard", "--quiet"],
+            "unknown agent \"wizard\"",
+        ),
+        (&["grid", "train"], "the following required arguments"),
+        (&["chess"], "unrecognized subcommand 'chess'"),
+        (&[], "Usage: soccerlab <COMMAND>"),
+    ] {
+        let err = refused(args, 2);
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected {needle:?} in\n{err}"
+        );
+        assert!(
+            err.contains("--help"),
+            "{args:?}: clap points to --help\n{err}"
+        );
+    }
+
+    // 1: the command line parsed, the work failed (one `error:` line naming the problem).
+    let missing = d.join("missing.json");
+    let slpt = d.join("missing.slpt");
+    let sldm = d.join("missing.sldm");
+    for (args, needle) in [
+        (
+            &["grid", "train", "--config", s(&missing), "--out", s(&run)][..],
+            "missing.json",
+        ),
+        (&["pen", "replay", s(&slpt)], "missing.slpt"),
+        (
+            &["pitch", "features", "--demos", s(&sldm), "--out", s(&d)],
+            "missing.sldm",
+        ),
+        (
+            &["grid", "play", "--preset", "nope", "--quiet"],
+            "unknown grid preset",
+        ),
+        (
+            &["pen", "watch", "--every", "0"],
+            "--every must be at least 1",
+        ),
+    ] {
+        let err = refused(args, 1);
+        assert!(err.starts_with("error: "), "{args:?}:\n{err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected {needle:?} in\n{err}"
+        );
+        assert!(!err.contains("Usage:"), "{args:?}:\n{err}");
+    }
+    assert!(!run.exists(), "no run folder for a refused command");
+}
+
+#[test]
+fn echoed_user_strings_are_clipped_to_64_characters_and_a_byte_count() {
+    // One argument is at most 128 KiB on Linux (MAX_ARG_STRLEN), so the command line carries
+    // 100,000 bytes; the 50 MB name arrives through a configuration file below.
+    let long = "x".repeat(100_000);
+    let flag = format!("--{long}");
+    let (long, flag) = (long.as_str(), flag.as_str());
+    let d = scratch("clip");
+    let run = d.join("run");
+    let events = d.join("events.csv");
+    for (args, code, needle, bytes) in [
+        (
+            &["grid", "train", "--preset", long, "--out", s(&run)][..],
+            1,
+            "unknown grid preset",
+            100_000,
+        ),
+        (
+            &["grid", "solve", "--preset", long],
+            1,
+            "unknown grid preset",
+            100_000,
+        ),
+        (
+            &["grid", "play", "--left", long, "--quiet"],
+            2,
+            "unknown agent",
+            100_000,
+        ),
+        (
+            &["grid", "train", "--opponent", long, "--out", s(&run)],
+            2,
+            "unknown opponent",
+            100_000,
+        ),
+        (
+            &["pen", "match", "--red", long],
+            2,
+            "unknown pen agent",
+            100_000,
+        ),
+        (
+            &["pen", "match", "--preset", long],
+            2,
+            "unknown pen preset",
+            100_000,
+        ),
+        (
+            &["pen", "drill", "--drill", long],
+            1,
+            "unknown drill",
+            100_000,
+        ),
+        (
+            &[
+                "pitch",
+                "shot-grid",
+                "--events",
+                s(&events),
+                "--mapping",
+                long,
+            ],
+            2,
+            "unknown mapping",
+            100_000,
+        ),
+        (&["bench", "--only", long], 2, "possible values", 100_000),
+        (
+            &["grid", "train", "--out", s(&run), flag],
+            2,
+            "unexpected argument",
+            100_002,
+        ),
+        (&["pen", "replay", "a.slpt", flag], 2, "as a value", 100_002),
+        (&[long], 2, "unrecognized subcommand", 100_000),
+    ] {
+        let err = refused(args, code);
+        let shown: Vec<String> = args
+            .iter()
+            .map(|a| soccerlab_std::pen::agents::clip(a))
+            .collect();
+        assert!(err.len() < 600, "{shown:?}: {} bytes of message", err.len());
+        assert!(
+            err.contains(needle),
+            "{shown:?}: expected {needle:?} in\n{err}"
+        );
+        assert!(
+            err.contains(&format!("... ({bytes} bytes)")),
+            "{shown:?}: the byte count\n{err}"
+        );
+        let echoed = args.iter().find(|a| a.len() > 64).unwrap();
+        assert!(
+            err.contains(&soccerlab_std::pen::agents::clip(echoed)),
+            "{shown:?}: its first 64 characters\n{err}"
+        );
+    }
+
+    // 50 MB of preset name, from the run configuration.
+    let big = "p".repeat(50 << 20);
+    let cfg = d.join("big.json");
+    std::fs::write(&cfg, format!("{{\"preset\": \"{big}\"}}")).unwrap();
+    drop(big);
+    let err = refused(&["grid", "train", "--config", s(&cfg), "--out", s(&run)], 1);
+    assert!(err.len() < 600, "{} bytes of message", err.len());
+    assert!(
+        err.contains("unknown grid preset") && err.contains("... (52428800 bytes)"),
+        "{err}"
+    );
+    assert!(!run.exists(), "no run folder for a refused configuration");
+}
+
 #[test]
 fn unknown_preset_is_named() {
     let d = scratch("preset");
@@ -261,6 +477,20 @@ fn an_existing_run_is_not_overwritten_without_resume_or_force() {
         "already holds a run",
     );
     assert_eq!(std::fs::read(run.join("metrics.csv")).unwrap(), before);
+    // A refused overwrite is a failure of the work, not a usage error.
+    let err = refused(
+        &[
+            "grid",
+            "train",
+            "--quiet",
+            "--games",
+            "100",
+            "--out",
+            s(&run),
+        ],
+        1,
+    );
+    assert!(err.contains("already holds a run"), "{err}");
     // --resume with another configuration is refused too.
     fails_with(
         &[
