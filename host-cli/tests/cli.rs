@@ -21,10 +21,7 @@ fn scratch(name: &str) -> PathBuf {
 fn refused(args: &[&str], code: i32) -> String {
     let out = soccerlab(args);
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    let shown: Vec<String> = args
-        .iter()
-        .map(|a| soccerlab_std::pen::agents::clip(a))
-        .collect();
+    let shown: Vec<String> = args.iter().map(|a| soccerlab_std::clip(a)).collect();
     assert_eq!(out.status.code(), Some(code), "{shown:?}:\n{err}");
     assert!(!err.contains("panicked"), "{shown:?} panicked:\n{err}");
     err
@@ -198,10 +195,7 @@ fn echoed_user_strings_are_clipped_to_64_characters_and_a_byte_count() {
         (&[long], 2, "unrecognized subcommand", 100_000),
     ] {
         let err = refused(args, code);
-        let shown: Vec<String> = args
-            .iter()
-            .map(|a| soccerlab_std::pen::agents::clip(a))
-            .collect();
+        let shown: Vec<String> = args.iter().map(|a| soccerlab_std::clip(a)).collect();
         assert!(err.len() < 600, "{shown:?}: {} bytes of message", err.len());
         assert!(
             err.contains(needle),
@@ -213,7 +207,7 @@ fn echoed_user_strings_are_clipped_to_64_characters_and_a_byte_count() {
         );
         let echoed = args.iter().find(|a| a.len() > 64).unwrap();
         assert!(
-            err.contains(&soccerlab_std::pen::agents::clip(echoed)),
+            err.contains(&soccerlab_std::clip(echoed)),
             "{shown:?}: its first 64 characters\n{err}"
         );
     }

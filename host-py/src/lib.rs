@@ -25,17 +25,10 @@ use soccerlab_core::policy::{Seats, Versus};
 use soccerlab_core::rng::{self, Rng};
 use soccerlab_core::systems::AnyEnv;
 use soccerlab_core::{batch, fixture, grid, pen, pitch, policy};
+use soccerlab_std::clip;
 
 pub(crate) fn value_error(e: impl core::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
-}
-
-/// At most 64 characters of a user's string, for error messages.
-fn clip(s: &str) -> String {
-    match s.char_indices().nth(64) {
-        Some((i, _)) => format!("{}... ({} bytes)", &s[..i], s.len()),
-        None => s.to_string(),
-    }
 }
 
 /// One environment of any system (Python: `soccerlab._core.Env`).

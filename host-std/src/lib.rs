@@ -19,3 +19,19 @@ pub mod fsutil;
 pub mod grid;
 pub mod pen;
 pub mod pitch;
+
+/// At most 64 characters of a user's string, with its length in bytes when cut: what every
+/// error message that echoes user input shows (a 50 MB name gives a short message).
+///
+/// ```
+/// assert_eq!(soccerlab_std::clip("atul"), "atul");
+/// let long = "x".repeat(100);
+/// assert_eq!(soccerlab_std::clip(&long), format!("{}... (100 bytes)", "x".repeat(64)));
+/// ```
+pub fn clip(s: &str) -> String {
+    const MAX: usize = 64;
+    match s.char_indices().nth(MAX) {
+        Some((i, _)) => format!("{}... ({} bytes)", &s[..i], s.len()),
+        None => s.to_string(),
+    }
+}

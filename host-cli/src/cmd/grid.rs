@@ -7,7 +7,7 @@ use crate::{checkpoint, grid};
 use anyhow::{Context, Result, anyhow};
 use clap::{Args, Subcommand};
 use soccerlab_core::grid::{Config, Ownership, dp};
-use soccerlab_std::pen::agents::clip;
+use soccerlab_std::clip;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 

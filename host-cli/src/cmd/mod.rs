@@ -35,7 +35,7 @@
 //!
 //! An error that repeats a string the user typed (a preset, agent, drill or mapping name, an
 //! unknown flag or value) shows at most 64 characters of it and its length in bytes
-//! (`soccerlab_std::pen::agents::clip`): a 50 MB name gives a short message. [`clip_echoes`]
+//! (`soccerlab_std::clip`): a 50 MB name gives a short message. [`clip_echoes`]
 //! applies the rule to a message built elsewhere, [`clipping`] to a clap value parser, and
 //! [`main`] to clap's own errors.
 
@@ -48,7 +48,7 @@ pub mod pitch;
 
 use clap::error::{ContextKind, ContextValue};
 use clap::{Args, Parser, Subcommand};
-use soccerlab_std::pen::agents::clip;
+use soccerlab_std::clip;
 use std::fmt::Display;
 use std::process::ExitCode;
 

@@ -39,7 +39,10 @@ impl std::str::FromStr for Spec {
                 } else if let Some(p) = s.strip_prefix("q:") {
                     Ok(Spec::Q(p.into()))
                 } else {
-                    Err(format!("unknown agent {s:?}; known: {NAMES}"))
+                    Err(format!(
+                        "unknown agent {:?}; known: {NAMES}",
+                        crate::clip(s)
+                    ))
                 }
             }
         }

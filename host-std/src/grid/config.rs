@@ -66,7 +66,8 @@ pub struct Overrides {
 impl Overrides {
     /// The preset's rules with these changes, validated.
     pub fn apply(&self, preset: &str) -> Result<Config> {
-        let p = Preset::from_name(preset).map_err(|e| anyhow::anyhow!("preset {preset:?}: {e}"))?;
+        let p = Preset::from_name(preset)
+            .map_err(|e| anyhow::anyhow!("preset {:?}: {e}", crate::clip(preset)))?;
         let mut cfg = Config::preset(p);
         cfg.rows = self.rows.unwrap_or(cfg.rows);
         cfg.cols = self.cols.unwrap_or(cfg.cols);

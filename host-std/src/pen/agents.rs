@@ -9,6 +9,7 @@
 //! Extension point: learned policies (checkpoint files) arrive with the learning work as a
 //! new [`Spec`] variant parsed from a `KIND:FILE` name (as `grid`'s `q:FILE`).
 
+use crate::clip;
 use soccerlab_core::policy::pen::Bot;
 
 /// An agent name, parsed.
@@ -56,16 +57,6 @@ impl std::str::FromStr for Spec {
             "atul" => Ok(Spec::Atul),
             _ => Err(format!("unknown pen agent {:?}; known: {NAMES}", clip(s))),
         }
-    }
-}
-
-/// At most 64 characters of a user's string, for error messages (a 50 MB name is not
-/// echoed in full).
-pub fn clip(s: &str) -> String {
-    const MAX: usize = 64;
-    match s.char_indices().nth(MAX) {
-        Some((i, _)) => format!("{}... ({} bytes)", &s[..i], s.len()),
-        None => s.to_string(),
     }
 }
 

@@ -32,7 +32,7 @@ pub fn config(preset: Preset, name: &str, par: Option<f32>) -> Result<env::Confi
         return Ok(env::Config::curriculum(preset));
     }
     let drill = soccerlab_core::pen::drill::Drill::from_name(name)
-        .map_err(|e| anyhow!("drill {:?}: {e}", super::agents::clip(name)))?;
+        .map_err(|e| anyhow!("drill {:?}: {e}", crate::clip(name)))?;
     let (lo, hi) = drill.par_range();
     let par = par.unwrap_or(0.5 * (lo + hi));
     env::Config::drill_named(preset, name, par).map_err(|e| anyhow!("drill {name:?}: {e}"))

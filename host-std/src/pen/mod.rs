@@ -23,7 +23,7 @@ pub fn parse_preset(s: &str) -> Result<Preset> {
         Some(p) => Ok(p),
         None => bail!(
             "unknown pen preset {:?} (known: {})",
-            agents::clip(s),
+            crate::clip(s),
             Preset::NAMES.join(", ")
         ),
     }

@@ -63,7 +63,10 @@ pub fn mapping_arg(s: &str) -> Result<MappingChoice, String> {
         "auto" => Ok(MappingChoice::Auto),
         "grf" => Ok(MappingChoice::Grf),
         "linear" => Ok(MappingChoice::Linear),
-        _ => Err(format!("unknown mapping {s:?} (known: auto, grf, linear)")),
+        _ => Err(format!(
+            "unknown mapping {:?} (known: auto, grf, linear)",
+            crate::clip(s)
+        )),
     }
 }
 
