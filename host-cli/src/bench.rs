@@ -294,6 +294,141 @@ pub fn pitch_figures(min_time: Duration) -> Result<Vec<Figure>> {
     Ok(out)
 }
 
+/// Calls `f` over ten windows of `min_time / 10` each (at least 3 calls a window) and
+/// returns the nanoseconds per call of the fastest window and the number of calls: the
+/// machine is shared, and the fastest window is the one least disturbed by other work.
+fn time_calls(min_time: Duration, mut f: impl FnMut()) -> (f64, u64) {
+    f(); // warm caches and pages
+    let window = min_time / 10;
+    let mut total = 0u64;
+    let mut best = f64::INFINITY;
+    for _ in 0..10 {
+        let mut calls = 0u64;
+        let t0 = Instant::now();
+        loop {
+            f();
+            calls += 1;
+            if calls >= 3 && t0.elapsed() >= window {
+                break;
+            }
+        }
+        best = best.min(t0.elapsed().as_secs_f64() * 1e9 / calls as f64);
+        total += calls;
+    }
+    (best, total)
+}
+
+/// The core clock as seen by one thread: the best of 3 runs of a chain of 2²⁶ dependent
+/// `f32` additions (each waits for the last, so the chain runs at one addition per FADD
+/// latency), in GHz for a latency of `latency` cycles.
+fn clock_ghz(latency: f64) -> f64 {
+    let n = 1u64 << 26;
+    let step = black_box(1.0e-9f32);
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let mut x = black_box(0.0f32);
+        let t0 = Instant::now();
+        for _ in 0..n {
+            x += step;
+        }
+        black_box(x);
+        best = best.min(t0.elapsed().as_secs_f64());
+    }
+    latency * n as f64 / best / 1e9
+}
+
+/// The MLP figures: forward and forward + backward at batch 1 and 256 for Pen Football's
+/// actor-critic (12 → 128 → 128 → 7) and the pitch Q-network (61 → 256 → 256 → 12), as time
+/// per call and GFLOP/s (2 flops per multiply-add; backward counts the weight gradients of
+/// every layer and the activation gradients of every layer but the first), with the share
+/// of one core's f32 peak for the code the build emits (4 lanes under the default x86_64
+/// target, 8 with AVX; 2 multiplies + 2 adds per cycle on Zen 3). Times are the fastest of
+/// ten windows ([`time_calls`]).
+pub fn mlp_figures(min_time: Duration) -> Result<Vec<Figure>> {
+    use soccerlab_core::policy::mlp;
+    let mut out = Vec::new();
+    // Zen 3's f32 FADD latency is 3 cycles.
+    let ghz = clock_ghz(3.0);
+    let lanes = if cfg!(target_feature = "avx") {
+        8.0
+    } else {
+        4.0
+    };
+    let peak = ghz * lanes * 4.0; // GFLOP/s: (2 mul + 2 add) × lanes per cycle
+    out.push(Figure {
+        name: "core clock (dependent f32 adds, 3-cycle latency)".into(),
+        value: ghz,
+        unit: "GHz",
+        note: format!(
+            "f32 peak of one core {peak:.1} GFLOP/s ({lanes:.0} lanes x (2 mul + 2 add) per cycle)"
+        ),
+    });
+    let shapes = [
+        ("pen 12-128-128-7", mlp::Shape::new(12, &[128, 128], 7)),
+        (
+            "pitch Q 61-256-256-12",
+            mlp::Shape::new(61, &[256, 256], 12),
+        ),
+    ];
+    for (label, shape) in shapes {
+        let shape = shape.map_err(|e| anyhow!("{e}"))?;
+        let mut params = vec![0f32; shape.param_count()];
+        mlp::init(&shape, &mut params, &mut Rng::from_seed(1)).map_err(|e| anyhow!("{e}"))?;
+        let (n_in, n_out) = (shape.inputs as usize, shape.outputs as usize);
+        let macs = shape.macs() as f64;
+        let first = (n_in * shape.width(1)) as f64;
+        for batch in [1usize, 256] {
+            let mut rng = Rng::from_seed(2);
+            let x: Vec<f32> = (0..batch * n_in)
+                .map(|_| rng.unit_f32() * 2.0 - 1.0)
+                .collect();
+            let d: Vec<f32> = (0..batch * n_out).map(|_| rng.unit_f32() - 0.5).collect();
+            let mut ws = vec![0f32; shape.workspace_len(batch)];
+            let mut y = vec![0f32; batch * n_out];
+            let mut g = vec![0f32; shape.param_count()];
+            let mut scratch = vec![0f32; shape.scratch_len(batch)];
+            let (ns, calls) = if batch == 1 {
+                time_calls(min_time, || {
+                    mlp::forward_one(&shape, &params, black_box(&x), &mut y).unwrap();
+                    black_box(&y);
+                })
+            } else {
+                time_calls(min_time, || {
+                    mlp::forward(&shape, &params, black_box(&x), batch, &mut ws, &mut y).unwrap();
+                    black_box(&y);
+                })
+            };
+            let gflops = 2.0 * macs * batch as f64 / ns;
+            out.push(Figure {
+                name: format!("mlp {label} forward, batch {batch}"),
+                value: ns / 1e3,
+                unit: "us/call",
+                note: format!(
+                    "{calls} calls; {gflops:.2} GFLOP/s, {:.0} % of peak{}",
+                    100.0 * gflops / peak,
+                    if batch == 1 { " (forward_one)" } else { "" }
+                ),
+            });
+            let (ns, calls) = time_calls(min_time, || {
+                mlp::forward(&shape, &params, black_box(&x), batch, &mut ws, &mut y).unwrap();
+                mlp::backward(&shape, &params, &x, batch, &ws, &d, &mut g, &mut scratch).unwrap();
+                black_box(&g);
+            });
+            let gflops = 2.0 * (3.0 * macs - first) * batch as f64 / ns;
+            out.push(Figure {
+                name: format!("mlp {label} forward+backward, batch {batch}"),
+                value: ns / 1e3,
+                unit: "us/call",
+                note: format!(
+                    "{calls} calls; {gflops:.2} GFLOP/s, {:.0} % of peak",
+                    100.0 * gflops / peak
+                ),
+            });
+        }
+    }
+    Ok(out)
+}
+
 /// Which systems a benchmark run measures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Systems {
@@ -305,6 +440,8 @@ pub enum Systems {
     Pen,
     /// The pitch (4-vs-8 environment, features).
     Pitch,
+    /// The MLP (forward, backward) and the PPO update of the core.
+    Mlp,
 }
 
 /// Runs every benchmark and returns the figures.
@@ -323,6 +460,9 @@ pub fn run(which: Systems, min_time: Duration, games: u64) -> Result<Vec<Figure>
     }
     if matches!(which, Systems::All | Systems::Pitch) {
         out.extend(pitch_figures(min_time)?);
+    }
+    if matches!(which, Systems::All | Systems::Mlp) {
+        out.extend(mlp_figures(min_time)?);
     }
     Ok(out)
 }

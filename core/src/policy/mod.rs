@@ -3,7 +3,13 @@
 //! [`tabular::QTable`] is a state-action value table on a borrowed `&mut [f32]`, with greedy
 //! and epsilon-greedy action selection. Ties are broken uniformly at random from an explicit
 //! RNG, never by iteration accidents, so selection is reproducible.
+//!
+//! | module | what it holds |
+//! |---|---|
+//! | [`tabular`] | a Q-table on caller storage |
+//! | [`mlp`] | a ReLU MLP over caller parameters: PyTorch's default init, batched and batch-1 forward, backward |
 
+pub mod mlp;
 pub mod tabular;
 
 pub use tabular::{QTable, TableError};
