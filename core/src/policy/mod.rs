@@ -8,7 +8,9 @@
 //! |---|---|
 //! | [`tabular`] | a Q-table on caller storage |
 //! | [`mlp`] | a ReLU MLP over caller parameters: PyTorch's default init, batched and batch-1 forward, backward |
+//! | [`dist`] | factored categorical heads over MLP outputs: sampling, greedy, log-probabilities, entropy and their gradient |
 
+pub mod dist;
 pub mod mlp;
 pub mod tabular;
 
