@@ -7,11 +7,15 @@
 //! | [`policy_iteration`] | policy iteration on a sparse model | Howard (1960); Sutton and Barto ch. 4.3 |
 //! | [`adam`] | Adam as `torch.optim.Adam`, gradient-norm clipping | Kingma and Ba (2015); PyTorch documentation |
 //! | [`gae`] | generalised advantage estimation, truncation bootstrapped or cut | Schulman et al. (2016) |
+//! | [`ppo`] | PPO-clip over an MLP with factored heads and a value output | Schulman et al. (2017) |
+//! | [`reinforce`] | REINFORCE as Pen Football's reference ran it (no baseline) | Williams (1992) |
 //!
 //! Every rule is plain `f32` arithmetic in a fixed order over caller storage.
 
 pub mod adam;
 pub mod gae;
 pub mod policy_iteration;
+pub mod ppo;
 pub mod q;
+pub mod reinforce;
 pub mod schedule;

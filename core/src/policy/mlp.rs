@@ -791,7 +791,7 @@ fn tile<const R: usize, const C: usize>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::rng::Purpose;
 
@@ -804,8 +804,9 @@ mod tests {
         (0..n).map(|_| r.unit_f32() * 2.0 - 1.0).collect()
     }
 
-    /// An f64 reference forward pass; returns every activation (input first).
-    fn forward_f64(shape: &Shape, p: &[f64], x: &[f64]) -> Vec<Vec<f64>> {
+    /// An f64 reference forward pass; returns every activation (input first). Shared with
+    /// the learners' gradient checks.
+    pub(crate) fn forward_f64(shape: &Shape, p: &[f64], x: &[f64]) -> Vec<Vec<f64>> {
         let mut acts = vec![x.to_vec()];
         for l in 0..shape.layers() {
             let layer = shape.layer(l).unwrap();
