@@ -17,8 +17,8 @@
 //! | [`grid`] | Grid Soccer: rules (`gss`, `paper` presets), agents, experiments |
 //! | [`pen`] | Pen Football: fixed-point physics (`classic`, `default` presets), the `atul` bot |
 //! | [`pitch`] | top-down football on the GRF geometry: calibrated fixed-point physics, GRF-like defence, the 4-v-8 scenario, basic reward, relative positional features |
-//! | [`policy`] | tabular policies over caller storage |
-//! | [`learn`] | update rules: Q-learning, exploration schedules, policy iteration |
+//! | [`policy`] | policies over caller storage: Q-tables, ReLU MLPs, factored categorical heads |
+//! | [`learn`] | update rules: Q-learning, exploration schedules, policy iteration, Adam, GAE, PPO, REINFORCE |
 //! | [`systems`] | [`systems::AnyEnv`]: an environment of any system, chosen at run time |
 //! | [`trace`] | FNV-1a digests and golden-trajectory fixture records |
 //! | [`fixture`] | the named fixture scenarios, their generation and their replay |

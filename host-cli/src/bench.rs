@@ -318,14 +318,15 @@ fn time_calls(min_time: Duration, mut f: impl FnMut()) -> (f64, u64) {
     (best, total)
 }
 
-/// The core clock as seen by one thread: the best of 3 runs of a chain of 2²⁶ dependent
+/// The core clock as seen by one thread: the fastest of 40 runs of a chain of 2²² dependent
 /// `f32` additions (each waits for the last, so the chain runs at one addition per FADD
-/// latency), in GHz for a latency of `latency` cycles.
+/// latency), in GHz for a latency of `latency` cycles. Short runs, so that one of them
+/// runs undisturbed on a shared machine.
 fn clock_ghz(latency: f64) -> f64 {
-    let n = 1u64 << 26;
+    let n = 1u64 << 22;
     let step = black_box(1.0e-9f32);
     let mut best = f64::INFINITY;
-    for _ in 0..3 {
+    for _ in 0..40 {
         let mut x = black_box(0.0f32);
         let t0 = Instant::now();
         for _ in 0..n {
@@ -426,7 +427,67 @@ pub fn mlp_figures(min_time: Duration) -> Result<Vec<Figure>> {
             });
         }
     }
+    out.push(ppo_figure(min_time)?);
     Ok(out)
+}
+
+/// PPO update throughput: one epoch over a 2,048-sample rollout in minibatches of 256 on
+/// Pen Football's actor-critic (Pen's reference configuration otherwise), synthetic data
+/// acted by the network itself.
+fn ppo_figure(min_time: Duration) -> Result<Figure> {
+    use soccerlab_core::learn::{adam, ppo};
+    use soccerlab_core::policy::{dist::Heads, mlp};
+    let err = |e: &dyn std::fmt::Display| anyhow!("{e}");
+    let shape = mlp::Shape::new(12, &[128, 128], 7).map_err(|e| err(&e))?;
+    let heads = Heads::PEN;
+    let n = 2048usize;
+    let cfg = ppo::Config {
+        epochs: 1,
+        ..ppo::Config::PEN
+    };
+    let count = shape.param_count();
+    let mut params = vec![0f32; count];
+    mlp::init(&shape, &mut params, &mut Rng::from_seed(1)).map_err(|e| err(&e))?;
+    let mut rng = Rng::from_seed(2);
+    let obs: Vec<f32> = (0..n * 12).map(|_| rng.unit_f32() * 2.0 - 1.0).collect();
+    let (mut actions, mut logp, mut values) = (Vec::new(), Vec::new(), Vec::new());
+    let mut y = [0f32; 7];
+    for row in obs.chunks_exact(12) {
+        mlp::forward_one(&shape, &params, row, &mut y).map_err(|e| err(&e))?;
+        let (a, lp) = heads.sample(&y[..6], &mut rng).map_err(|e| err(&e))?;
+        actions.extend_from_slice(&a[..3]);
+        logp.push(lp);
+        values.push(y[6]);
+    }
+    let advantages: Vec<f32> = (0..n).map(|_| rng.unit_f32() * 2.0 - 1.0).collect();
+    let returns: Vec<f32> = values.iter().zip(&advantages).map(|(v, a)| v + a).collect();
+    let rollout = ppo::Rollout {
+        obs: &obs,
+        actions: &actions,
+        logp: &logp,
+        values: &values,
+        advantages: &advantages,
+        returns: &returns,
+    };
+    let (mut m, mut v) = (vec![0f32; count], vec![0f32; count]);
+    let mut work = vec![0f32; ppo::workspace_len(&shape, cfg.minibatch as usize)];
+    let opt = adam::Adam::new(adam::Config::TORCH, &mut m, &mut v).map_err(|e| err(&e))?;
+    let mut learner = ppo::Learner::new(cfg, shape, heads, opt, &mut work).map_err(|e| err(&e))?;
+    let mut indices = vec![0u32; n];
+    let (ns, calls) = time_calls(min_time, || {
+        learner
+            .update(&mut params, &rollout, &mut indices, &mut rng, 0.0)
+            .unwrap();
+    });
+    Ok(Figure {
+        name: "ppo update, 1 epoch of 2,048 samples (minibatch 256)".into(),
+        value: n as f64 / (ns * 1e-9),
+        unit: "samples/s",
+        note: format!(
+            "{calls} updates, {:.2} ms each; pen 12-128-128-7, 8 minibatches of forward, loss, backward and an Adam step",
+            ns / 1e6
+        ),
+    })
 }
 
 /// Which systems a benchmark run measures.

@@ -652,14 +652,19 @@ impl<'a> Init<'a> {
 /// Rows per register tile of [`gemm`].
 const TILE_ROWS: usize = 4;
 
+/// Columns per register tile of [`gemm`]: two vectors per row, 4 lanes wide with SSE (the
+/// default x86_64 target, aarch64's NEON, wasm's simd128), 8 with AVX. The tiling changes
+/// speed only, never bits.
+const TILE_COLS: usize = if cfg!(target_feature = "avx") { 16 } else { 8 };
+
 /// `c (m × n) = init + a (m × k) · b (k × n)`, row-major, optionally through a ReLU. Every
 /// `c[i][j]` starts at its init and adds `a[i][kk] · b[kk][j]` for `kk = 0, 1, …, k − 1`
 /// in that order, whatever tile it falls in: the tiles only choose which sums run side by
 /// side, so the bits do not depend on `m` or on the tiling.
 ///
-/// Tiles: strips of 8 columns (then 4, then 1), and in each strip blocks of
-/// [`TILE_ROWS`] rows (then 1): 8 accumulators of 4 SSE lanes plus the two `b` vectors and
-/// the broadcasts fit the 16 registers of x86_64 (6 rows spilled). A single row (batch-1
+/// Tiles: strips of [`TILE_COLS`] columns (then 4, then 1), and in each strip blocks of
+/// [`TILE_ROWS`] rows (then 1): 8 accumulator vectors plus the two `b` vectors and the
+/// broadcasts fit the 16 vector registers of x86_64 (6 rows spilled). A single row (batch-1
 /// inference) takes strips of 32 columns.
 #[allow(clippy::too_many_arguments)]
 fn gemm(
@@ -690,9 +695,9 @@ fn gemm(
             j += 32;
         }
     }
-    while j + 8 <= n {
-        strip::<8>(m, n, k, a, b, c, j, init, relu);
-        j += 8;
+    while j + TILE_COLS <= n {
+        strip::<TILE_COLS>(m, n, k, a, b, c, j, init, relu);
+        j += TILE_COLS;
     }
     while j + 4 <= n {
         strip::<4>(m, n, k, a, b, c, j, init, relu);
@@ -720,7 +725,7 @@ fn strip<const C: usize>(
 ) {
     let init = init.from(j);
     let mut i = 0;
-    if C <= 8 {
+    if C <= TILE_COLS {
         while i + TILE_ROWS <= m {
             tile::<TILE_ROWS, C>(n, k, &a[i * k..], b, j, &mut c[i * n..], init, relu);
             i += TILE_ROWS;
