@@ -23,9 +23,11 @@
 //!
 //! Every output of a layer is `b[o] + Σ_i x[i] · w[i][o]`: the accumulator starts at the
 //! bias and adds the products in input order, one rounding per operation, never fused. The
-//! batched code blocks several rows and outputs in registers (4 rows × 8 outputs; the
-//! products along the input index stay in order), so a row's outputs have the same bits
-//! whatever the batch size and the blocking, and on every target (tested). Backward sums
+//! batched code blocks several rows and outputs in registers (4 rows × 8 outputs, 16 when
+//! the build has AVX; the products along the input index stay in order), so a row's
+//! outputs have the same bits whatever the batch size and the blocking, and on every
+//! target (tested; Rust never contracts `a * b + c` into a fused multiply-add, so
+//! `-C target-cpu=native` changes speed, not bits). Backward sums
 //! are in index order too: weight and bias gradients add the rows in batch order to the
 //! gradient already in `grads`; the gradient of an activation sums over the next layer's
 //! outputs in order, starting from 0.
