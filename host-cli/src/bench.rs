@@ -294,15 +294,15 @@ pub fn pitch_figures(min_time: Duration) -> Result<Vec<Figure>> {
     Ok(out)
 }
 
-/// Calls `f` over ten windows of `min_time / 10` each (at least 3 calls a window) and
+/// Calls `f` over 40 windows of `min_time / 40` each (at least 3 calls a window) and
 /// returns the nanoseconds per call of the fastest window and the number of calls: the
 /// machine is shared, and the fastest window is the one least disturbed by other work.
 fn time_calls(min_time: Duration, mut f: impl FnMut()) -> (f64, u64) {
     f(); // warm caches and pages
-    let window = min_time / 10;
+    let window = min_time / 40;
     let mut total = 0u64;
     let mut best = f64::INFINITY;
-    for _ in 0..10 {
+    for _ in 0..40 {
         let mut calls = 0u64;
         let t0 = Instant::now();
         loop {
@@ -344,7 +344,7 @@ fn clock_ghz(latency: f64) -> f64 {
 /// every layer and the activation gradients of every layer but the first), with the share
 /// of one core's f32 peak for the code the build emits (4 lanes under the default x86_64
 /// target, 8 with AVX; 2 multiplies + 2 adds per cycle on Zen 3). Times are the fastest of
-/// ten windows ([`time_calls`]).
+/// 40 windows ([`time_calls`]).
 pub fn mlp_figures(min_time: Duration) -> Result<Vec<Figure>> {
     use soccerlab_core::policy::mlp;
     let mut out = Vec::new();

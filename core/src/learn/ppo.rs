@@ -650,25 +650,21 @@ impl<'a> Learner<'a> {
             let d_row = &mut p.d_out[i * n_out..(i + 1) * n_out];
             let (logits, value) = (&row[..n_logits], row[n_logits]);
             let actions = &r.actions[s * n_heads..(s + 1) * n_heads];
-            let logp = heads.log_prob(logits, actions).map_err(Error::Dist)?;
-            let ent = heads.entropy(logits).map_err(Error::Dist)?;
-            let log_ratio = logp - r.logp[s];
-            let ratio = math::exp(log_ratio);
-            let a = adv[i];
-
-            // Policy: max(−A·r, −A·clip(r)); ∂/∂ log π = ∂/∂r · r.
-            let inside = ratio >= lo && ratio <= hi;
-            let clamped = if ratio < lo {
-                lo
-            } else if ratio > hi {
-                hi
-            } else {
-                ratio
-            };
-            let (pg1, pg2) = (-a * ratio, -a * clamped);
-            let g1 = -a * ratio;
-            let g2 = if inside { -a * ratio } else { 0.0 };
-            let (pg, d_logp) = max_with_grad(pg1, g1, pg2, g2);
+            let (old_logp, a) = (r.logp[s], adv[i]);
+            // Policy: max(−A·r, −A·clip(r)), its gradient with respect to log π (through
+            // ∂r/∂ log π = r) known once log π is: one pass of `grad_with`.
+            let mut policy = (0.0f32, 0.0f32, 0.0f32); // (loss, ratio, log ratio)
+            let ent_coef = -cfg.ent_coef / nf;
+            let (_, ent) = heads
+                .grad_with(logits, actions, &mut d_row[..n_logits], |logp, _| {
+                    let log_ratio = logp - old_logp;
+                    let ratio = math::exp(log_ratio);
+                    let (pg, d_logp) = surrogate(a, ratio, lo, hi);
+                    policy = (pg, ratio, log_ratio);
+                    (d_logp / nf, ent_coef)
+                })
+                .map_err(Error::Dist)?;
+            let (pg, ratio, log_ratio) = policy;
 
             // Value: (V − R)², or the clipped variant.
             let ret = r.returns[s];
@@ -689,16 +685,6 @@ impl<'a> Learner<'a> {
                     max_with_grad(diff * diff, 2.0 * diff, diff_c * diff_c, g_c)
                 }
             };
-
-            heads
-                .grad(
-                    logits,
-                    actions,
-                    d_logp / nf,
-                    -cfg.ent_coef / nf,
-                    &mut d_row[..n_logits],
-                )
-                .map_err(Error::Dist)?;
             d_row[n_logits] = cfg.vf_coef * d_value / nf;
 
             sums.policy += pg;
@@ -745,6 +731,23 @@ impl<'a> Learner<'a> {
             None => adam::grad_norm(p.grads),
         })
     }
+}
+
+/// The clipped surrogate `max(−A·r, −A·clip(r, lo, hi))` of one sample and its derivative
+/// with respect to `log π` (`∂r/∂ log π = r`; `clip` passes the gradient inside
+/// `[lo, hi]`, bounds included).
+fn surrogate(a: f32, ratio: f32, lo: f32, hi: f32) -> (f32, f32) {
+    let inside = ratio >= lo && ratio <= hi;
+    let clamped = if ratio < lo {
+        lo
+    } else if ratio > hi {
+        hi
+    } else {
+        ratio
+    };
+    let g1 = -a * ratio;
+    let g2 = if inside { -a * ratio } else { 0.0 };
+    max_with_grad(-a * ratio, g1, -a * clamped, g2)
 }
 
 /// `max(a, b)` and its gradient as PyTorch's `torch.max(a, b)`: the gradient of the larger,

@@ -356,26 +356,52 @@ impl Heads {
         coef_ent: f32,
         d_logits: &mut [f32],
     ) -> Result<(f32, f32), Error> {
+        self.grad_with(logits, actions, d_logits, |_, _| (coef_logp, coef_ent))
+    }
+
+    /// [`Heads::grad`] with coefficients that depend on the log-probability and the
+    /// entropy: `coefs(log p(a), H)` gives `(coef_logp, coef_ent)` once both are known, so
+    /// a loss like PPO's (whose weight on `log p` depends on the probability ratio) needs
+    /// one pass over the logits. The same bits as [`Heads::grad`] with those coefficients.
+    pub fn grad_with(
+        &self,
+        logits: &[f32],
+        actions: &[u32],
+        d_logits: &mut [f32],
+        coefs: impl FnOnce(f32, f32) -> (f32, f32),
+    ) -> Result<(f32, f32), Error> {
         self.check_logits(logits)?;
         self.check_logits(d_logits)?;
         self.check_actions(actions)?;
+        // First pass: log p into `d_logits`, each head's entropy, the sums.
         let mut logp = 0.0f32;
         let mut total = 0.0f32;
+        let mut entropies = [0.0f32; MAX_HEADS];
         let mut at = 0;
-        for (&a, g) in actions.iter().zip(self.groups(logits)) {
+        for ((&a, g), h) in actions
+            .iter()
+            .zip(self.groups(logits))
+            .zip(entropies.iter_mut())
+        {
             let d = &mut d_logits[at..at + g.len()];
             at += g.len();
             let (m, lse) = head_lse(g);
-            // First pass: log p into `d`, and the head's entropy.
             let mut plogp = 0.0f32;
             for (dj, &x) in d.iter_mut().zip(g) {
                 let lp = (x - m) - lse;
                 *dj = lp;
                 plogp += math::exp(lp) * lp;
             }
-            let h = -plogp;
+            *h = -plogp;
             logp += d[a as usize];
-            total += h;
+            total += *h;
+        }
+        let (coef_logp, coef_ent) = coefs(logp, total);
+        // Second pass: the gradient, in place of the log-probabilities.
+        let mut at = 0;
+        for ((&a, &size), &h) in actions.iter().zip(self.sizes()).zip(&entropies) {
+            let d = &mut d_logits[at..at + size as usize];
+            at += size as usize;
             for (j, dj) in d.iter_mut().enumerate() {
                 let lp = *dj;
                 let p = math::exp(lp);
