@@ -24,8 +24,12 @@
 //! | [`pen`] | Pen Football's bots (`dummy`, `random`, `atul`) |
 //! | [`pitch`] | the pitch's scripted attack |
 //! | [`tabular`] | a Q-table over caller storage |
+//! | [`mlp`] | a ReLU MLP over caller parameters: PyTorch's default init, batched and batch-1 forward, backward |
+//! | [`dist`] | factored categorical heads over MLP outputs: sampling, greedy, log-probabilities, entropy and their gradient |
 
+pub mod dist;
 pub mod grid;
+pub mod mlp;
 pub mod pen;
 pub mod pitch;
 pub mod tabular;
