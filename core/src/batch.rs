@@ -31,6 +31,7 @@ use crate::rng::{copy_root, episode_seed};
 
 /// One copy of an environment in a batch, with its place in the seed rule.
 #[derive(Clone, Debug)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Slot<E> {
     /// The environment.
     pub env: E,

@@ -83,6 +83,7 @@ pub const fn copy_root(seed: u64, copy: u64) -> u64 {
 /// assert_ne!(Rng::stream(7, 1, Purpose::ENV).next_u64(), Rng::stream(7, 0, Purpose::ENV).next_u64());
 /// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Rng {
     s: [u64; 4],
 }
@@ -185,6 +186,12 @@ impl Rng {
             r -= w;
         }
         0
+    }
+
+    /// Whether the state can come from this generator (not all zero): what a loaded
+    /// checkpoint's streams are checked for.
+    pub const fn is_valid(&self) -> bool {
+        self.s[0] | self.s[1] | self.s[2] | self.s[3] != 0
     }
 
     /// The state words, for digests and checkpoints.

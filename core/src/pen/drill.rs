@@ -82,6 +82,7 @@ use crate::rng::Rng;
 
 /// A drill (§11).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Drill {
     /// Keep a generated shot out of red's (left) goal for 90 ticks.
     Block,
@@ -484,6 +485,7 @@ fn box_near(ball: &Ball, xs: [Fx; 2], ys: [Fx; 2]) -> bool {
 
 /// The per-episode drill history the rewards read (§11).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct History {
     /// Red kicked earlier in the episode.
     pub red_kicked: bool,

@@ -64,6 +64,7 @@ use crate::trace::Fnv64;
 
 /// Who controls what.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Mode {
     /// Red and blue are both agents (0 and 1). To play one of them with a policy (a bot,
     /// a frozen checkpoint), wrap the environment in [`crate::policy::Versus`].
@@ -81,6 +82,7 @@ pub enum Mode {
 
 /// The environment's configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Config {
     /// Physics preset.
     pub preset: Preset,
@@ -95,6 +97,12 @@ pub struct Config {
     pub end_on_goal: bool,
     /// Rating-game cap (the original's Elo scripts: 500); unfinished = draw.
     pub match_cap: Option<u32>,
+    /// Kick-off jitter in [0, 1] (two-player mode; default 0, the original's fixed
+    /// kick-off): at every reset the ball's x moves by up to ±60·j units and it gets a
+    /// velocity of up to ±4·j units/tick each way, and each player's x moves by up to
+    /// ±30·j, all uniform from the episode's stream. Against a deterministic bot the game
+    /// is otherwise one game repeated; evaluations use this to play from varied starts.
+    pub start_jitter: f32,
 }
 
 /// Why a configuration was refused.
@@ -108,6 +116,8 @@ pub enum ConfigError {
     ZeroMaxTicks,
     /// `match_cap` is `Some(0)`.
     ZeroMatchCap,
+    /// `start_jitter` outside [0, 1].
+    Jitter,
 }
 
 impl core::fmt::Display for ConfigError {
@@ -117,6 +127,7 @@ impl core::fmt::Display for ConfigError {
             ConfigError::Reward(e) => e.fmt(f),
             ConfigError::ZeroMaxTicks => f.write_str("max_ticks must be at least 1"),
             ConfigError::ZeroMatchCap => f.write_str("match_cap must be at least 1"),
+            ConfigError::Jitter => f.write_str("start_jitter must lie in [0, 1]"),
         }
     }
 }
@@ -143,6 +154,7 @@ impl Config {
             max_ticks: super::MAX_TIME_STEPS,
             end_on_goal: true,
             match_cap: None,
+            start_jitter: 0.0,
         }
     }
 
@@ -175,6 +187,9 @@ impl Config {
         if self.match_cap == Some(0) {
             return Err(ConfigError::ZeroMatchCap);
         }
+        if !(0.0..=1.0).contains(&self.start_jitter) {
+            return Err(ConfigError::Jitter);
+        }
         self.reward.validate()?;
         if let Mode::Drill { drill, par } = self.mode {
             drill.check_par(par)?;
@@ -193,6 +208,7 @@ impl Config {
 
 /// How an episode ended (`info["result"]`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum MatchResult {
     /// Red won.
     Red,
@@ -260,6 +276,7 @@ const NO_EVENTS: TickEvents = TickEvents {
 /// assert_eq!(r, [0.0, 0.0]);
 /// ```
 #[derive(Clone, Debug)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Env {
     cfg: Config,
     game: Game,
@@ -592,6 +609,17 @@ impl env::Env for Env {
         if let Some((d, _)) = self.drill {
             let start = d.sample_start(self.game.rules, &mut self.rng);
             self.game.preset(&start);
+        } else if self.cfg.start_jitter > 0.0 {
+            let j = self.cfg.start_jitter;
+            let mut u = |scale: f32| {
+                let v = drill::uniform(&mut self.rng, -1.0, 1.0) * j * scale;
+                super::Fx::from_num(v)
+            };
+            self.game.ball.x += u(60.0);
+            self.game.ball.vx = u(4.0);
+            self.game.ball.vy = u(4.0);
+            self.game.red.x += u(30.0);
+            self.game.blue.x += u(30.0);
         }
     }
 

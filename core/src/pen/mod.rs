@@ -215,6 +215,7 @@ impl Keys {
 
 /// One of the two players.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Side {
     /// Starts left, attacks the right goal.
     Red,
@@ -224,6 +225,7 @@ pub enum Side {
 
 /// A player circle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Player {
     /// Centre x.
     pub x: Fx,
@@ -255,6 +257,7 @@ impl Player {
 
 /// The ball.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Ball {
     /// Centre x.
     pub x: Fx,
@@ -278,6 +281,7 @@ impl Ball {
 
 /// Named rule sets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Preset {
     /// The original, every quirk kept.
     Classic,
@@ -309,6 +313,7 @@ impl Preset {
 
 /// How simultaneous touches are resolved (quirk 1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum TouchTies {
     /// Red's kick, then blue's overwrites it.
     BlueWins,
@@ -318,6 +323,7 @@ pub enum TouchTies {
 
 /// The switchable rules.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Rules {
     /// The preset these rules came from.
     pub preset: Preset,
@@ -329,6 +335,7 @@ pub struct Rules {
 
 /// The declared observation bounds (quirk 9). Values are never clipped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum ObsBounds {
     /// The original's `Box(−1.5, 1.5)` ([`CLASSIC_OBS_BOUND`]), exceeded by ball vx/20.
     Declared,
@@ -366,6 +373,7 @@ impl Rules {
 
 /// Per-player flags of one tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PlayerEvents {
     /// The player's kick was applied to the ball (classic: whenever it touched).
     pub kicked: bool,
@@ -377,6 +385,7 @@ pub struct PlayerEvents {
 
 /// What happened during one tick.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct TickEvents {
     /// Red's flags.
     pub red: PlayerEvents,
@@ -402,6 +411,7 @@ pub struct TickEvents {
 
 /// The whole game state.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Game {
     /// The rules in force.
     pub rules: Rules,

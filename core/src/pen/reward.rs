@@ -22,6 +22,7 @@ use super::{Side, TickEvents};
 
 /// A reward rule for the two-player and versus settings.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Reward {
     /// ±100 per goal, +50 per kick, −20 per failed jump.
     V1,
@@ -66,6 +67,31 @@ impl Reward {
         w_m: 0.1,
         w_j: 1.0,
     };
+
+    /// The named rules' names, for help texts.
+    pub const NAMES: [&'static str; 4] = ["score", "misc", "v1", "paper"];
+
+    /// The rule of a name: `score`, `misc`, `v1`, or `paper` ([`Reward::PAPER`]).
+    pub fn from_name(name: &str) -> Option<Reward> {
+        match name {
+            "score" => Some(Reward::Score),
+            "misc" => Some(Reward::Misc),
+            "v1" => Some(Reward::V1),
+            "paper" => Some(Reward::PAPER),
+            _ => None,
+        }
+    }
+
+    /// The rule's name (`shaped` for weights other than the paper's).
+    pub fn name(&self) -> &'static str {
+        match *self {
+            Reward::V1 => "v1",
+            Reward::Misc => "misc",
+            Reward::Score => "score",
+            r if r == Reward::PAPER => "paper",
+            Reward::Shaped { .. } => "shaped",
+        }
+    }
 
     /// `[w_s, w_k, w_m, w_j]`.
     pub const fn weights(&self) -> [f32; 4] {

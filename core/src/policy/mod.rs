@@ -26,10 +26,12 @@
 //! | [`tabular`] | a Q-table over caller storage |
 //! | [`mlp`] | a ReLU MLP over caller parameters: PyTorch's default init, batched and batch-1 forward, backward |
 //! | [`dist`] | factored categorical heads over MLP outputs: sampling, greedy, log-probabilities, entropy and their gradient |
+//! | [`net`] | a network as a policy (greedy or sampling): a frozen checkpoint sits in any seat |
 
 pub mod dist;
 pub mod grid;
 pub mod mlp;
+pub mod net;
 pub mod pen;
 pub mod pitch;
 pub mod tabular;
@@ -93,6 +95,7 @@ pub fn observation<'b, E: Env + ?Sized>(
 /// Uniformly random actions from the policy's own stream (GSS's `RandomClient`, Pen
 /// Football's random bot, random play on the pitch). Sees nothing but the action count.
 #[derive(Clone, Debug)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Uniform {
     rng: Rng,
 }

@@ -25,6 +25,7 @@ impl<E: Env + ?Sized> Policy<E> for Atul {
 
 /// A built-in Pen Football agent chosen by name (`dummy`, `random`, `atul`).
 #[derive(Clone, Debug)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Bot {
     /// `DummyPolicy`: no key.
     Dummy,

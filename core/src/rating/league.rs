@@ -29,6 +29,7 @@ pub const MAX_WINDOW: u8 = 64;
 /// The last results of the learner against one opponent (a ring of at most
 /// [`MAX_WINDOW`] scores, as bit masks).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct History {
     wins: u64,
     draws: u64,
@@ -74,6 +75,7 @@ impl History {
 
 /// One snapshot in the pool.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Entry {
     /// The caller's name for the snapshot (the training step it was taken at).
     pub id: u64,
@@ -83,6 +85,7 @@ pub struct Entry {
 
 /// How the opponent of a rollout is drawn.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Sampling {
     /// Uniform over the pool.
     Recent,

@@ -5,6 +5,8 @@
 //! |---|---|---|
 //! | [`grid_q`] | tabular Q-learning on Grid Soccer, game after game against an opponent | Desai (2015) |
 //! | [`grid_dp`] | the DP agent: exact model, then policy iteration | GSS `DPClient.cs` |
+//! | [`pen`] | Pen Football rollouts over logical workers (learner on both sides, bots or league snapshots as opponents), GAE | `reference/pen-football.md` §14 |
 
 pub mod grid_dp;
 pub mod grid_q;
+pub mod pen;

@@ -13,6 +13,9 @@ use std::str::FromStr;
 /// The `pen` subcommands.
 #[derive(Subcommand)]
 pub enum PenCommand {
+    /// Train an agent with PPO into a run folder (progress bar with steps/s and the win rate
+    /// against the baseline bot; --resume continues a killed run bit for bit).
+    Train(Box<TrainArgs>),
     /// Play episodes (the first goal ends one) and tally red wins, blue wins and draws.
     Match {
         /// Red's agent (starts left, attacks right): dummy, random, atul.
@@ -117,9 +120,140 @@ pub enum PenCommand {
     },
 }
 
+/// `pen train`'s arguments: a JSON configuration (`--config`) and flags over it.
+#[derive(clap::Args)]
+pub struct TrainArgs {
+    /// Run folder.
+    #[arg(long, default_value = "runs/pen")]
+    out: PathBuf,
+    /// JSON run configuration (every key optional; flags override it).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Continue the run in --out from its last checkpoint.
+    #[arg(long, conflicts_with = "force")]
+    resume: bool,
+    /// Replace an existing run in --out.
+    #[arg(long)]
+    force: bool,
+    /// League: none (the baseline bot), recent (last-C uniform), pfsp (prioritized).
+    #[arg(long)]
+    league: Option<String>,
+    /// The baseline bot: atul, random, dummy.
+    #[arg(long)]
+    opponent: Option<String>,
+    /// Reward: score, misc, v1, paper.
+    #[arg(long)]
+    reward: Option<String>,
+    /// Physics preset: default or classic.
+    #[arg(long)]
+    preset: Option<String>,
+    /// Environment steps to train for.
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Logical workers (the result depends on them, not on threads).
+    #[arg(long)]
+    workers: Option<u32>,
+    /// Environment copies per worker.
+    #[arg(long)]
+    copies: Option<u32>,
+    /// Steps per copy per rollout.
+    #[arg(long)]
+    horizon: Option<u32>,
+    /// Hidden layer widths, comma-separated (e.g. 128,128).
+    #[arg(long, value_delimiter = ',')]
+    hidden: Option<Vec<u16>>,
+    /// PPO epochs per update.
+    #[arg(long)]
+    epochs: Option<u32>,
+    /// PPO minibatch size.
+    #[arg(long)]
+    minibatch: Option<u32>,
+    /// Adam learning rate.
+    #[arg(long)]
+    lr: Option<f32>,
+    /// Entropy bonus weight.
+    #[arg(long)]
+    ent_coef: Option<f32>,
+    /// Seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Updates between evaluations against the baseline bot.
+    #[arg(long)]
+    eval_every: Option<u64>,
+    /// Evaluation games per mode (greedy, sampling), half on each side.
+    #[arg(long)]
+    eval_games: Option<u32>,
+    /// Steps between saved policies in RUN/policies (0: none).
+    #[arg(long, default_value_t = 204_800)]
+    save_every: u64,
+    /// Worker threads (0: one per core; results do not depend on it).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl TrainArgs {
+    /// The configuration: the JSON file's (or the defaults), then the flags.
+    fn config(&self) -> Result<soccerlab_std::pen::train::RunConfig> {
+        use soccerlab_std::pen::train::{LeagueKind, RunConfig};
+        let mut c = match &self.config {
+            Some(p) => RunConfig::from_file(p)?,
+            None => RunConfig::default(),
+        };
+        if let Some(l) = &self.league {
+            c.league = match l.as_str() {
+                "none" => LeagueKind::None,
+                "recent" => LeagueKind::Recent,
+                "pfsp" => LeagueKind::Pfsp,
+                _ => bail!(
+                    "unknown league {:?} (known: none, recent, pfsp)",
+                    soccerlab_std::clip(l)
+                ),
+            };
+        }
+        macro_rules! set {
+            ($($f:ident),*) => {$(if let Some(v) = &self.$f { c.$f = v.clone(); })*};
+        }
+        set!(opponent, reward, preset, steps, workers, copies, horizon, hidden, epochs, minibatch, lr, ent_coef, seed, eval_every, eval_games);
+        c.resolve()?;
+        Ok(c)
+    }
+}
+
 /// Runs a `pen` subcommand.
 pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
     match cmd {
+        PenCommand::Train(a) => {
+            let threads = if a.threads == 0 {
+                std::thread::available_parallelism().map_or(1, |n| n.get())
+            } else {
+                a.threads
+            };
+            let cfg = if a.resume {
+                soccerlab_std::pen::train::RunConfig::default()
+            } else {
+                a.config()?
+            };
+            let folder = pen::train::Folder::new(&a.out, a.save_every);
+            let s = pen::train::train_to_folder(
+                &cfg,
+                &folder,
+                a.resume,
+                a.force,
+                threads,
+                ui.progress && !a.quiet,
+            )?;
+            print!("{}", std::fs::read_to_string(a.out.join("report.md")).unwrap_or_default());
+            println!(
+                "wrote {} ({} updates, {} steps)",
+                a.out.display(),
+                s.updates,
+                s.steps
+            );
+            Ok(())
+        }
         PenCommand::Match {
             red,
             blue,

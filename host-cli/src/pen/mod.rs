@@ -9,6 +9,7 @@
 //! | `soccerlab pen replay` | a recorded game re-simulated, verified, rendered | [`trajectory`], [`render`] |
 
 pub mod render;
+pub mod train;
 
 pub use soccerlab_std::pen::{
     agents, drills, parse_preset, play, preset_arg, preset_name, summary, trajectory,

@@ -10,6 +10,8 @@
 pub mod agents;
 pub mod drills;
 pub mod play;
+pub mod policy;
+pub mod train;
 pub mod trajectory;
 
 use anyhow::{Result, bail};

@@ -1,0 +1,425 @@
+//! Rollouts for policy-gradient training on Pen Football (`reference/pen-football.md` §14),
+//! split over a fixed number of **logical workers** so that training is bit-identical
+//! whatever number of threads runs them.
+//!
+//! A worker owns a few copies of the two-player environment ([`Arena`]). In each copy the
+//! learner plays one side (red in even copies and blue in odd ones with [`Sides::Both`]:
+//! the original always put its learner on red, which biases everything because blue wins
+//! kick ties in `classic`), and an opponent ([`Opponent`]: a built-in bot, or a network — a
+//! league snapshot, or the learner itself for self-play) the other. [`collect`] steps every
+//! copy `horizon` times with the learner's current parameters and writes the samples into
+//! the worker's part of the rollout, time-major (`t * copies + c`); [`advantages`] then runs
+//! GAE over it. A host gives every worker a disjoint part of one buffer, laid out worker
+//! after worker, so the merged rollout a learner update reads is the workers' samples in
+//! worker order, and nothing a thread does can change another worker's bits.
+//!
+//! Seeds follow the one rule of [`crate::rng`]: the copies of all workers form one batch,
+//! copy `k = worker * copies + c` rooted at `copy_root(seed, k)`, each episode seeded
+//! `episode_seed(root, n)`. At the start of every episode both players take the streams of
+//! their seats ([`crate::policy::stream`]), so every training game is a pure function of its
+//! seed and the two networks, and can be replayed as a match.
+//!
+//! Episodes run across rollouts; the opponent is whoever is seated in the rollout in which a
+//! step is played (the original also changed opponents between rollouts), and a finished
+//! game is credited to the opponent seated when it ended.
+
+use crate::batch::Slot;
+use crate::env::Env as _;
+use crate::learn::gae;
+use crate::pen::{self, env::MatchResult};
+use crate::policy::dist::Heads;
+use crate::policy::mlp::{self, Shape};
+use crate::policy::{self, Policy, pen::Bot};
+use crate::rng::{Rng, copy_root};
+
+/// Observation length.
+pub const OBS: usize = pen::env::OBS_LEN;
+/// Network outputs: three 2-way heads (left, right, jump), then the value.
+pub const OUTPUTS: usize = 7;
+/// Heads per action.
+pub const HEADS: usize = 3;
+
+/// Which side the learner plays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Sides {
+    /// Always red (the original).
+    Red,
+    /// Always blue.
+    Blue,
+    /// Red in even copies, blue in odd ones.
+    Both,
+}
+
+impl Sides {
+    /// The learner's agent index (0 red, 1 blue) in copy `c`.
+    pub const fn learner(self, c: usize) -> u8 {
+        match self {
+            Sides::Red => 0,
+            Sides::Blue => 1,
+            Sides::Both => (c % 2) as u8,
+        }
+    }
+}
+
+/// Who plays the other side in a rollout.
+#[derive(Clone, Copy, Debug)]
+pub enum Opponent<'a> {
+    /// A built-in bot; every copy has its own ([`Arena`]), on its seat's stream.
+    Bot,
+    /// A network of the learner's shape, sampling from its seat's stream: a league
+    /// snapshot, or the learner's own parameters for self-play.
+    Net(&'a [f32]),
+}
+
+/// One environment copy of a worker and the state of its two players: an arena.
+#[derive(Clone, Debug)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Arena {
+    /// The environment and its place in the seed rule.
+    pub slot: Slot<pen::Env>,
+    learner: u8,
+    learner_rng: Rng,
+    opponent_rng: Rng,
+    /// The built-in bot of the opponent's seat (used when the rollout's opponent is
+    /// [`Opponent::Bot`]).
+    pub bot: Bot,
+    episode_return: f32,
+}
+
+impl Arena {
+    /// A copy of `env` (a two-player environment) rooted at `root`, the learner on agent
+    /// `learner` (0 or 1), `bot` the built-in opponent.
+    pub fn new(env: pen::Env, root: u64, learner: u8, bot: Bot) -> Arena {
+        let mut c = Arena {
+            slot: Slot::new(env),
+            learner: learner & 1,
+            learner_rng: Rng::from_seed(0),
+            opponent_rng: Rng::from_seed(0),
+            bot,
+            episode_return: 0.0,
+        };
+        c.slot.start(root);
+        c.seat_players();
+        c
+    }
+
+    /// The learner's agent index.
+    pub const fn learner(&self) -> usize {
+        self.learner as usize
+    }
+
+    /// The opponent's agent index.
+    pub const fn opponent(&self) -> usize {
+        1 - self.learner as usize
+    }
+
+    /// Every random stream of the copy is a valid state (what a loaded checkpoint is
+    /// checked for).
+    pub fn is_valid(&self) -> bool {
+        self.learner_rng.is_valid() && self.opponent_rng.is_valid()
+    }
+
+    fn seat_players(&mut self) {
+        let seed = self.slot.env.seed();
+        let (me, them) = (self.learner(), self.opponent());
+        self.learner_rng = policy::stream(seed, me);
+        self.opponent_rng = policy::stream(seed, them);
+        Policy::<pen::Env>::reset(&mut self.bot, policy::stream(seed, them));
+        self.episode_return = 0.0;
+    }
+}
+
+/// The copies of worker `worker` (of `copies` each) for a run seeded `seed`: copy `c` is
+/// copy `worker * copies + c` of the run's batch (module docs).
+pub fn copies_of(
+    env: &pen::Env,
+    seed: u64,
+    worker: u32,
+    copies: usize,
+    sides: Sides,
+    bot: &Bot,
+    out: &mut [Arena],
+) -> usize {
+    let mut n = 0;
+    for (c, slot) in out.iter_mut().take(copies).enumerate() {
+        let k = worker as u64 * copies as u64 + c as u64;
+        *slot = Arena::new(env.clone(), copy_root(seed, k), sides.learner(c), bot.clone());
+        n += 1;
+    }
+    n
+}
+
+/// The finished games of a rollout, from the learner's side.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Tally {
+    /// Games won, as red and as blue.
+    pub wins: [u32; 2],
+    /// Games drawn (cut by the time limit), as red and as blue.
+    pub draws: [u32; 2],
+    /// Games lost, as red and as blue.
+    pub losses: [u32; 2],
+    /// Ticks of the finished games.
+    pub ticks: u64,
+    /// The learner's return summed over the finished games.
+    pub returns: f64,
+}
+
+impl Tally {
+    /// Games finished.
+    pub fn games(&self) -> u32 {
+        self.wins[0] + self.wins[1] + self.draws[0] + self.draws[1] + self.losses[0] + self.losses[1]
+    }
+
+    /// Adds another tally (workers' tallies are added in worker order).
+    pub fn add(&mut self, o: &Tally) {
+        for s in 0..2 {
+            self.wins[s] += o.wins[s];
+            self.draws[s] += o.draws[s];
+            self.losses[s] += o.losses[s];
+        }
+        self.ticks += o.ticks;
+        self.returns += o.returns;
+    }
+
+    /// The learner's mean score (win 1, draw ½, loss 0) over the finished games; ½ with
+    /// none.
+    pub fn score(&self) -> f32 {
+        let g = self.games();
+        if g == 0 {
+            return 0.5;
+        }
+        let w = self.wins[0] + self.wins[1];
+        let d = self.draws[0] + self.draws[1];
+        (2 * w + d) as f32 / (2 * g) as f32
+    }
+}
+
+/// A worker's part of a rollout: `horizon × copies` samples, time-major.
+#[derive(Debug)]
+pub struct Rollout<'a> {
+    /// The learner's observations, `samples × OBS`.
+    pub obs: &'a mut [f32],
+    /// Its actions, `samples × HEADS` (0 or 1 per head).
+    pub actions: &'a mut [u32],
+    /// Their log-probabilities.
+    pub logp: &'a mut [f32],
+    /// The value output at each observation.
+    pub values: &'a mut [f32],
+    /// The learner's rewards.
+    pub rewards: &'a mut [f32],
+    /// 1 where the step ended the game in a terminal state.
+    pub terminated: &'a mut [u8],
+    /// 1 where the step cut the game at the time limit.
+    pub truncated: &'a mut [u8],
+    /// The value of the final observation at truncated steps (0 elsewhere).
+    pub final_values: &'a mut [f32],
+    /// The value of each copy's observation after the last step (`copies` values).
+    pub last_values: &'a mut [f32],
+}
+
+impl Rollout<'_> {
+    fn samples(&self) -> usize {
+        self.logp.len()
+    }
+}
+
+/// Why a rollout could not be collected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RolloutError {
+    /// A buffer does not hold `horizon × copies` samples (or `copies` last values, or the
+    /// scratch [`scratch_len`] values).
+    Length,
+    /// The network's shape is not Pen Football's (12 inputs, 7 outputs).
+    Shape,
+    /// An observation or a network output is NaN or infinite (diverged parameters).
+    NonFinite,
+    /// An environment refused a step (a bug: actions are always in range).
+    Step(crate::env::StepError),
+}
+
+impl core::fmt::Display for RolloutError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            RolloutError::Length => f.write_str("rollout buffers do not fit the rollout's size"),
+            RolloutError::Shape => {
+                f.write_str("the network is not a Pen Football policy (12 inputs, 7 outputs)")
+            }
+            RolloutError::NonFinite => {
+                f.write_str("a network output or observation is not finite (diverged parameters)")
+            }
+            RolloutError::Step(e) => write!(f, "an environment refused a step: {e}"),
+        }
+    }
+}
+
+/// Scratch values [`collect`] needs for `copies` copies.
+pub fn scratch_len(shape: &Shape, copies: usize) -> usize {
+    2 * copies * OBS + 2 * copies * OUTPUTS + shape.workspace_len(copies)
+}
+
+/// Steps every copy `rollout.samples() / copies` times (module docs), adding the games
+/// that finish to `tally`.
+pub fn collect(
+    shape: &Shape,
+    params: &[f32],
+    opponent: Opponent<'_>,
+    copies: &mut [Arena],
+    rollout: &mut Rollout<'_>,
+    scratch: &mut [f32],
+    tally: &mut Tally,
+) -> Result<(), RolloutError> {
+    let e = copies.len();
+    if shape.inputs as usize != OBS || shape.outputs as usize != OUTPUTS {
+        return Err(RolloutError::Shape);
+    }
+    let n = rollout.samples();
+    if e == 0 || !n.is_multiple_of(e) || scratch.len() < scratch_len(shape, e) {
+        return Err(RolloutError::Length);
+    }
+    let sizes_ok = rollout.obs.len() == n * OBS
+        && rollout.actions.len() == n * HEADS
+        && [
+            rollout.values.len(),
+            rollout.rewards.len(),
+            rollout.final_values.len(),
+        ]
+        .iter()
+        .all(|&l| l == n)
+        && rollout.terminated.len() == n
+        && rollout.truncated.len() == n
+        && rollout.last_values.len() == e;
+    if !sizes_ok {
+        return Err(RolloutError::Length);
+    }
+    let heads = Heads::PEN;
+    let (obs, rest) = scratch.split_at_mut(e * OBS);
+    let (opp_obs, rest) = rest.split_at_mut(e * OBS);
+    let (out, rest) = rest.split_at_mut(e * OUTPUTS);
+    let (opp_out, rest) = rest.split_at_mut(e * OUTPUTS);
+    let work = &mut rest[..shape.workspace_len(e)];
+    let horizon = n / e;
+    let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+    for t in 0..horizon {
+        for (c, copy) in copies.iter().enumerate() {
+            let o = &mut obs[c * OBS..(c + 1) * OBS];
+            // The agent index is 0 or 1 and the slice holds OBS values: cannot fail.
+            let _ = copy.slot.env.observe(copy.learner(), o);
+        }
+        if !finite(obs) {
+            return Err(RolloutError::NonFinite);
+        }
+        mlp::forward(shape, params, obs, e, work, out).map_err(|_| RolloutError::Shape)?;
+        if !finite(out) {
+            return Err(RolloutError::NonFinite);
+        }
+        if let Opponent::Net(p) = opponent {
+            for (c, copy) in copies.iter().enumerate() {
+                let o = &mut opp_obs[c * OBS..(c + 1) * OBS];
+                let _ = copy.slot.env.observe(copy.opponent(), o);
+            }
+            mlp::forward(shape, p, opp_obs, e, work, opp_out).map_err(|_| RolloutError::Shape)?;
+            if !finite(opp_out) {
+                return Err(RolloutError::NonFinite);
+            }
+        }
+        for (c, copy) in copies.iter_mut().enumerate() {
+            let k = t * e + c;
+            let row = &out[c * OUTPUTS..(c + 1) * OUTPUTS];
+            let (a, logp) = heads
+                .sample(&row[..6], &mut copy.learner_rng)
+                .map_err(|_| RolloutError::NonFinite)?;
+            rollout.obs[k * OBS..(k + 1) * OBS].copy_from_slice(&obs[c * OBS..(c + 1) * OBS]);
+            rollout.actions[k * HEADS..(k + 1) * HEADS].copy_from_slice(&a[..HEADS]);
+            rollout.logp[k] = logp;
+            rollout.values[k] = row[6];
+            let mine = a[0] | a[1] << 1 | a[2] << 2;
+            let theirs = match opponent {
+                Opponent::Bot => copy.bot.act(&copy.slot.env, copy.opponent()),
+                Opponent::Net(_) => {
+                    let r = &opp_out[c * OUTPUTS..c * OUTPUTS + 6];
+                    let (b, _) = heads
+                        .sample(r, &mut copy.opponent_rng)
+                        .map_err(|_| RolloutError::NonFinite)?;
+                    b[0] | b[1] << 1 | b[2] << 2
+                }
+            };
+            let mut actions = [0u32; 2];
+            actions[copy.learner()] = mine;
+            actions[copy.opponent()] = theirs;
+            let mut rewards = [0.0f32; 2];
+            let status = copy
+                .slot
+                .env
+                .step(&actions, &mut rewards)
+                .map_err(RolloutError::Step)?;
+            let r = rewards[copy.learner()];
+            rollout.rewards[k] = r;
+            rollout.terminated[k] = status.terminated as u8;
+            rollout.truncated[k] = status.truncated as u8;
+            rollout.final_values[k] = 0.0;
+            copy.episode_return += r;
+            if status.done() {
+                if status.truncated && !status.terminated {
+                    let mut fo = [0.0f32; OBS];
+                    let _ = copy.slot.env.observe(copy.learner(), &mut fo);
+                    let mut fv = [0.0f32; OUTPUTS];
+                    mlp::forward_one(shape, params, &fo, &mut fv)
+                        .map_err(|_| RolloutError::Shape)?;
+                    if !fv[6].is_finite() {
+                        return Err(RolloutError::NonFinite);
+                    }
+                    rollout.final_values[k] = fv[6];
+                }
+                let side = copy.learner();
+                let won = match copy.slot.env.result() {
+                    Some(MatchResult::Red) => Some(side == 0),
+                    Some(MatchResult::Blue) => Some(side == 1),
+                    _ => None,
+                };
+                match won {
+                    Some(true) => tally.wins[side] += 1,
+                    Some(false) => tally.losses[side] += 1,
+                    None => tally.draws[side] += 1,
+                }
+                tally.ticks += u64::from(copy.slot.env.ticks());
+                tally.returns += f64::from(copy.episode_return);
+                copy.slot.next_episode();
+                copy.seat_players();
+            }
+        }
+    }
+    for (c, copy) in copies.iter().enumerate() {
+        let o = &mut obs[c * OBS..(c + 1) * OBS];
+        let _ = copy.slot.env.observe(copy.learner(), o);
+    }
+    mlp::forward(shape, params, obs, e, work, out).map_err(|_| RolloutError::Shape)?;
+    for c in 0..e {
+        let v = out[c * OUTPUTS + 6];
+        if !v.is_finite() {
+            return Err(RolloutError::NonFinite);
+        }
+        rollout.last_values[c] = v;
+    }
+    Ok(())
+}
+
+/// GAE over a worker's collected rollout: advantages and returns, `samples` values each.
+pub fn advantages(
+    cfg: &gae::Config,
+    rollout: &Rollout<'_>,
+    copies: usize,
+    advantages: &mut [f32],
+    returns: &mut [f32],
+) -> Result<(), gae::Error> {
+    let r = gae::Rollout {
+        n_envs: copies,
+        rewards: rollout.rewards,
+        values: rollout.values,
+        terminated: rollout.terminated,
+        truncated: rollout.truncated,
+        final_values: rollout.final_values,
+        last_values: rollout.last_values,
+    };
+    gae::compute(cfg, &r, advantages, returns)
+}

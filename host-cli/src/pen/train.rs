@@ -1,0 +1,328 @@
+//! `soccerlab pen train`: one training run, written to a run folder.
+//!
+//! ```text
+//! RUN/config.json        the resolved configuration
+//! RUN/state.slrun        the whole run state (checkpoint kind PENR), written atomically
+//! RUN/policy.slpol       the latest policy alone (kind PENP): an agent for `pen match`
+//! RUN/policies/          a policy every `save_every` steps (step-000000409600.slpol), for `pen elo`
+//! RUN/metrics.csv        one row per update
+//! RUN/evals.csv          evaluations against the baseline bot
+//! RUN/*.png              win rates against the baseline bot, returns, losses
+//! RUN/report.md          a short report
+//! ```
+//!
+//! The run (format and driver) is [`soccerlab_std::pen::train`]; `--resume` continues from
+//! `state.slrun` and gives bit-for-bit the same result as an uninterrupted run.
+
+use crate::plot::{Chart, Series};
+use anyhow::{Context, Result, bail};
+use soccerlab_std::pen::policy::PolicyFile;
+use soccerlab_std::pen::train::{self, KIND, Observer, RunConfig, RunState};
+use soccerlab_std::{checkpoint, fsutil};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Where a run writes.
+pub struct Folder {
+    dir: PathBuf,
+    /// Steps between saved policies (0: none).
+    pub save_every: u64,
+}
+
+impl Folder {
+    /// The run folder `dir`.
+    pub fn new(dir: &Path, save_every: u64) -> Folder {
+        Folder {
+            dir: dir.to_path_buf(),
+            save_every,
+        }
+    }
+
+    fn state_path(&self) -> PathBuf {
+        self.dir.join("state.slrun")
+    }
+}
+
+struct FolderObserver<'a> {
+    folder: &'a Folder,
+    bar: Option<indicatif::ProgressBar>,
+    t0: Instant,
+    steps0: u64,
+}
+
+impl Observer for FolderObserver<'_> {
+    fn update(&mut self, s: &RunState) {
+        if let Some(b) = &self.bar {
+            b.set_position(s.steps.min(s.config.steps));
+            let rate = (s.steps - self.steps0) as f64 / self.t0.elapsed().as_secs_f64().max(1e-9);
+            let eval = s.evals.last().map_or(String::from("-"), |e| {
+                let g = e.greedy_rate();
+                format!("{:.0}%/{:.0}%", 100.0 * g[0], 100.0 * g[1])
+            });
+            b.set_message(format!(
+                "{:.0} steps/s, vs {} greedy red/blue {eval}",
+                rate, s.config.opponent
+            ));
+        }
+        let f = self.folder;
+        if f.save_every > 0 {
+            let before = s.steps - s.config.samples();
+            if s.steps / f.save_every > before / f.save_every {
+                let p = f.dir.join("policies").join(format!("step-{:012}.slpol", s.steps));
+                // A failed policy save is reported by the next checkpoint's write.
+                let _ = PolicyFile::of_run(s).save(&p);
+            }
+        }
+    }
+
+    fn checkpoint(&mut self, s: &RunState) -> Result<()> {
+        let f = self.folder;
+        checkpoint::save(&f.state_path(), KIND, s)?;
+        PolicyFile::of_run(s).save(&f.dir.join("policy.slpol"))?;
+        write_tables(&f.dir, s)
+    }
+}
+
+/// Trains into `dir` (fresh, or `resume` from its state), on `threads` threads.
+pub fn train_to_folder(
+    config: &RunConfig,
+    folder: &Folder,
+    resume: bool,
+    force: bool,
+    threads: usize,
+    progress: bool,
+) -> Result<RunState> {
+    let dir = &folder.dir;
+    let mut state = if resume {
+        let ckpt = folder.state_path();
+        let s: RunState = checkpoint::load(&ckpt, KIND)?;
+        s.validate()
+            .with_context(|| format!("{} cannot be resumed", ckpt.display()))?;
+        if s.done() {
+            bail!(
+                "{} is already complete ({} steps); nothing to resume",
+                dir.display(),
+                s.steps
+            );
+        }
+        s
+    } else {
+        config.resolve()?;
+        RunState::new(config)?
+    };
+    fsutil::prepare_run_dir(dir, resume, force)?;
+    std::fs::create_dir_all(dir.join("policies"))
+        .with_context(|| format!("creating {}", dir.join("policies").display()))?;
+    let json = serde_json::to_string_pretty(&state.config)?;
+    fsutil::write_text(&dir.join("config.json"), &(json + "\n"))?;
+    let bar = progress.then(|| {
+        let b = crate::progress::bar(state.config.steps, "pen train", "steps");
+        b.set_position(state.steps);
+        b
+    });
+    let mut obs = FolderObserver {
+        folder,
+        bar,
+        t0: Instant::now(),
+        steps0: state.steps,
+    };
+    let steps0 = state.steps;
+    let wall = train::drive(&mut state, threads, None, &mut obs)?;
+    if let Some(b) = &obs.bar {
+        b.finish_and_clear();
+    }
+    write_outputs(dir, &state, wall, state.steps - steps0)?;
+    Ok(state)
+}
+
+/// `metrics.csv` and `evals.csv` from the state.
+pub fn write_tables(dir: &Path, s: &RunState) -> Result<()> {
+    let mut m = String::from(
+        "update,steps,games,wins_red,wins_blue,draws_red,draws_blue,losses_red,losses_blue,mean_ticks,mean_return,vs_snapshot,vs_self,vs_bot,policy_loss,value_loss,entropy,approx_kl,clip_fraction,grad_norm,lr\n",
+    );
+    for r in &s.rows {
+        let _ = writeln!(
+            m,
+            "{},{},{},{},{},{},{},{},{},{:.2},{:.4},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.4},{:.6},{:.3e}",
+            r.update,
+            r.steps,
+            r.games,
+            r.wins[0],
+            r.wins[1],
+            r.draws[0],
+            r.draws[1],
+            r.losses[0],
+            r.losses[1],
+            r.mean_ticks,
+            r.mean_return,
+            r.opponents[0],
+            r.opponents[1],
+            r.opponents[2],
+            r.policy_loss,
+            r.value_loss,
+            r.entropy,
+            r.approx_kl,
+            r.clip_fraction,
+            r.grad_norm,
+            r.lr
+        );
+    }
+    fsutil::write_text(&dir.join("metrics.csv"), &m)?;
+    let mut e = String::from(
+        "update,steps,games_per_side,greedy_wins_red,greedy_wins_blue,sampled_wins_red,sampled_wins_blue\n",
+    );
+    for v in &s.evals {
+        let _ = writeln!(
+            e,
+            "{},{},{},{},{},{},{}",
+            v.update, v.steps, v.per_side, v.greedy[0], v.greedy[1], v.sampled[0], v.sampled[1]
+        );
+    }
+    fsutil::write_text(&dir.join("evals.csv"), &e)
+}
+
+/// Tables, plots and the report of a finished (or stopped) run.
+pub fn write_outputs(dir: &Path, s: &RunState, wall: std::time::Duration, steps_here: u64) -> Result<()> {
+    write_tables(dir, s)?;
+    let pts = |f: &dyn Fn(&train::Eval) -> f64| -> Vec<(f64, f64)> {
+        s.evals.iter().map(|e| (e.steps as f64, f(e))).collect()
+    };
+    let chart = Chart {
+        title: format!("Win rate against {} (jittered kick-offs)", s.config.opponent),
+        x_label: "environment steps".into(),
+        y_label: "games won".into(),
+        series: vec![
+            Series {
+                label: "greedy, red".into(),
+                points: pts(&|e| e.greedy_rate()[0] as f64),
+            },
+            Series {
+                label: "greedy, blue".into(),
+                points: pts(&|e| e.greedy_rate()[1] as f64),
+            },
+            Series {
+                label: "sampling, red".into(),
+                points: pts(&|e| e.sampled_rate()[0] as f64),
+            },
+            Series {
+                label: "sampling, blue".into(),
+                points: pts(&|e| e.sampled_rate()[1] as f64),
+            },
+        ],
+        y_range: Some((0.0, 1.0)),
+    };
+    crate::plot::write_png(&chart, &dir.join("eval.png"))?;
+    let rows = |f: &dyn Fn(&train::Row) -> f64| -> Vec<(f64, f64)> {
+        s.rows
+            .iter()
+            .filter(|r| r.games > 0)
+            .map(|r| (r.steps as f64, f(r)))
+            .collect()
+    };
+    let score = |r: &train::Row| {
+        let w = (r.wins[0] + r.wins[1]) as f64;
+        let d = (r.draws[0] + r.draws[1]) as f64;
+        (w + 0.5 * d) / r.games.max(1) as f64
+    };
+    crate::plot::write_png(
+        &Chart {
+            title: "Training games: score and length".into(),
+            x_label: "environment steps".into(),
+            y_label: "mean score (win 1, draw 0.5)".into(),
+            series: vec![Series {
+                label: "score".into(),
+                points: rows(&score),
+            }],
+            y_range: Some((0.0, 1.0)),
+        },
+        &dir.join("training.png"),
+    )?;
+    crate::plot::write_png(
+        &Chart {
+            title: "PPO losses".into(),
+            x_label: "environment steps".into(),
+            y_label: "value".into(),
+            series: vec![
+                Series {
+                    label: "entropy (sum over heads)".into(),
+                    points: s.rows.iter().map(|r| (r.steps as f64, r.entropy as f64)).collect(),
+                },
+                Series {
+                    label: "approx KL x 100".into(),
+                    points: s
+                        .rows
+                        .iter()
+                        .map(|r| (r.steps as f64, 100.0 * r.approx_kl as f64))
+                        .collect(),
+                },
+            ],
+            y_range: None,
+        },
+        &dir.join("losses.png"),
+    )?;
+    fsutil::write_text(&dir.join("report.md"), &report(s, wall, steps_here))
+}
+
+/// The report.
+pub fn report(s: &RunState, wall: std::time::Duration, steps_here: u64) -> String {
+    let c = &s.config;
+    let mut r = format!(
+        "# Pen Football training run\n\n{:?} on the {} preset, {} reward, network 12-{}-7, league {:?} (opponent {}), learner on {} sides; {} workers x {} copies x {} steps = {} samples per update, {} updates, {} steps, seed {}.\n\n",
+        c.algo,
+        c.preset,
+        c.reward,
+        c.hidden
+            .iter()
+            .map(|h| h.to_string())
+            .collect::<Vec<_>>()
+            .join("-"),
+        c.league,
+        c.opponent,
+        c.sides,
+        c.workers,
+        c.copies,
+        c.horizon,
+        c.samples(),
+        s.updates,
+        s.steps,
+        c.seed
+    );
+    let secs = wall.as_secs_f64();
+    if steps_here > 0 && secs > 0.0 {
+        let _ = writeln!(
+            r,
+            "This process: {steps_here} steps in {secs:.1} s ({:.0} steps/s, rollouts and updates).\n",
+            steps_here as f64 / secs
+        );
+    }
+    if let Some(e) = s.evals.last() {
+        let g = e.greedy_rate();
+        let p = e.sampled_rate();
+        let _ = writeln!(
+            r,
+            "Last evaluation ({} steps), {} games per side against {} from kick-offs jittered by {}, cut at {} ticks:\n\n| acting | as red | as blue |\n|---|---|---|\n| greedy | {:.1} % | {:.1} % |\n| sampling | {:.1} % | {:.1} % |\n",
+            e.steps,
+            e.per_side,
+            c.opponent,
+            c.eval_jitter,
+            c.eval_cap,
+            100.0 * g[0],
+            100.0 * g[1],
+            100.0 * p[0],
+            100.0 * p[1]
+        );
+        if let Some(first) = s
+            .evals
+            .iter()
+            .find(|e| e.greedy_rate()[0] >= 0.9 && e.greedy_rate()[1] >= 0.9)
+        {
+            let _ = writeln!(
+                r,
+                "Greedy play first won at least 90 % on both sides at {} steps (update {}).\n",
+                first.steps, first.update
+            );
+        }
+    }
+    r
+}

@@ -1,0 +1,1013 @@
+//! Pen Football training runs on the host (`reference/pen-football.md` §13–§15): PPO with
+//! a shared MLP and value head, against a built-in bot or a league of the learner's own
+//! snapshots, the learner on both sides, evaluated against the baseline bot from varied
+//! starts, checkpointed so that a killed run resumes bit for bit.
+//!
+//! The core does the work ([`soccerlab_core::train::pen`] collects rollouts,
+//! [`soccerlab_core::learn::ppo`] updates, [`soccerlab_core::rating::league`] draws
+//! opponents); this module owns the memory, runs the **logical workers** on threads and
+//! keeps the run's state in one [`RunState`]. The number of threads never changes a bit of
+//! the result: each logical worker writes only its own part of the rollout, workers are
+//! merged in worker order, and every random draw comes from a stream named by (seed,
+//! worker/copy/seat, purpose) — never from a thread.
+//!
+//! One update: draw each worker's opponent (league) → every worker collects `horizon` steps
+//! of each of its `copies` copies and computes GAE → one PPO update over the merged
+//! `workers × copies × horizon` samples → a metrics row → every `snapshot_every` steps a
+//! snapshot joins the pool → every `eval_every` updates an evaluation → every
+//! `checkpoint_every` updates the caller is handed the state to save.
+
+use crate::clip;
+use anyhow::{Context, Result, anyhow, bail};
+use serde::{Deserialize, Serialize};
+use soccerlab_core::learn::adam::{self, Adam};
+use soccerlab_core::learn::gae::{self, Truncation};
+use soccerlab_core::learn::ppo;
+use soccerlab_core::pen::{self, env::MatchResult, reward::Reward};
+use soccerlab_core::play;
+use soccerlab_core::policy::dist::Heads;
+use soccerlab_core::policy::mlp::{self, Shape};
+use soccerlab_core::policy::net::{Mode, Net};
+use soccerlab_core::policy::pen::Bot;
+use soccerlab_core::rating::league::{Choice, Entry, League, Sampling};
+use soccerlab_core::rating::Score;
+use soccerlab_core::rng::{Purpose, Rng};
+use soccerlab_core::train::pen::{self as tp, Arena, Opponent, Sides, Tally};
+use std::time::Instant;
+
+/// Kind tag of Pen Football run checkpoints.
+pub const KIND: [u8; 4] = *b"PENR";
+
+/// The most logical workers, copies per worker, steps per rollout, network width.
+pub const MAX_WORKERS: u32 = 256;
+/// See [`MAX_WORKERS`].
+pub const MAX_COPIES: u32 = 1024;
+/// The most samples in one update (workers × copies × horizon).
+pub const MAX_SAMPLES: u64 = 1 << 20;
+/// The most snapshots in a league pool.
+pub const MAX_POOL: u32 = 1000;
+
+/// The learning algorithm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algo {
+    /// PPO-clip with GAE (the reference's later runs).
+    Ppo,
+}
+
+/// How opponents are chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LeagueKind {
+    /// Always the baseline bot (`opponent`).
+    None,
+    /// Recent-C uniform: the last `pool` snapshots, self-play 1/(pool + 1).
+    Recent,
+    /// Prioritized fictitious self-play over the pool, weight max(1e-3, (1 − x)^p).
+    Pfsp,
+}
+
+/// Everything that defines a training run. Every field has a default; a JSON file or flags
+/// override some. The defaults are the reference's PPO (§14) on the score reward, except
+/// for what makes it fair or faster, each said at the field.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// The algorithm.
+    pub algo: Algo,
+    /// Physics preset: `default` (fair ties) or `classic`.
+    pub preset: String,
+    /// Reward: `score`, `misc`, `v1` or `paper` (100·S + 10·K + 0.1·M − 1·J).
+    pub reward: String,
+    /// Hidden layer widths (the reference: 128, 128).
+    pub hidden: Vec<u16>,
+    /// League: `none`, `recent` or `pfsp`.
+    pub league: LeagueKind,
+    /// League pool capacity C.
+    pub pool: u32,
+    /// PFSP exponent p (the original: 2).
+    pub pfsp_p: f32,
+    /// Results kept per opponent (the original: 20).
+    pub window: u8,
+    /// Environment steps between league snapshots.
+    pub snapshot_every: u64,
+    /// The baseline bot: the opponent without a league, the fallback with an empty pool,
+    /// and the evaluation opponent (`atul`, `random`, `dummy`).
+    pub opponent: String,
+    /// Which side the learner plays: `both` (default: half the copies each), `red` (the
+    /// original) or `blue`.
+    pub sides: String,
+    /// Environment steps of the learner to train for.
+    pub steps: u64,
+    /// Logical workers (the result depends on them, never on threads).
+    pub workers: u32,
+    /// Environment copies per worker.
+    pub copies: u32,
+    /// Steps per copy per rollout (workers × copies × horizon samples per update; the
+    /// reference's rollout is 2,048).
+    pub horizon: u32,
+    /// PPO epochs per update.
+    pub epochs: u32,
+    /// PPO minibatch size.
+    pub minibatch: u32,
+    /// Adam learning rate.
+    pub lr: f32,
+    /// Learning rate at the end of the run for a linear schedule (none: constant).
+    pub lr_end: Option<f32>,
+    /// Clip range ε.
+    pub clip: f32,
+    /// Value loss weight.
+    pub vf_coef: f32,
+    /// Entropy bonus weight (summed over heads).
+    pub ent_coef: f32,
+    /// Normalise advantages per minibatch.
+    pub normalize_advantages: bool,
+    /// Value clipping range.
+    pub clip_value: Option<f32>,
+    /// Global gradient-norm clip.
+    pub max_grad_norm: Option<f32>,
+    /// Target KL for early stopping of an update.
+    pub target_kl: Option<f32>,
+    /// Discount γ.
+    pub gamma: f32,
+    /// GAE λ.
+    pub lambda: f32,
+    /// Truncated games: `bootstrap` (default, correct) or `cut` (the reference).
+    pub truncation: String,
+    /// Training games are cut at this tick (the original: 1,800).
+    pub max_ticks: u32,
+    /// Seed of every random stream of the run.
+    pub seed: u64,
+    /// Updates between checkpoints.
+    pub checkpoint_every: u64,
+    /// Updates between evaluations against the baseline bot (0: only at the end).
+    pub eval_every: u64,
+    /// Evaluation games per mode (greedy and sampling), half on each side.
+    pub eval_games: u32,
+    /// Kick-off jitter of evaluation games (varied starts; 0: the fixed kick-off).
+    pub eval_jitter: f32,
+    /// Evaluation games are cut here (the original's rating games: 500 ticks).
+    pub eval_cap: u32,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            algo: Algo::Ppo,
+            preset: "default".into(),
+            reward: "score".into(),
+            hidden: vec![128, 128],
+            league: LeagueKind::None,
+            pool: 20,
+            pfsp_p: 2.0,
+            window: 20,
+            snapshot_every: 100_000,
+            opponent: "atul".into(),
+            sides: "both".into(),
+            steps: 2_000_000,
+            workers: 8,
+            copies: 16,
+            horizon: 16,
+            epochs: 10,
+            minibatch: 256,
+            lr: 3e-4,
+            lr_end: None,
+            clip: 0.2,
+            vf_coef: 0.5,
+            ent_coef: 0.01,
+            normalize_advantages: false,
+            clip_value: None,
+            max_grad_norm: None,
+            target_kl: None,
+            gamma: 0.99,
+            lambda: 0.95,
+            truncation: "bootstrap".into(),
+            max_ticks: 1800,
+            seed: 1,
+            checkpoint_every: 50,
+            eval_every: 25,
+            eval_games: 32,
+            eval_jitter: 1.0,
+            eval_cap: 500,
+        }
+    }
+}
+
+/// A run configuration resolved against the core: everything checked.
+#[derive(Clone, Debug)]
+pub struct Resolved {
+    /// The training environment (two-player).
+    pub env: pen::env::Config,
+    /// The network.
+    pub shape: Shape,
+    /// PPO's settings.
+    pub ppo: ppo::Config,
+    /// GAE's settings.
+    pub gae: gae::Config,
+    /// The learner's sides.
+    pub sides: Sides,
+    /// The baseline bot.
+    pub bot: Bot,
+    /// League sampling, when there is a league.
+    pub sampling: Option<Sampling>,
+}
+
+impl RunConfig {
+    /// Reads a JSON file; unknown keys and wrong types are errors naming the file.
+    pub fn from_file(path: &std::path::Path) -> Result<RunConfig> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        serde_json::from_str(&text)
+            .with_context(|| format!("{} is not a valid pen run configuration", path.display()))
+    }
+
+    /// Samples per update.
+    pub fn samples(&self) -> u64 {
+        self.workers as u64 * self.copies as u64 * self.horizon as u64
+    }
+
+    /// Checks everything, before any file is touched or memory allocated.
+    pub fn resolve(&self) -> Result<Resolved> {
+        let preset = super::parse_preset(&self.preset)?;
+        let reward = Reward::from_name(&self.reward).ok_or_else(|| {
+            anyhow!(
+                "unknown reward {:?} (known: {})",
+                clip(&self.reward),
+                Reward::NAMES.join(", ")
+            )
+        })?;
+        let mut env = pen::env::Config::two_player(preset);
+        env.reward = reward;
+        env.max_ticks = self.max_ticks;
+        env.validate().map_err(|e| anyhow!("{e}"))?;
+        let shape = Shape::new(tp::OBS as u16, &self.hidden, tp::OUTPUTS as u16)
+            .map_err(|e| anyhow!("hidden layers {:?}: {e}", self.hidden))?;
+        let sides = match self.sides.as_str() {
+            "both" => Sides::Both,
+            "red" => Sides::Red,
+            "blue" => Sides::Blue,
+            s => bail!("unknown sides {:?} (known: both, red, blue)", clip(s)),
+        };
+        let bot = Bot::from_name(&self.opponent).ok_or_else(|| {
+            anyhow!(
+                "unknown baseline bot {:?} (known: {})",
+                clip(&self.opponent),
+                Bot::NAMES.join(", ")
+            )
+        })?;
+        let truncation = match self.truncation.as_str() {
+            "bootstrap" => Truncation::Bootstrap,
+            "cut" => Truncation::Cut,
+            t => bail!("unknown truncation {:?} (known: bootstrap, cut)", clip(t)),
+        };
+        if self.workers == 0 || self.workers > MAX_WORKERS {
+            bail!("workers must be in 1..={MAX_WORKERS}, got {}", self.workers);
+        }
+        if self.copies == 0 || self.copies > MAX_COPIES {
+            bail!("copies must be in 1..={MAX_COPIES}, got {}", self.copies);
+        }
+        if self.horizon == 0 {
+            bail!("horizon must be at least 1");
+        }
+        if self.samples() > MAX_SAMPLES {
+            bail!(
+                "workers x copies x horizon = {} samples per update, above the limit of {MAX_SAMPLES}",
+                self.samples()
+            );
+        }
+        if self.steps == 0 {
+            bail!("steps must be at least 1");
+        }
+        if self.minibatch == 0 || self.minibatch as u64 > self.samples() {
+            bail!(
+                "minibatch must be in 1..={} (the samples per update), got {}",
+                self.samples(),
+                self.minibatch
+            );
+        }
+        if self.checkpoint_every == 0 {
+            bail!("checkpoint_every must be at least 1 update");
+        }
+        if !(self.gamma > 0.0 && self.gamma <= 1.0) || !(0.0..=1.0).contains(&self.lambda) {
+            bail!("gamma must be in (0, 1] and lambda in [0, 1]");
+        }
+        if !(0.0..=1.0).contains(&self.eval_jitter) {
+            bail!("eval_jitter must be in [0, 1]");
+        }
+        if self.eval_cap == 0 {
+            bail!("eval_cap must be at least 1 tick");
+        }
+        let sampling = match self.league {
+            LeagueKind::None => None,
+            LeagueKind::Recent => Some(Sampling::Recent),
+            LeagueKind::Pfsp => {
+                if !(self.pfsp_p.is_finite() && self.pfsp_p >= 0.0) {
+                    bail!("pfsp_p must be a finite number >= 0");
+                }
+                Some(Sampling::Prioritized { p: self.pfsp_p })
+            }
+        };
+        if sampling.is_some() && (self.pool == 0 || self.pool > MAX_POOL) {
+            bail!("pool must be in 1..={MAX_POOL} with a league, got {}", self.pool);
+        }
+        if sampling.is_some() && self.snapshot_every == 0 {
+            bail!("snapshot_every must be at least 1 step with a league");
+        }
+        let ppo = ppo::Config {
+            clip: self.clip,
+            vf_coef: self.vf_coef,
+            ent_coef: self.ent_coef,
+            epochs: self.epochs,
+            minibatch: self.minibatch,
+            lr: self.lr,
+            lr_end: self.lr_end,
+            normalize_advantages: self.normalize_advantages,
+            clip_value: self.clip_value,
+            max_grad_norm: self.max_grad_norm,
+            target_kl: self.target_kl,
+        };
+        Ok(Resolved {
+            env,
+            shape,
+            ppo,
+            gae: gae::Config {
+                gamma: self.gamma,
+                lambda: self.lambda,
+                truncation,
+            },
+            sides,
+            bot,
+            sampling,
+        })
+    }
+}
+
+/// One update's metrics (deterministic: no wall-clock figure).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// Updates done.
+    pub update: u64,
+    /// Environment steps of the learner so far.
+    pub steps: u64,
+    /// Games finished in this update's rollout.
+    pub games: u32,
+    /// Won as red and as blue.
+    pub wins: [u32; 2],
+    /// Drawn as red and as blue.
+    pub draws: [u32; 2],
+    /// Lost as red and as blue.
+    pub losses: [u32; 2],
+    /// Mean length of the finished games, ticks.
+    pub mean_ticks: f32,
+    /// Mean return of the finished games.
+    pub mean_return: f32,
+    /// Workers that played a league snapshot / themselves / the bot.
+    pub opponents: [u32; 3],
+    /// PPO's statistics.
+    pub policy_loss: f32,
+    /// See [`Row::policy_loss`].
+    pub value_loss: f32,
+    /// Entropy summed over heads.
+    pub entropy: f32,
+    /// Approximate KL.
+    pub approx_kl: f32,
+    /// Clip fraction.
+    pub clip_fraction: f32,
+    /// Gradient norm.
+    pub grad_norm: f32,
+    /// Learning rate.
+    pub lr: f32,
+}
+
+/// An evaluation against the baseline bot.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Eval {
+    /// Updates done when it ran.
+    pub update: u64,
+    /// Steps done.
+    pub steps: u64,
+    /// Greedy: games won as red, as blue; games per side.
+    pub greedy: [u32; 2],
+    /// Sampling: won as red, as blue.
+    pub sampled: [u32; 2],
+    /// Games per side and mode.
+    pub per_side: u32,
+}
+
+impl Eval {
+    /// Greedy win rate on each side.
+    pub fn greedy_rate(&self) -> [f32; 2] {
+        let n = self.per_side.max(1) as f32;
+        [self.greedy[0] as f32 / n, self.greedy[1] as f32 / n]
+    }
+
+    /// Sampling win rate on each side.
+    pub fn sampled_rate(&self) -> [f32; 2] {
+        let n = self.per_side.max(1) as f32;
+        [self.sampled[0] as f32 / n, self.sampled[1] as f32 / n]
+    }
+}
+
+/// The league's pool: the core's entries and the snapshots' parameters by slot.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pool {
+    /// The entries (capacity many).
+    pub entries: Vec<Entry>,
+    /// Entries held.
+    pub len: usize,
+    /// The next slot.
+    pub head: usize,
+    /// The parameters of each held slot.
+    pub snapshots: Vec<Vec<f32>>,
+}
+
+/// A run's whole state between updates: what a checkpoint holds.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunState {
+    /// The configuration.
+    pub config: RunConfig,
+    /// The learner's parameters.
+    pub params: Vec<f32>,
+    /// Adam's first moments.
+    pub adam_m: Vec<f32>,
+    /// Adam's second moments.
+    pub adam_v: Vec<f32>,
+    /// Adam's step count and bias corrections.
+    pub adam: adam::State,
+    /// PPO's shuffle stream.
+    pub shuffle: Rng,
+    /// The league's stream.
+    pub league_rng: Rng,
+    /// Every worker's copies, worker after worker.
+    pub copies: Vec<Arena>,
+    /// The league pool.
+    pub pool: Pool,
+    /// Updates done.
+    pub updates: u64,
+    /// Environment steps of the learner done.
+    pub steps: u64,
+    /// Metrics, one row per update.
+    pub rows: Vec<Row>,
+    /// Evaluations.
+    pub evals: Vec<Eval>,
+}
+
+impl RunState {
+    /// A fresh run: parameters initialised from the run's seed (PyTorch's default scheme on
+    /// the stream `(seed, 0, INIT)`), every copy rooted by the seed rule.
+    pub fn new(config: &RunConfig) -> Result<RunState> {
+        let r = config.resolve()?;
+        let n = r.shape.param_count();
+        let mut params = vec![0.0f32; n];
+        mlp::init(&r.shape, &mut params, &mut Rng::stream(config.seed, 0, Purpose::INIT))
+            .map_err(|e| anyhow!("{e}"))?;
+        let env = pen::Env::new(r.env).map_err(|e| anyhow!("{e}"))?;
+        let per = config.copies as usize;
+        let mut copies = Vec::with_capacity(config.workers as usize * per);
+        for w in 0..config.workers {
+            for c in 0..per {
+                let k = w as u64 * per as u64 + c as u64;
+                copies.push(Arena::new(
+                    env.clone(),
+                    soccerlab_core::rng::copy_root(config.seed, k),
+                    r.sides.learner(c),
+                    r.bot.clone(),
+                ));
+            }
+        }
+        let cap = if r.sampling.is_some() {
+            config.pool as usize
+        } else {
+            0
+        };
+        Ok(RunState {
+            config: config.clone(),
+            params,
+            adam_m: vec![0.0; n],
+            adam_v: vec![0.0; n],
+            adam: adam::State::START,
+            shuffle: Rng::stream(config.seed, 0, Purpose::EXPLORE),
+            league_rng: Rng::stream(config.seed, 1, Purpose::EXPLORE),
+            copies,
+            pool: Pool {
+                entries: vec![Entry::default(); cap],
+                len: 0,
+                head: 0,
+                snapshots: Vec::new(),
+            },
+            updates: 0,
+            steps: 0,
+            rows: Vec::new(),
+            evals: Vec::new(),
+        })
+    }
+
+    /// Checks a loaded state against its configuration (shapes, counts, streams): a
+    /// checkpoint that decodes but cannot belong to its run is refused with the reason.
+    pub fn validate(&self) -> Result<Resolved> {
+        let r = self.config.resolve()?;
+        let n = r.shape.param_count();
+        if self.params.len() != n || self.adam_m.len() != n || self.adam_v.len() != n {
+            bail!(
+                "the checkpoint's parameters do not fit its network ({:?} needs {n} values)",
+                self.config.hidden
+            );
+        }
+        if self.params.iter().any(|v| !v.is_finite()) {
+            bail!("the checkpoint's parameters hold NaN or infinite values");
+        }
+        let want = self.config.workers as usize * self.config.copies as usize;
+        if self.copies.len() != want {
+            bail!(
+                "the checkpoint holds {} environment copies, its configuration {want}",
+                self.copies.len()
+            );
+        }
+        if !self.shuffle.is_valid()
+            || !self.league_rng.is_valid()
+            || self.copies.iter().any(|c| !c.is_valid())
+        {
+            bail!("the checkpoint holds an impossible (all-zero) random stream");
+        }
+        let cap = if r.sampling.is_some() {
+            self.config.pool as usize
+        } else {
+            0
+        };
+        let p = &self.pool;
+        let held_ok = p.entries.len() == cap
+            && p.len <= cap
+            && p.snapshots.len() == p.len
+            && p.snapshots.iter().all(|s| s.len() == n)
+            && (cap == 0 || p.head < cap)
+            && (p.len == cap || p.head == p.len);
+        if !held_ok {
+            bail!("the checkpoint's league pool does not fit its configuration");
+        }
+        if self.steps != self.updates * self.config.samples() || self.rows.len() as u64 != self.updates {
+            bail!("the checkpoint's counters disagree (steps, updates, metrics rows)");
+        }
+        Ok(r)
+    }
+
+    /// Whether the run has done all its steps.
+    pub fn done(&self) -> bool {
+        self.steps >= self.config.steps
+    }
+}
+
+/// Hooks the driver calls while it trains.
+pub trait Observer {
+    /// After every update, with its row and the latest evaluation.
+    fn update(&mut self, _state: &RunState) {}
+    /// When a checkpoint is due; an error stops the run.
+    fn checkpoint(&mut self, _state: &RunState) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// Ignores everything.
+pub struct Silent;
+impl Observer for Silent {}
+
+/// The buffers of one update, allocated once.
+struct Buffers {
+    obs: Vec<f32>,
+    actions: Vec<u32>,
+    logp: Vec<f32>,
+    values: Vec<f32>,
+    rewards: Vec<f32>,
+    terminated: Vec<u8>,
+    truncated: Vec<u8>,
+    final_values: Vec<f32>,
+    last_values: Vec<f32>,
+    advantages: Vec<f32>,
+    returns: Vec<f32>,
+    scratch: Vec<f32>,
+    indices: Vec<u32>,
+}
+
+impl Buffers {
+    fn new(cfg: &RunConfig, shape: &Shape) -> Buffers {
+        let n = cfg.samples() as usize;
+        let copies = cfg.copies as usize;
+        Buffers {
+            obs: vec![0.0; n * tp::OBS],
+            actions: vec![0; n * tp::HEADS],
+            logp: vec![0.0; n],
+            values: vec![0.0; n],
+            rewards: vec![0.0; n],
+            terminated: vec![0; n],
+            truncated: vec![0; n],
+            final_values: vec![0.0; n],
+            last_values: vec![0.0; cfg.workers as usize * copies],
+            advantages: vec![0.0; n],
+            returns: vec![0.0; n],
+            scratch: vec![0.0; cfg.workers as usize * tp::scratch_len(shape, copies)],
+            indices: vec![0; n],
+        }
+    }
+}
+
+/// One worker's job: its copies, its part of every buffer, its opponent.
+struct Job<'a> {
+    copies: &'a mut [Arena],
+    rollout: tp::Rollout<'a>,
+    advantages: &'a mut [f32],
+    returns: &'a mut [f32],
+    scratch: &'a mut [f32],
+    opponent: Opponent<'a>,
+    tally: Tally,
+    error: Option<String>,
+}
+
+/// Runs `jobs` on `threads` threads (worker `w` on thread `w % threads`); the results are
+/// in the jobs themselves, in worker order.
+fn run_jobs(jobs: &mut [Job<'_>], threads: usize, shape: &Shape, params: &[f32], gae: &gae::Config) {
+    let work = |job: &mut Job<'_>| {
+        let r = tp::collect(
+            shape,
+            params,
+            job.opponent,
+            job.copies,
+            &mut job.rollout,
+            job.scratch,
+            &mut job.tally,
+        );
+        job.error = match r {
+            Err(e) => Some(e.to_string()),
+            Ok(()) => tp::advantages(
+                gae,
+                &job.rollout,
+                job.copies.len(),
+                job.advantages,
+                job.returns,
+            )
+            .err()
+            .map(|e| e.to_string()),
+        };
+    };
+    let threads = threads.clamp(1, jobs.len().max(1));
+    if threads == 1 {
+        jobs.iter_mut().for_each(work);
+        return;
+    }
+    // Deal the jobs out round-robin: thread t runs workers t, t + threads, ...
+    let mut lanes: Vec<Vec<&mut Job<'_>>> = (0..threads).map(|_| Vec::new()).collect();
+    for (w, job) in jobs.iter_mut().enumerate() {
+        lanes[w % threads].push(job);
+    }
+    std::thread::scope(|s| {
+        for lane in lanes {
+            s.spawn(move || {
+                for job in lane {
+                    work(job);
+                }
+            });
+        }
+    });
+}
+
+/// What stopped a run early.
+#[derive(Debug)]
+pub struct Diverged {
+    /// The update that failed.
+    pub update: u64,
+    /// Why.
+    pub reason: String,
+}
+
+impl std::fmt::Display for Diverged {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "training diverged at update {}: {}; the last checkpoint was kept",
+            self.update, self.reason
+        )
+    }
+}
+
+impl std::error::Error for Diverged {}
+
+/// Trains `state` until its steps are done (or `max_updates` more updates), on `threads`
+/// threads; returns the wall time spent. The result is the same for any `threads`.
+pub fn drive(
+    state: &mut RunState,
+    threads: usize,
+    max_updates: Option<u64>,
+    obs: &mut dyn Observer,
+) -> Result<std::time::Duration> {
+    let r = state.validate()?;
+    let cfg = state.config.clone();
+    let shape = r.shape;
+    let mut buf = Buffers::new(&cfg, &shape);
+    let mut work = vec![0.0f32; ppo::workspace_len(&shape, cfg.minibatch as usize)];
+    let t0 = Instant::now();
+    let per = cfg.copies as usize;
+    let samples_per_worker = per * cfg.horizon as usize;
+    let scratch_per = tp::scratch_len(&shape, per);
+    let mut done_here = 0u64;
+    while !state.done() && max_updates.is_none_or(|m| done_here < m) {
+        // 1. Opponents, drawn in worker order from the league's stream.
+        let mut choices = Vec::with_capacity(cfg.workers as usize);
+        {
+            let mut entries = state.pool.entries.clone();
+            let league = r.sampling.and_then(|s| {
+                League::restore(&mut entries, state.pool.len, state.pool.head, cfg.window, s)
+            });
+            for _ in 0..cfg.workers {
+                choices.push(match &league {
+                    Some(l) => l.sample(&mut state.league_rng),
+                    None => Choice::Empty,
+                });
+            }
+        }
+        let mut counts = [0u32; 3];
+        // 2. Rollouts.
+        let mut tallies = Vec::with_capacity(cfg.workers as usize);
+        {
+            let params = &state.params;
+            let snapshots = &state.pool.snapshots;
+            let mut jobs: Vec<Job<'_>> = Vec::with_capacity(cfg.workers as usize);
+            let mut copies = state.copies.chunks_mut(per);
+            let mut obs_c = buf.obs.chunks_mut(samples_per_worker * tp::OBS);
+            let mut act_c = buf.actions.chunks_mut(samples_per_worker * tp::HEADS);
+            let mut logp_c = buf.logp.chunks_mut(samples_per_worker);
+            let mut val_c = buf.values.chunks_mut(samples_per_worker);
+            let mut rew_c = buf.rewards.chunks_mut(samples_per_worker);
+            let mut term_c = buf.terminated.chunks_mut(samples_per_worker);
+            let mut trunc_c = buf.truncated.chunks_mut(samples_per_worker);
+            let mut fin_c = buf.final_values.chunks_mut(samples_per_worker);
+            let mut last_c = buf.last_values.chunks_mut(per);
+            let mut adv_c = buf.advantages.chunks_mut(samples_per_worker);
+            let mut ret_c = buf.returns.chunks_mut(samples_per_worker);
+            let mut scr_c = buf.scratch.chunks_mut(scratch_per);
+            for choice in &choices {
+                let opponent = match *choice {
+                    Choice::SelfPlay => {
+                        counts[1] += 1;
+                        Opponent::Net(params)
+                    }
+                    Choice::Slot(k) => {
+                        counts[0] += 1;
+                        Opponent::Net(&snapshots[k])
+                    }
+                    Choice::Empty => {
+                        counts[2] += 1;
+                        Opponent::Bot
+                    }
+                };
+                let next = || anyhow!("internal: rollout buffers too small");
+                jobs.push(Job {
+                    copies: copies.next().ok_or_else(next)?,
+                    rollout: tp::Rollout {
+                        obs: obs_c.next().ok_or_else(next)?,
+                        actions: act_c.next().ok_or_else(next)?,
+                        logp: logp_c.next().ok_or_else(next)?,
+                        values: val_c.next().ok_or_else(next)?,
+                        rewards: rew_c.next().ok_or_else(next)?,
+                        terminated: term_c.next().ok_or_else(next)?,
+                        truncated: trunc_c.next().ok_or_else(next)?,
+                        final_values: fin_c.next().ok_or_else(next)?,
+                        last_values: last_c.next().ok_or_else(next)?,
+                    },
+                    advantages: adv_c.next().ok_or_else(next)?,
+                    returns: ret_c.next().ok_or_else(next)?,
+                    scratch: scr_c.next().ok_or_else(next)?,
+                    opponent,
+                    tally: Tally::default(),
+                    error: None,
+                });
+            }
+            run_jobs(&mut jobs, threads, &shape, params, &r.gae);
+            for job in &jobs {
+                if let Some(e) = &job.error {
+                    return Err(Diverged {
+                        update: state.updates + 1,
+                        reason: e.clone(),
+                    }
+                    .into());
+                }
+                tallies.push(job.tally);
+            }
+        }
+        let mut tally = Tally::default();
+        for t in &tallies {
+            tally.add(t);
+        }
+        // League results: every finished game against a snapshot, wins then draws then
+        // losses of each worker, in worker order.
+        if let Some(s) = r.sampling {
+            let mut entries = std::mem::take(&mut state.pool.entries);
+            if let Some(mut l) =
+                League::restore(&mut entries, state.pool.len, state.pool.head, cfg.window, s)
+            {
+                for (choice, t) in choices.iter().zip(&tallies) {
+                    if let Choice::Slot(k) = *choice {
+                        for (n, score) in [
+                            (t.wins[0] + t.wins[1], Score::Win),
+                            (t.draws[0] + t.draws[1], Score::Draw),
+                            (t.losses[0] + t.losses[1], Score::Loss),
+                        ] {
+                            for _ in 0..n {
+                                l.record(k, score);
+                            }
+                        }
+                    }
+                }
+            }
+            state.pool.entries = entries;
+        }
+        // 3. The update.
+        let progress = (state.steps as f64 / cfg.steps as f64) as f32;
+        let stats = {
+            let adam = Adam::resume(
+                adam::Config::TORCH,
+                state.adam,
+                &mut state.adam_m,
+                &mut state.adam_v,
+            )
+            .map_err(|e| anyhow!("{e}"))?;
+            let mut learner = ppo::Learner::new(r.ppo, shape, Heads::PEN, adam, &mut work)
+                .map_err(|e| anyhow!("{e}"))?;
+            let rollout = ppo::Rollout {
+                obs: &buf.obs,
+                actions: &buf.actions,
+                logp: &buf.logp,
+                values: &buf.values,
+                advantages: &buf.advantages,
+                returns: &buf.returns,
+            };
+            // The update works on copies, so that a diverged update leaves the state as
+            // it was (the last checkpoint stays the run's last good point).
+            let mut params = state.params.clone();
+            let mut shuffle = state.shuffle.clone();
+            let s = learner
+                .update(&mut params, &rollout, &mut buf.indices, &mut shuffle, progress)
+                .map_err(|e| Diverged {
+                    update: state.updates + 1,
+                    reason: e.to_string(),
+                })?;
+            if params.iter().any(|v| !v.is_finite()) {
+                return Err(Diverged {
+                    update: state.updates + 1,
+                    reason: "the parameters became NaN or infinite".into(),
+                }
+                .into());
+            }
+            let adam_state = learner.adam().state();
+            state.params = params;
+            state.shuffle = shuffle;
+            state.adam = adam_state;
+            s
+        };
+        state.updates += 1;
+        state.steps += cfg.samples();
+        done_here += 1;
+        let games = tally.games();
+        state.rows.push(Row {
+            update: state.updates,
+            steps: state.steps,
+            games,
+            wins: tally.wins,
+            draws: tally.draws,
+            losses: tally.losses,
+            mean_ticks: if games > 0 {
+                (tally.ticks as f64 / games as f64) as f32
+            } else {
+                0.0
+            },
+            mean_return: if games > 0 {
+                (tally.returns / games as f64) as f32
+            } else {
+                0.0
+            },
+            opponents: counts,
+            policy_loss: stats.policy_loss,
+            value_loss: stats.value_loss,
+            entropy: stats.entropy,
+            approx_kl: stats.approx_kl,
+            clip_fraction: stats.clip_fraction,
+            grad_norm: stats.grad_norm,
+            lr: stats.lr,
+        });
+        // 4. Snapshots into the league.
+        if r.sampling.is_some() {
+            let before = state.steps - cfg.samples();
+            if state.steps / cfg.snapshot_every > before / cfg.snapshot_every {
+                let mut entries = std::mem::take(&mut state.pool.entries);
+                let s = r.sampling.unwrap_or(Sampling::Recent);
+                if let Some(mut l) =
+                    League::restore(&mut entries, state.pool.len, state.pool.head, cfg.window, s)
+                    && let Some((slot, _)) = l.push(state.steps)
+                {
+                    if slot < state.pool.snapshots.len() {
+                        state.pool.snapshots[slot] = state.params.clone();
+                    } else {
+                        state.pool.snapshots.push(state.params.clone());
+                    }
+                    state.pool.len = l.len();
+                    state.pool.head = l.head();
+                }
+                state.pool.entries = entries;
+            }
+        }
+        // 5. Evaluation.
+        let eval_due = (cfg.eval_every > 0 && state.updates % cfg.eval_every == 0) || state.done();
+        if eval_due && cfg.eval_games > 0 {
+            let e = evaluate(&cfg, &r, &state.params, state.updates, state.steps, threads)?;
+            state.evals.push(e);
+        }
+        obs.update(state);
+        if state.updates % cfg.checkpoint_every == 0 || state.done() {
+            obs.checkpoint(state)?;
+        }
+    }
+    Ok(t0.elapsed())
+}
+
+/// Plays the evaluation games of the learner `params` against the run's baseline bot:
+/// `eval_games` per mode (greedy and sampling), half as red and half as blue, each game `g`
+/// seeded `episode_seed(Rng::derive_seed(seed, 0xE7A1), g)` from a kick-off jittered by
+/// `eval_jitter` and cut at `eval_cap` ticks; games run on `threads` threads, results by
+/// game index.
+pub fn evaluate(
+    cfg: &RunConfig,
+    r: &Resolved,
+    params: &[f32],
+    update: u64,
+    steps: u64,
+    threads: usize,
+) -> Result<Eval> {
+    let per_side = cfg.eval_games.div_ceil(2);
+    let root = Rng::derive_seed(cfg.seed, 0xE7A1);
+    let mut env_cfg = r.env;
+    env_cfg.start_jitter = cfg.eval_jitter;
+    env_cfg.match_cap = Some(cfg.eval_cap);
+    // Game k of 4 * per_side: mode k / (2 per_side), side k % 2.
+    let total = 4 * per_side as usize;
+    let mut wins = vec![false; total];
+    let play_one = |k: usize| -> Result<bool> {
+        let mode = if k < 2 * per_side as usize {
+            Mode::Greedy
+        } else {
+            Mode::Sample
+        };
+        let side = k % 2;
+        let seed = soccerlab_core::rng::episode_seed(root, (k % (2 * per_side as usize)) as u64);
+        let mut env = pen::Env::new(env_cfg).map_err(|e| anyhow!("{e}"))?;
+        let mut net = Net::new(r.shape, Heads::PEN, params, mode).map_err(|e| anyhow!("{e}"))?;
+        let mut bot = r.bot.clone();
+        let g = if side == 0 {
+            play::pen_game(&mut env, &mut net, &mut bot, seed, |_, _| {})
+        } else {
+            play::pen_game(&mut env, &mut bot, &mut net, seed, |_, _| {})
+        }
+        .map_err(|e| anyhow!("{e}"))?;
+        Ok(matches!(
+            (side, g.result),
+            (0, MatchResult::Red) | (1, MatchResult::Blue)
+        ))
+    };
+    let threads = threads.clamp(1, total.max(1));
+    let chunk = total.div_ceil(threads);
+    let results: Vec<Result<()>> = std::thread::scope(|s| {
+        let handles: Vec<_> = wins
+            .chunks_mut(chunk)
+            .enumerate()
+            .map(|(t, part)| {
+                let play_one = &play_one;
+                s.spawn(move || -> Result<()> {
+                    for (i, w) in part.iter_mut().enumerate() {
+                        *w = play_one(t * chunk + i)?;
+                    }
+                    Ok(())
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|_| Err(anyhow!("an evaluation thread panicked"))))
+            .collect()
+    });
+    for res in results {
+        res?;
+    }
+    let mut e = Eval {
+        update,
+        steps,
+        per_side,
+        ..Eval::default()
+    };
+    for (k, &w) in wins.iter().enumerate() {
+        let side = k % 2;
+        if w {
+            if k < 2 * per_side as usize {
+                e.greedy[side] += 1;
+            } else {
+                e.sampled[side] += 1;
+            }
+        }
+    }
+    Ok(e)
+}
