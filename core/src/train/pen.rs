@@ -144,7 +144,12 @@ pub fn copies_of(
     let mut n = 0;
     for (c, slot) in out.iter_mut().take(copies).enumerate() {
         let k = worker as u64 * copies as u64 + c as u64;
-        *slot = Arena::new(env.clone(), copy_root(seed, k), sides.learner(c), bot.clone());
+        *slot = Arena::new(
+            env.clone(),
+            copy_root(seed, k),
+            sides.learner(c),
+            bot.clone(),
+        );
         n += 1;
     }
     n
@@ -168,7 +173,12 @@ pub struct Tally {
 impl Tally {
     /// Games finished.
     pub fn games(&self) -> u32 {
-        self.wins[0] + self.wins[1] + self.draws[0] + self.draws[1] + self.losses[0] + self.losses[1]
+        self.wins[0]
+            + self.wins[1]
+            + self.draws[0]
+            + self.draws[1]
+            + self.losses[0]
+            + self.losses[1]
     }
 
     /// Adds another tally (workers' tallies are added in worker order).

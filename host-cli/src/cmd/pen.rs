@@ -18,10 +18,11 @@ pub enum PenCommand {
     Train(Box<TrainArgs>),
     /// Play episodes (the first goal ends one) and tally red wins, blue wins and draws.
     Match {
-        /// Red's agent (starts left, attacks right): dummy, random, atul.
+        /// Red's agent (starts left, attacks right): dummy, random, atul, net:FILE (a trained
+        /// policy, greedy), sample:FILE (sampling); FILE a .slpol or a run folder.
         #[arg(long, default_value = "atul", value_parser = clipping(Spec::from_str))]
         red: Spec,
-        /// Blue's agent: dummy, random, atul.
+        /// Blue's agent: dummy, random, atul, net:FILE, sample:FILE.
         #[arg(long, default_value = "random", value_parser = clipping(Spec::from_str))]
         blue: Spec,
         /// Episodes.
@@ -216,7 +217,10 @@ impl TrainArgs {
         macro_rules! set {
             ($($f:ident),*) => {$(if let Some(v) = &self.$f { c.$f = v.clone(); })*};
         }
-        set!(opponent, reward, preset, steps, workers, copies, horizon, hidden, epochs, minibatch, lr, ent_coef, seed, eval_every, eval_games);
+        set!(
+            opponent, reward, preset, steps, workers, copies, horizon, hidden, epochs, minibatch,
+            lr, ent_coef, seed, eval_every, eval_games
+        );
         c.resolve()?;
         Ok(c)
     }
@@ -245,7 +249,10 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
                 threads,
                 ui.progress && !a.quiet,
             )?;
-            print!("{}", std::fs::read_to_string(a.out.join("report.md")).unwrap_or_default());
+            print!(
+                "{}",
+                std::fs::read_to_string(a.out.join("report.md")).unwrap_or_default()
+            );
             println!(
                 "wrote {} ({} updates, {} steps)",
                 a.out.display(),
@@ -274,7 +281,7 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
                 cap,
             };
             let bar = (ui.progress && !quiet && games > 1)
-                .then(|| crate::progress::bar(games, &format!("{red} v {blue}"), "games"));
+                .then(|| crate::progress::bar(games, &format!("{} v {}", m.red, m.blue), "games"));
             let t = pen::play::play_match(&m, |g| {
                 if let Some(b) = &bar {
                     b.set_position(g);
@@ -306,7 +313,7 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
             } else {
                 pen::trajectory::Mode::Rounds
             };
-            let t = pen::play::record(preset, seed, red, blue, mode, ticks)?;
+            let t = pen::play::record(preset, seed, &red, &blue, mode, ticks)?;
             if let Some(p) = &trajectory {
                 pen::trajectory::save(p, &t)?;
             }
@@ -346,7 +353,7 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
         } => {
             let cfg = pen::drills::config(preset, &drill, par)
                 .map_err(|e| anyhow!(clip_echoes(format!("{e:#}"), &drill)))?;
-            let t = pen::drills::run(cfg, agent, episodes, seed)?;
+            let t = pen::drills::run(cfg, &agent, episodes, seed)?;
             let par = match cfg.mode {
                 soccerlab_core::pen::env::Mode::Drill { par, .. } => format!("par {par}"),
                 _ => "par drawn per episode".into(),

@@ -69,7 +69,10 @@ impl Observer for FolderObserver<'_> {
         if f.save_every > 0 {
             let before = s.steps - s.config.samples();
             if s.steps / f.save_every > before / f.save_every {
-                let p = f.dir.join("policies").join(format!("step-{:012}.slpol", s.steps));
+                let p = f
+                    .dir
+                    .join("policies")
+                    .join(format!("step-{:012}.slpol", s.steps));
                 // A failed policy save is reported by the next checkpoint's write.
                 let _ = PolicyFile::of_run(s).save(&p);
             }
@@ -183,13 +186,21 @@ pub fn write_tables(dir: &Path, s: &RunState) -> Result<()> {
 }
 
 /// Tables, plots and the report of a finished (or stopped) run.
-pub fn write_outputs(dir: &Path, s: &RunState, wall: std::time::Duration, steps_here: u64) -> Result<()> {
+pub fn write_outputs(
+    dir: &Path,
+    s: &RunState,
+    wall: std::time::Duration,
+    steps_here: u64,
+) -> Result<()> {
     write_tables(dir, s)?;
     let pts = |f: &dyn Fn(&train::Eval) -> f64| -> Vec<(f64, f64)> {
         s.evals.iter().map(|e| (e.steps as f64, f(e))).collect()
     };
     let chart = Chart {
-        title: format!("Win rate against {} (jittered kick-offs)", s.config.opponent),
+        title: format!(
+            "Win rate against {} (jittered kick-offs)",
+            s.config.opponent
+        ),
         x_label: "environment steps".into(),
         y_label: "games won".into(),
         series: vec![
@@ -246,7 +257,11 @@ pub fn write_outputs(dir: &Path, s: &RunState, wall: std::time::Duration, steps_
             series: vec![
                 Series {
                     label: "entropy (sum over heads)".into(),
-                    points: s.rows.iter().map(|r| (r.steps as f64, r.entropy as f64)).collect(),
+                    points: s
+                        .rows
+                        .iter()
+                        .map(|r| (r.steps as f64, r.entropy as f64))
+                        .collect(),
                 },
                 Series {
                     label: "approx KL x 100".into(),

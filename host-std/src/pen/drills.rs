@@ -40,17 +40,17 @@ pub fn config(preset: Preset, name: &str, par: Option<f32>) -> Result<env::Confi
 
 /// Plays `episodes` episodes of a drill with `agent` as red (episode `k` seeded
 /// `episode_seed(seed, k)`, the agent on the stream of seat 0).
-pub fn run(cfg: env::Config, agent: Spec, episodes: u32, seed: u64) -> Result<DrillTally> {
+pub fn run(cfg: env::Config, agent: &Spec, episodes: u32, seed: u64) -> Result<DrillTally> {
     if episodes == 0 {
         bail!("--episodes must be at least 1");
     }
     let mut e = env::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
     let mut t = DrillTally::default();
     let mut r = [0f32; 1];
+    let mut a = agent.load()?;
     for ep in 0..episodes {
         let ep_seed = episode_seed(seed, ep as u64);
         e.reset(ep_seed);
-        let mut a = agent.policy();
         Policy::<env::Env>::reset(&mut a, policy::stream(ep_seed, 0));
         let mut ret = 0f64;
         loop {

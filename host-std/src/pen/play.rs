@@ -28,8 +28,8 @@ pub fn game_keys(side: pen::Side, action: u32) -> Keys {
 pub fn record(
     preset: Preset,
     seed: u64,
-    red: Spec,
-    blue: Spec,
+    red: &Spec,
+    blue: &Spec,
     mode: Mode,
     ticks: u32,
 ) -> Result<Trajectory> {
@@ -44,7 +44,7 @@ pub fn record(
     cfg.end_on_goal = mode == Mode::FirstGoal;
     let mut env = pen::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
     let mut keys = Vec::new();
-    let (mut r, mut b) = (red.policy(), blue.policy());
+    let (mut r, mut b) = (red.load()?, blue.load()?);
     soccerlab_core::play::pen_game(&mut env, &mut r, &mut b, seed, |_, a| {
         let k = [
             game_keys(pen::Side::Red, a[0]),
@@ -57,15 +57,30 @@ pub fn record(
         preset: preset_name(preset).into(),
         seed,
         mode,
-        red: red.name().into(),
-        blue: blue.name().into(),
+        red: short_name(red),
+        blue: short_name(blue),
         keys,
         digest: env.game().digest(),
     })
 }
 
+/// An agent's name as a recording stores it (at most
+/// [`super::trajectory::MAX_NAME`] bytes: a long file path keeps its end).
+fn short_name(s: &Spec) -> String {
+    let n = s.name();
+    let max = super::trajectory::MAX_NAME;
+    if n.len() <= max {
+        return n;
+    }
+    let mut cut = n.len() - (max - 3);
+    while !n.is_char_boundary(cut) {
+        cut += 1;
+    }
+    format!("...{}", &n[cut..])
+}
+
 /// A match's settings.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct MatchSpec {
     /// Physics preset.
     pub preset: Preset,
@@ -94,7 +109,7 @@ pub fn play_match(m: &MatchSpec, mut tick: impl FnMut(u64)) -> Result<Tally> {
     cfg.max_ticks = m.max_ticks;
     cfg.match_cap = m.cap;
     let mut env = pen::Env::new(cfg).map_err(|e| anyhow!("pen match: {e}"))?;
-    let (mut r, mut b) = (m.red.policy(), m.blue.policy());
+    let (mut r, mut b) = (m.red.load()?, m.blue.load()?);
     soccerlab_core::play::pen_match(&mut env, &mut r, &mut b, m.seed, m.games, |g, _| {
         tick(g + 1)
     })
@@ -150,7 +165,7 @@ mod tests {
             (Spec::Random, Spec::Atul, 9),
         ] {
             let t = play_match(&spec(red, blue, 1, seed), |_| {}).unwrap();
-            let traj = record(Preset::Classic, seed, red, blue, Mode::FirstGoal, 1800).unwrap();
+            let traj = record(Preset::Classic, seed, &red, &blue, Mode::FirstGoal, 1800).unwrap();
             assert_eq!(traj.keys.len() as u64, t.ticks, "{red} vs {blue}");
             let r = super::super::trajectory::replay(&traj, "t", 1, |_, _| {}).unwrap();
             let won = (r.game.score_red, r.game.score_blue);

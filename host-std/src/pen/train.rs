@@ -29,8 +29,8 @@ use soccerlab_core::policy::dist::Heads;
 use soccerlab_core::policy::mlp::{self, Shape};
 use soccerlab_core::policy::net::{Mode, Net};
 use soccerlab_core::policy::pen::Bot;
-use soccerlab_core::rating::league::{Choice, Entry, League, Sampling};
 use soccerlab_core::rating::Score;
+use soccerlab_core::rating::league::{Choice, Entry, League, Sampling};
 use soccerlab_core::rng::{Purpose, Rng};
 use soccerlab_core::train::pen::{self as tp, Arena, Opponent, Sides, Tally};
 use std::time::Instant;
@@ -308,7 +308,10 @@ impl RunConfig {
             }
         };
         if sampling.is_some() && (self.pool == 0 || self.pool > MAX_POOL) {
-            bail!("pool must be in 1..={MAX_POOL} with a league, got {}", self.pool);
+            bail!(
+                "pool must be in 1..={MAX_POOL} with a league, got {}",
+                self.pool
+            );
         }
         if sampling.is_some() && self.snapshot_every == 0 {
             bail!("snapshot_every must be at least 1 step with a league");
@@ -459,8 +462,12 @@ impl RunState {
         let r = config.resolve()?;
         let n = r.shape.param_count();
         let mut params = vec![0.0f32; n];
-        mlp::init(&r.shape, &mut params, &mut Rng::stream(config.seed, 0, Purpose::INIT))
-            .map_err(|e| anyhow!("{e}"))?;
+        mlp::init(
+            &r.shape,
+            &mut params,
+            &mut Rng::stream(config.seed, 0, Purpose::INIT),
+        )
+        .map_err(|e| anyhow!("{e}"))?;
         let env = pen::Env::new(r.env).map_err(|e| anyhow!("{e}"))?;
         let per = config.copies as usize;
         let mut copies = Vec::with_capacity(config.workers as usize * per);
@@ -544,7 +551,9 @@ impl RunState {
         if !held_ok {
             bail!("the checkpoint's league pool does not fit its configuration");
         }
-        if self.steps != self.updates * self.config.samples() || self.rows.len() as u64 != self.updates {
+        if self.steps != self.updates * self.config.samples()
+            || self.rows.len() as u64 != self.updates
+        {
             bail!("the checkpoint's counters disagree (steps, updates, metrics rows)");
         }
         Ok(r)
@@ -623,7 +632,13 @@ struct Job<'a> {
 
 /// Runs `jobs` on `threads` threads (worker `w` on thread `w % threads`); the results are
 /// in the jobs themselves, in worker order.
-fn run_jobs(jobs: &mut [Job<'_>], threads: usize, shape: &Shape, params: &[f32], gae: &gae::Config) {
+fn run_jobs(
+    jobs: &mut [Job<'_>],
+    threads: usize,
+    shape: &Shape,
+    params: &[f32],
+    gae: &gae::Config,
+) {
     let work = |job: &mut Job<'_>| {
         let r = tp::collect(
             shape,
@@ -843,7 +858,13 @@ pub fn drive(
             let mut params = state.params.clone();
             let mut shuffle = state.shuffle.clone();
             let s = learner
-                .update(&mut params, &rollout, &mut buf.indices, &mut shuffle, progress)
+                .update(
+                    &mut params,
+                    &rollout,
+                    &mut buf.indices,
+                    &mut shuffle,
+                    progress,
+                )
                 .map_err(|e| Diverged {
                     update: state.updates + 1,
                     reason: e.to_string(),
@@ -987,7 +1008,10 @@ pub fn evaluate(
             .collect();
         handles
             .into_iter()
-            .map(|h| h.join().unwrap_or_else(|_| Err(anyhow!("an evaluation thread panicked"))))
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(anyhow!("an evaluation thread panicked")))
+            })
             .collect()
     });
     for res in results {
