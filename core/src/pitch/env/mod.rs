@@ -126,198 +126,41 @@
 //! | the demonstrations' shots, replayed (`pitch rollout --start shot`): goal / saved / off target | 32.6 / 24.4 / 40.4 % | 36.3 / 27.1 / 34.6 % (host test `pitch_calibration`) |
 //! | carrier's nearest defender in replays, p10 / p50 / p90 | 1.36 / 3.12 / 5.59 m | 1.53 / 2.34 / 3.96 m (same test) |
 //! | steps per second | ≈ 183–543 (`reference/pitch-irl.md` §14, Python loop) | 1.07–1.36 M steps/s on one core of a quiet 2.1 GHz Xeon VM (default start, random actions, resets included; `soccerlab bench --only pitch`) |
+//!
+//! # Code layout
+//!
+//! | file | what it holds |
+//! |---|---|
+//! | `env/mod.rs` | the state ([`Env`]), reset, the step's order (decisions, defence, movement, ball, time, rewards), the digest and the [`crate::Env`] implementation |
+//! | `env/config.rs` | [`Config`], [`DEFAULT_START`], [`ConfigError`], [`ResetError`] |
+//! | `env/kicks.rs` | the pass receiver, passes and shots, offside flags |
+//! | `env/possession.rs` | control along the ball's path, deflections, the keeper, tackles ([`tackle_hazard`]), receptions, goal and out tests |
+//! | `env/observation.rs` | the 61-float observation, [`observation_bounds`], the text render |
 
 use super::defence::{self, Shape, View};
-use super::physics::{
-    self, Ball, Body, V2, ZERO, add, dist2, div, len2, scale, segment_dist2, sub, to_f32, unit,
-};
-use super::reward::{self, Events, RewardConfig};
-use super::{ATTACKERS, Action, DEFENDERS, KEEPER, Owner, Positions, X_SCALE, Y_SCALE};
+use super::physics::{self, Ball, Body, V2, ZERO, add, dist2, len2, scale, sub, to_f32, unit};
+use super::reward::{self, Events};
+use super::{ATTACKERS, Action, DEFENDERS, Owner, Positions, X_SCALE, Y_SCALE};
 use crate::env::{self, Bounds, ObserveError, Status, StepError};
 use crate::math::Fx;
 use crate::rng::{Purpose, Rng};
 use crate::trace::Fnv64;
 
-/// Observation length.
-pub const OBS_LEN: usize = 61;
+mod config;
+mod kicks;
+mod observation;
+mod possession;
+
+pub use config::{Config, ConfigError, DEFAULT_START, ResetError};
+pub use observation::{OBS_LEN, observation_bounds};
+pub use possession::tackle_hazard;
+
+use config::{Params, check_positions};
+
 /// Actions per agent.
 pub const ACTIONS: u32 = 12;
 /// Players on the pitch.
 pub const PLAYERS: usize = ATTACKERS + DEFENDERS;
-
-/// The default scenario (module docs, "Scenarios"), GRF units.
-pub const DEFAULT_START: Positions = Positions {
-    attackers: [[0.74, 0.22], [0.82, 0.01], [0.80, -0.08], [0.64, 0.04]],
-    defenders: [
-        [0.83, 0.16],
-        [0.84, 0.05],
-        [0.84, -0.05],
-        [0.82, -0.15],
-        [0.71, 0.14],
-        [0.70, 0.01],
-        [0.71, -0.11],
-        [0.99, 0.01],
-    ],
-    ball: [0.745, 0.22],
-};
-
-/// The environment's configuration.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Config {
-    /// The start of [`crate::Env::reset`].
-    pub start: Positions,
-    /// The holder at the start (`None`: the attacker nearest the ball).
-    pub start_holder: Option<u8>,
-    /// Truncation length in steps (default 100).
-    pub max_steps: u32,
-    /// Attackers' running speed, m/s (default 5.0; GRF's sprint is 8.0).
-    pub attacker_speed: f32,
-    /// The carrier's top speed, m/s (default 7.6, the carriers' sprint plateau).
-    pub carrier_speed_cap: f32,
-    /// Defenders' sprint speed, m/s (default 8.0).
-    pub defender_sprint: f32,
-    /// GRF's opponent difficulty θ in [0, 1], scaling the press radius (default 0.6).
-    pub difficulty: f32,
-    /// Factor on the tackle hazard (default 1).
-    pub tackle_scale: f32,
-    /// Shot launch speed (horizontal), m/s (default 34.7: after one step of air drag the
-    /// ball covers 32.9 m/s, GRF's measured release of 33.0 m/s, which is measured over
-    /// the steps after the kick).
-    pub shot_speed: f32,
-    /// Offside rule (default on).
-    pub offside: bool,
-    /// The reward.
-    pub reward: RewardConfig,
-}
-
-impl Config {
-    /// The defaults of the module docs.
-    pub const DEFAULT: Config = Config {
-        start: DEFAULT_START,
-        start_holder: None,
-        max_steps: 100,
-        attacker_speed: 5.0,
-        carrier_speed_cap: 7.6,
-        defender_sprint: 8.0,
-        difficulty: 0.6,
-        tackle_scale: 1.0,
-        shot_speed: 34.7,
-        offside: true,
-        reward: RewardConfig::DEFAULT,
-    };
-
-    /// Checks the configuration.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.max_steps == 0 {
-            return Err(ConfigError::ZeroMaxSteps);
-        }
-        let speeds = [
-            self.attacker_speed,
-            self.carrier_speed_cap,
-            self.defender_sprint,
-            self.shot_speed,
-        ];
-        if speeds
-            .iter()
-            .any(|s| !(s.is_finite() && *s >= 0.0 && *s <= 60.0))
-        {
-            return Err(ConfigError::Speed);
-        }
-        if !(self.difficulty >= 0.0 && self.difficulty <= 1.0) {
-            return Err(ConfigError::Difficulty);
-        }
-        if !(self.tackle_scale >= 0.0 && self.tackle_scale <= 20.0) {
-            return Err(ConfigError::TackleScale);
-        }
-        if !self.reward.is_finite() {
-            return Err(ConfigError::Reward);
-        }
-        check_positions(&self.start, self.start_holder.map(|h| h as usize))
-            .map_err(ConfigError::Start)?;
-        Ok(())
-    }
-}
-
-impl Default for Config {
-    fn default() -> Self {
-        Config::DEFAULT
-    }
-}
-
-/// Why a configuration was refused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ConfigError {
-    /// `max_steps` is 0.
-    ZeroMaxSteps,
-    /// A speed is not in [0, 60] m/s.
-    Speed,
-    /// The difficulty is not in [0, 1].
-    Difficulty,
-    /// The tackle scale is not in [0, 20].
-    TackleScale,
-    /// A reward weight or grid value is not finite.
-    Reward,
-    /// The start positions.
-    Start(ResetError),
-}
-
-impl core::fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ConfigError::ZeroMaxSteps => f.write_str("max_steps must be at least 1"),
-            ConfigError::Speed => f.write_str("speeds must be finite, in [0, 60] m/s"),
-            ConfigError::Difficulty => f.write_str("difficulty must be in [0, 1]"),
-            ConfigError::TackleScale => f.write_str("tackle_scale must be in [0, 20]"),
-            ConfigError::Reward => f.write_str("reward weights and grid must be finite"),
-            ConfigError::Start(e) => write!(f, "start positions: {e}"),
-        }
-    }
-}
-
-/// Why a start frame was refused (the state is unchanged).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ResetError {
-    /// A coordinate is NaN or infinite.
-    NonFinite,
-    /// A coordinate is outside |x| ≤ 1.066, |y| ≤ 0.447 (the players' reach in GRF).
-    OutOfBounds,
-    /// The holder is not an attacker index (0..4).
-    NoSuchHolder(u8),
-}
-
-impl core::fmt::Display for ResetError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ResetError::NonFinite => f.write_str("a coordinate is not finite"),
-            ResetError::OutOfBounds => {
-                f.write_str("a coordinate is outside |x| <= 1.066, |y| <= 0.447")
-            }
-            ResetError::NoSuchHolder(h) => write!(f, "holder {h} is not an attacker (0..4)"),
-        }
-    }
-}
-
-fn check_positions(p: &Positions, holder: Option<usize>) -> Result<(), ResetError> {
-    let pts = p
-        .attackers
-        .iter()
-        .chain(p.defenders.iter())
-        .chain(core::iter::once(&p.ball));
-    for q in pts {
-        if !(q[0].is_finite() && q[1].is_finite()) {
-            return Err(ResetError::NonFinite);
-        }
-        if !(q[0] >= -1.066 && q[0] <= 1.066 && q[1] >= -0.447 && q[1] <= 0.447) {
-            return Err(ResetError::OutOfBounds);
-        }
-    }
-    if let Some(h) = holder
-        && h >= ATTACKERS
-    {
-        return Err(ResetError::NoSuchHolder(h.min(255) as u8));
-    }
-    Ok(())
-}
 
 /// How an episode ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -361,32 +204,6 @@ impl Outcome {
     }
 }
 
-/// Configuration values in fixed point (derived once).
-#[derive(Clone, Copy, Debug)]
-struct Params {
-    run: Fx,
-    carrier_run: Fx,
-    sprint: Fx,
-    press_radius2: Fx,
-    shot_speed: Fx,
-}
-
-impl Params {
-    fn of(c: &Config) -> Params {
-        let f = |x: f32| Fx::from_num(x);
-        let run = f(c.attacker_speed);
-        let cap = f(c.carrier_speed_cap);
-        let press = f(15.0 * (0.3 + 0.7 * c.difficulty));
-        Params {
-            run,
-            carrier_run: run.min(cap),
-            sprint: f(c.defender_sprint),
-            press_radius2: press * press,
-            shot_speed: f(c.shot_speed),
-        }
-    }
-}
-
 /// Unit vectors of the eight direction actions (index 1..9), fixed point.
 const fn dir_table() -> [V2; 9] {
     let d = fx!("0.70710678118654752");
@@ -412,60 +229,9 @@ const DIRS: [V2; 9] = dir_table();
 const OUT_X: Fx = Fx::lit("55.17");
 /// Touchline crossing (ball centre), metres.
 const OUT_Y: Fx = Fx::lit("36.17");
-/// Goal mouth half width, metres.
-const GOAL_HALF: Fx = Fx::lit("3.7");
-/// Crossbar height (ball centre), metres.
-const BAR: Fx = Fx::lit("2.5");
-/// Control radius, squared (1.0 m).
-const CONTROL2: Fx = Fx::ONE;
-/// Keeper dive reach, squared (2.2 m).
-const DIVE2: Fx = Fx::lit("4.84");
-/// Highest ball centre an outfield player controls, metres.
-const CONTROL_Z: Fx = Fx::lit("1.5");
-/// Highest ball centre the keeper catches, metres.
-const KEEPER_Z: Fx = Fx::lit("2.5");
-/// Fastest ball a player controls, squared (16 m/s).
-const CONTROL_SPEED2: Fx = Fx::const_from_int(256);
-/// Steps during which the kicker cannot control his own kick.
-const KICK_COOLDOWN: u8 = 3;
-/// Squared radius (m²) within which an outfield defender's body deflects a ball too fast
-/// to control: 0.5 m, about a body's half width plus the ball's radius.
-const BODY2: Fx = Fx::lit("0.25");
-/// Shots aim this far off the goal centre, m: towards the sticky direction's vertical
-/// component, else towards the near post.
-const SHOT_AIM_Y: Fx = Fx::lit("2.5");
-/// Shooters more than this far off the centre line (m) with no vertical intent aim at the
-/// near post; nearer, at the centre.
-const SHOT_NEAR_POST_FROM: Fx = Fx::ONE;
-/// Half width of the uniform aim error at the goal line, m, whatever the distance.
-const SHOT_SPREAD: Fx = Fx::lit("4.5");
-/// Launch vz of a shot: `SHOT_VZ_MIN + SHOT_VZ_RANGE · u²`, u uniform in [0, 1), m/s.
-const SHOT_VZ_MIN: Fx = Fx::lit("1.5");
-const SHOT_VZ_RANGE: Fx = Fx::lit("6");
-/// Probability that the keeper holds a shot (or any fast ball) passing within 1 m of him.
-const KEEPER_SAVE_NEAR: f32 = 0.6;
-/// The same for one passing 1–2.2 m from him (a dive).
-const KEEPER_SAVE_DIVE: f32 = 0.35;
+
+/// No player (the kicker, the last toucher, the owner code of a free ball).
 const NONE: u8 = 255;
-
-/// Tackle hazard by nearest-defender distance: (squared upper bound in m², probability).
-const TACKLE: [(Fx, f32); 5] = [
-    (fx!("0.5625"), 0.044),
-    (Fx::ONE, 0.033),
-    (fx!("2.25"), 0.023),
-    (Fx::const_from_int(4), 0.0094),
-    (Fx::const_from_int(9), 0.0011),
-];
-
-/// The per-step probability that a defender at squared distance `d2` (m²) from the carrier
-/// (the nearest defender) wins the ball, before [`Config::tackle_scale`]: the calibrated
-/// hazard table (module docs, "Possession").
-pub fn tackle_hazard(d2: Fx) -> f32 {
-    TACKLE
-        .iter()
-        .find(|(r2, _)| d2 < *r2)
-        .map_or(0.0, |(_, q)| *q)
-}
 
 /// The pitch environment (see the [module docs](self)).
 ///
@@ -537,12 +303,6 @@ const INV_Y: f32 = 1.0 / Y_SCALE;
 #[inline]
 fn to_u(p: V2) -> [f32; 2] {
     [to_f32(p[0]) * INV_X, to_f32(p[1]) * INV_Y]
-}
-
-/// A uniform value in [−1, 1), fixed point.
-#[inline]
-fn uniform_pm1(rng: &mut Rng) -> Fx {
-    Fx::from_bits(((rng.next_u32() as i32) as i64) << 1)
 }
 
 impl Env {
@@ -727,131 +487,6 @@ impl Env {
         self.kicker = NONE;
     }
 
-    fn place_ball_at_feet(&mut self, i: usize) {
-        let b = self.att[i];
-        let off = add(
-            scale(self.facing[i], fx!("0.37")),
-            scale(b.vel, fx!("0.07")),
-        );
-        let p = add(b.pos, off);
-        self.ball = Ball {
-            pos: [p[0], p[1], physics::BALL_RADIUS],
-            vel: [b.vel[0], b.vel[1], ZERO],
-        };
-    }
-
-    /// The movement direction of attacker `i` (sticky direction, else facing).
-    fn direction_of(&self, i: usize) -> V2 {
-        match self.sticky[i] {
-            0 => self.facing[i],
-            d => DIRS[d as usize],
-        }
-    }
-
-    /// The teammate best aligned with attacker `i`'s direction, and his distance.
-    fn pick_receiver(&self, i: usize) -> (usize, Fx) {
-        let d = self.direction_of(i);
-        let from = self.att[i].pos;
-        let mut best = (usize::MAX, Fx::MIN, ZERO);
-        for j in 0..ATTACKERS {
-            if j == i {
-                continue;
-            }
-            let r = sub(self.att[j].pos, from);
-            let (score, dist) = match unit(r) {
-                Some((u, l)) => (physics::dot(u, d) - l * fx!("0.01"), l),
-                None => (Fx::ONE, ZERO),
-            };
-            if score > best.1 {
-                best = (j, score, dist);
-            }
-        }
-        (best.0, best.2)
-    }
-
-    /// The carrier `i` kicks (pass or shot).
-    fn kick(&mut self, i: usize, a: Action, ev: &mut Events) {
-        let from = self.ball.xy();
-        self.owner = Owner::Free;
-        self.kicker = i as u8;
-        self.kick_age = 0;
-        self.last_touch = i as u8;
-        self.offside_flags = 0;
-        self.keeper_beaten = false;
-        match a {
-            Action::Shot => {
-                let y = self.att[i].pos[1];
-                let aim_y = match self.sticky[i] {
-                    2..=4 => -SHOT_AIM_Y,
-                    6..=8 => SHOT_AIM_Y,
-                    // No vertical intent: the near post, as GRF's shooters mostly do.
-                    _ if y < -SHOT_NEAR_POST_FROM => -SHOT_AIM_Y,
-                    _ if y > SHOT_NEAR_POST_FROM => SHOT_AIM_Y,
-                    _ => ZERO,
-                };
-                let target = [
-                    Fx::const_from_int(55),
-                    aim_y + uniform_pm1(&mut self.rng) * SHOT_SPREAD,
-                ];
-                let u = (uniform_pm1(&mut self.rng) + Fx::ONE) / 2;
-                let vz = SHOT_VZ_MIN + SHOT_VZ_RANGE * u * u;
-                let v = physics::with_len(sub(target, from), self.p.shot_speed);
-                self.ball.vel = [v[0], v[1], vz];
-                self.shot_live = true;
-                self.pass_live = false;
-                let u = to_u(self.att[i].pos);
-                ev.shot = Some((i as u8, self.cfg.reward.shot_weight(u[0], u[1])));
-            }
-            _ => {
-                let (j, _) = self.pick_receiver(i);
-                let recv = self.att[j];
-                let d = physics::len(sub(recv.pos, from));
-                let high = a == Action::HighPass;
-                let v0 = if high {
-                    fx!("8.2") + fx!("0.42") * d
-                } else {
-                    fx!("7.5") + fx!("0.68") * d
-                };
-                let t = div(d, v0 * fx!("0.7")).min(Fx::const_from_int(2));
-                let target = add(recv.pos, scale(recv.vel, t));
-                let v = physics::with_len(sub(target, from), v0);
-                let vz = if high {
-                    v0 * fx!("0.42447")
-                } else {
-                    Fx::const_from_int(2)
-                };
-                self.ball.vel = [v[0], v[1], vz];
-                self.shot_live = false;
-                self.pass_live = true;
-                if self.cfg.offside {
-                    self.offside_flags = self.offside_set(i);
-                }
-            }
-        }
-    }
-
-    /// Attackers other than `passer` beyond the offside line in the opponent half.
-    fn offside_set(&self, passer: usize) -> u8 {
-        let (mut first, mut second) = (Fx::MIN, Fx::MIN);
-        for d in &self.def {
-            let x = d.pos[0];
-            if x > first {
-                second = first;
-                first = x;
-            } else if x > second {
-                second = x;
-            }
-        }
-        let line = second.max(self.ball.pos[0]);
-        let mut flags = 0u8;
-        for (j, a) in self.att.iter().enumerate() {
-            if j != passer && a.pos[0] > line && a.pos[0] > ZERO {
-                flags |= 1 << j;
-            }
-        }
-        flags
-    }
-
     /// One step with typed actions (checked by the caller).
     fn advance(&mut self, actions: &[Action; ATTACKERS], rewards: &mut [f32]) -> Status {
         let mut ev = Events::default();
@@ -946,210 +581,6 @@ impl Env {
         status
     }
 
-    /// The tackle draw against carrier `c`: the winning defender.
-    fn tackle(&mut self, c: usize) -> Option<usize> {
-        let p = self.att[c].pos;
-        let mut best = (0usize, Fx::MAX);
-        for (i, d) in self.def.iter().enumerate() {
-            let d2 = dist2(d.pos, p);
-            if d2 < best.1 {
-                best = (i, d2);
-            }
-        }
-        let prob = tackle_hazard(best.1);
-        if prob == 0.0 {
-            return None;
-        }
-        if self.rng.chance(prob * self.cfg.tackle_scale) {
-            Some(best.0)
-        } else {
-            None
-        }
-    }
-
-    /// The free ball's step: flight, goal and out tests, control.
-    fn free_ball(&mut self, ev: &mut Events) -> Option<Outcome> {
-        let a = self.ball.pos;
-        physics::step_ball(&mut self.ball);
-        let b = self.ball.pos;
-        // Goal lines.
-        let cross = if b[0] > OUT_X && a[0] <= OUT_X {
-            Some(OUT_X)
-        } else if b[0] < -OUT_X && a[0] >= -OUT_X {
-            Some(-OUT_X)
-        } else {
-            None
-        };
-        if let Some(x) = cross {
-            let t = div(x - a[0], b[0] - a[0]);
-            let y = a[1] + (b[1] - a[1]) * t;
-            let z = a[2] + (b[2] - a[2]) * t;
-            let inside = y <= GOAL_HALF && y >= -GOAL_HALF && z <= BAR;
-            // A save or block on the way comes first.
-            if let Some(o) = self.control(a, b, ev) {
-                return Some(o);
-            }
-            if self.owner != Owner::Free {
-                return None;
-            }
-            if inside && x > ZERO {
-                ev.goal = true;
-                return Some(Outcome::Goal);
-            }
-            if inside {
-                ev.conceded = true;
-                return Some(Outcome::Conceded);
-            }
-            ev.out = true;
-            return Some(Outcome::Out);
-        }
-        if let Some(o) = self.control(a, b, ev) {
-            return Some(o);
-        }
-        if self.owner == Owner::Free
-            && (b[1] > OUT_Y || b[1] < -OUT_Y || b[0] > OUT_X || b[0] < -OUT_X)
-        {
-            ev.out = true;
-            return Some(Outcome::Out);
-        }
-        None
-    }
-
-    /// Who touches the ball on its path `a → b` this step (module docs, "Possession").
-    fn control(&mut self, a: [Fx; 3], b: [Fx; 3], ev: &mut Events) -> Option<Outcome> {
-        let fast = len2(self.ball.vxy()) > CONTROL_SPEED2;
-        let (a2, b2) = ([a[0], a[1]], [b[0], b[1]]);
-        let lo = [a[0].min(b[0]), a[1].min(b[1])];
-        let hi = [a[0].max(b[0]), a[1].max(b[1])];
-        let shot = self.shot_live;
-        // Candidates: (t, d2, player index), up to 12.
-        let mut cand = [(Fx::MAX, Fx::MAX, 0u8); PLAYERS];
-        let mut n = 0;
-        for j in 0..PLAYERS {
-            let (body, keeper) = if j < ATTACKERS {
-                if fast || (j as u8 == self.kicker && self.kick_age < KICK_COOLDOWN) {
-                    continue;
-                }
-                (&self.att[j], false)
-            } else {
-                (&self.def[j - ATTACKERS], j - ATTACKERS == KEEPER)
-            };
-            let reach = if keeper { fx!("2.2") } else { Fx::ONE };
-            let p = body.pos;
-            if p[0] < lo[0] - reach
-                || p[0] > hi[0] + reach
-                || p[1] < lo[1] - reach
-                || p[1] > hi[1] + reach
-            {
-                continue;
-            }
-            let (d2, t) = segment_dist2(p, a2, b2);
-            let zc = a[2] + (b[2] - a[2]) * t;
-            let ok = if keeper {
-                zc <= KEEPER_Z && (d2 <= CONTROL2 || (d2 <= DIVE2 && (fast || shot)))
-            } else if fast {
-                zc <= CONTROL_Z && d2 <= BODY2 // a fast ball must hit the body
-            } else {
-                zc <= CONTROL_Z && d2 <= CONTROL2
-            };
-            if ok {
-                cand[n] = (t, d2, j as u8);
-                n += 1;
-            }
-        }
-        let cand = &mut cand[..n];
-        // Order: earliest, nearest, lowest index (insertion sort, ≤ 12 entries).
-        for i in 1..cand.len() {
-            let mut k = i;
-            while k > 0 && cand[k] < cand[k - 1] {
-                cand.swap(k, k - 1);
-                k -= 1;
-            }
-        }
-        for &(_, d2, j) in cand.iter() {
-            let j = j as usize;
-            if j < ATTACKERS {
-                return self.receive(j, ev);
-            }
-            let d = j - ATTACKERS;
-            if d == KEEPER {
-                let p = if !(fast || shot) {
-                    1.0 // a slow ball within reach: collected
-                } else if d2 <= CONTROL2 {
-                    KEEPER_SAVE_NEAR
-                } else {
-                    KEEPER_SAVE_DIVE
-                };
-                // Once beaten, beaten for the rest of the flight (no second draw).
-                if p < 1.0 && (self.keeper_beaten || !self.rng.chance(p)) {
-                    self.keeper_beaten = true;
-                    continue;
-                }
-            } else if fast {
-                // Deflection.
-                ev.block |= shot;
-                self.shot_live = false;
-                self.pass_live = false;
-                self.kicker = NONE;
-                self.last_touch = j as u8;
-                let k = fx!("-0.3");
-                self.ball.vel = [self.ball.vel[0] * k, self.ball.vel[1] * k, ZERO];
-                let p = self.def[d].pos;
-                let z = self.ball.pos[2];
-                self.ball.pos = [p[0], p[1], z];
-                return None;
-            }
-            ev.block |= shot;
-            ev.lost = self.last_attacker();
-            self.owner = Owner::Defender(d as u8);
-            self.last_touch = j as u8;
-            let p = self.def[d].pos;
-            self.ball = Ball::at_rest(p);
-            return Some(Outcome::Lost);
-        }
-        None
-    }
-
-    fn last_attacker(&self) -> Option<u8> {
-        if (self.last_touch as usize) < ATTACKERS {
-            Some(self.last_touch)
-        } else if (self.kicker as usize) < ATTACKERS {
-            Some(self.kicker)
-        } else {
-            None
-        }
-    }
-
-    /// Attacker `j` controls the loose ball.
-    fn receive(&mut self, j: usize, ev: &mut Events) -> Option<Outcome> {
-        if self.offside_flags & (1 << j) != 0 {
-            ev.offside = Some(j as u8);
-            self.owner = Owner::Attacker(j as u8);
-            self.last_touch = j as u8;
-            return Some(Outcome::Offside);
-        }
-        let lt = self.last_touch as usize;
-        if lt >= ATTACKERS && lt != NONE as usize {
-            ev.gain = Some(j as u8);
-        } else if self.pass_live && lt < ATTACKERS && lt != j {
-            ev.receive = Some(j as u8);
-        }
-        self.owner = Owner::Attacker(j as u8);
-        self.last_touch = j as u8;
-        self.offside_flags = 0;
-        self.pass_live = false;
-        self.shot_live = false;
-        self.kicker = NONE;
-        let v = self.att[j].vel;
-        if len2(v) > fx!("0.25")
-            && let Some((u, _)) = unit(v)
-        {
-            self.facing[j] = u;
-        }
-        self.place_ball_at_feet(j);
-        None
-    }
-
     /// One step with typed actions. The state is unchanged on error.
     pub fn step_typed(
         &mut self,
@@ -1166,83 +597,6 @@ impl Env {
             Owner::Attacker(i) => i,
             Owner::Defender(i) => ATTACKERS as u8 + i,
         }
-    }
-
-    /// Writes the text picture (module docs).
-    pub fn render_text(&self, w: &mut dyn core::fmt::Write) -> core::fmt::Result {
-        const COLS: usize = 63;
-        const ROWS: usize = 21;
-        write!(w, "t {} owner ", self.steps)?;
-        match self.owner {
-            Owner::Free => w.write_str("none")?,
-            Owner::Attacker(i) => write!(w, "attacker {i}")?,
-            Owner::Defender(i) => write!(w, "defender {i}")?,
-        }
-        write!(
-            w,
-            " ball ({:.3}, {:.3}, {:.2})",
-            to_u(self.ball.xy())[0],
-            to_u(self.ball.xy())[1],
-            to_f32(self.ball.pos[2])
-        )?;
-        if let Some(o) = self.outcome {
-            write!(w, " outcome {}", o.name())?;
-        }
-        w.write_char('\n')?;
-        let mut grid = [[b' '; COLS]; ROWS];
-        let cell = |p: V2| -> (usize, usize) {
-            let u = to_u(p);
-            let c = ((u[0] + 1.05) * 30.0) as i32;
-            let r = ((u[1] + 0.42) * 25.0) as i32;
-            (
-                r.clamp(0, ROWS as i32 - 1) as usize,
-                c.clamp(0, COLS as i32 - 1) as usize,
-            )
-        };
-        for row in grid.iter_mut() {
-            row[COLS / 2] = b':';
-        }
-        for row in grid[9..=11].iter_mut() {
-            row[0] = b'[';
-            row[COLS - 1] = b']';
-        }
-        for (i, d) in self.def.iter().enumerate() {
-            let (r, c) = cell(d.pos);
-            grid[r][c] = if i == KEEPER { b'K' } else { b'a' + i as u8 };
-        }
-        for (i, a) in self.att.iter().enumerate() {
-            let (r, c) = cell(a.pos);
-            grid[r][c] = b'0' + i as u8;
-        }
-        let (r, c) = cell(self.ball.xy());
-        grid[r][c] = b'o';
-        env::write_rows(w, &grid)
-    }
-}
-
-/// Proven bounds of the observation (GRF units; the ball's z in metres), what
-/// [`crate::Env::observation_bounds`] reports:
-///
-/// - players (0–43): clamped to |x| ≤ 58 m, |y| ≤ 37.37 m ([`physics::PLAYER_MAX`]),
-///   which [`Env::reset_to`] also enforces on start frames: |x| ≤ 1.067, |y| ≤ 0.448; the
-///   absent slots hold −1 (x and y), so y's range is [−1, 0.448];
-/// - the ball (44–45): before a step it is in play (|x| ≤ 55.17 m, |y| ≤ 36.17 m) or at the
-///   feet of a start frame's holder (≤ 58.93 m, 38.3 m), and a step moves it at most a tenth
-///   of the fastest kick, a ground pass between the farthest attackers
-///   (7.5 + 0.68 · 138 m = 101.3 m/s): |x| ≤ (58.93 + 10.13) / 54.4 ≤ 1.28,
-///   |y| ≤ (38.3 + 10.13) / 83.6 ≤ 0.58;
-/// - the ball's height (46): at most the apex of the fastest high pass
-///   (vz = 0.424 · (8.2 + 0.42 · 138) m/s = 28.1 m/s: 40.3 m): [0, 41];
-/// - the one-hots (47–60): [0, 1].
-pub fn observation_bounds(index: usize) -> Bounds {
-    match index {
-        0..=43 if index.is_multiple_of(2) => Bounds::symmetric(1.067),
-        0..=43 => Bounds::new(-1.0, 0.448),
-        44 => Bounds::symmetric(1.28),
-        45 => Bounds::symmetric(0.58),
-        46 => Bounds::new(0.0, 41.0),
-        47..OBS_LEN => Bounds::new(0.0, 1.0),
-        _ => Bounds::new(f32::NEG_INFINITY, f32::INFINITY),
     }
 }
 
@@ -1306,29 +660,7 @@ impl env::Env for Env {
 
     fn observe(&self, agent: usize, out: &mut [f32]) -> Result<(), ObserveError> {
         let out = env::observation_slot(out, agent, ATTACKERS, OBS_LEN)?;
-        out.fill(-1.0);
-        for (i, b) in self.att.iter().enumerate() {
-            let u = to_u(b.pos);
-            out[2 * i] = u[0];
-            out[2 * i + 1] = u[1];
-        }
-        for (i, b) in self.def.iter().enumerate() {
-            let u = to_u(b.pos);
-            out[22 + 2 * i] = u[0];
-            out[22 + 2 * i + 1] = u[1];
-        }
-        let u = to_u(self.ball.xy());
-        out[44] = u[0];
-        out[45] = u[1];
-        out[46] = to_f32(self.ball.pos[2]);
-        out[47..61].fill(0.0);
-        let h = match self.owner {
-            Owner::Attacker(_) => 47,
-            Owner::Defender(_) => 48,
-            Owner::Free => 49,
-        };
-        out[h] = 1.0;
-        out[50 + agent] = 1.0;
+        self.write_observation(agent, out);
         Ok(())
     }
 
