@@ -28,13 +28,14 @@
 //!   with mindset 0.5, scaled by `0.3 + 0.7·difficulty`).
 
 use super::physics::{
-    Ball, Body, V2, ZERO, add, clamp_abs, dist2, div, len, len2, recip, scale, sub, unit,
+    Ball, Body, GOAL_LINE_X as GOAL_LINE, V2, ZERO, add, clamp_abs, dist2, div, len, len2, recip,
+    scale, sub, unit,
 };
 use super::{ATTACKERS, DEFENDERS, KEEPER, Owner};
 use crate::math::Fx;
 
 /// The defenders' own goal centre, metres.
-pub const OWN_GOAL: V2 = [Fx::const_from_int(55), Fx::ZERO];
+pub const OWN_GOAL: V2 = [GOAL_LINE, Fx::ZERO];
 /// Smoothing weight of the focal point per step.
 pub const FOCAL_ALPHA: Fx = Fx::lit("0.1");
 /// Sprint speed, m/s.
@@ -143,8 +144,6 @@ const KEEPER_DEPTH: [(Fx, Fx, Fx); 6] = [
     (Fx::lit("0.79"), Fx::lit("0.59"), Fx::lit("-0.833333")),
     (Fx::lit("0.97"), Fx::lit("0.44"), Fx::ZERO),
 ];
-/// The goal line, metres (x).
-const GOAL_LINE: Fx = Fx::const_from_int(55);
 /// The sweeper position: 9.4 m off the line.
 const SWEEPER_X: Fx = Fx::lit("45.6");
 

@@ -17,7 +17,7 @@
 //! comparisons of fixed-point values from the environment's state.
 
 use super::env::Env;
-use super::physics::{V2, dist2, sub};
+use super::physics::{GOAL_LINE_X, V2, dist2, sub};
 use super::{ATTACKERS, Action, Owner};
 use crate::math::Fx;
 
@@ -32,7 +32,7 @@ pub const SUPPORT_AHEAD: Fx = Fx::const_from_int(8);
 /// ... but no deeper than the penalty spot, x in metres.
 pub const SUPPORT_MAX_X: Fx = Fx::const_from_int(44);
 
-const GOAL: V2 = [Fx::const_from_int(55), Fx::ZERO];
+const GOAL: V2 = [GOAL_LINE_X, Fx::ZERO];
 const PENALTY_SPOT: V2 = [Fx::const_from_int(44), Fx::ZERO];
 
 /// The nearest of the 8 directions to `d` (`Idle` for a zero vector). y grows downwards:

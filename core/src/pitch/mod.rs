@@ -28,6 +28,8 @@ macro_rules! fx {
     };
 }
 
+use crate::math::Fx;
+
 pub mod defence;
 pub mod env;
 pub mod features;
@@ -40,10 +42,22 @@ pub use env::Env;
 #[cfg(test)]
 mod tests;
 
-/// Metres per GRF unit along x (`X_FIELD_SCALE`).
-pub const X_SCALE: f32 = 54.4;
-/// Metres per GRF unit along y (`|Y_FIELD_SCALE|`; y keeps GRF's downward orientation).
-pub const Y_SCALE: f32 = 83.6;
+/// Metres per GRF unit along x: GRF's `X_FIELD_SCALE`, **54.4 m** (the engine's x in metres is
+/// x · 54.4). This is the definition; [`X_SCALE`] and [`X_SCALE_FX`] are the same value in
+/// f32 and in fixed point (a test checks that they agree). In f64 for the hosts, which map
+/// data in f64 (`soccerlab_std::pitch::prep::Mapping::Grf`).
+pub const X_SCALE_F64: f64 = 54.4;
+/// Metres per GRF unit along y: GRF's `|Y_FIELD_SCALE|`, **83.6 m** (y keeps GRF's downward
+/// orientation). The definition, as [`X_SCALE_F64`] is for x.
+pub const Y_SCALE_F64: f64 = 83.6;
+/// [`X_SCALE_F64`] in f32: metres per GRF unit along x (observations, features, statistics).
+pub const X_SCALE: f32 = X_SCALE_F64 as f32;
+/// [`Y_SCALE_F64`] in f32: metres per GRF unit along y.
+pub const Y_SCALE: f32 = Y_SCALE_F64 as f32;
+/// [`X_SCALE_F64`] in fixed point: metres per GRF unit along x (the physics' conversions).
+pub const X_SCALE_FX: Fx = Fx::lit("54.4");
+/// [`Y_SCALE_F64`] in fixed point: metres per GRF unit along y.
+pub const Y_SCALE_FX: Fx = Fx::lit("83.6");
 /// Index of the goalkeeper among the defenders.
 pub const KEEPER: usize = 7;
 
@@ -59,11 +73,11 @@ pub enum Owner {
     Defender(u8),
 }
 
-/// Half length of the pitch (x in [-1, 1]).
+/// Half length of the pitch, GRF units (x in [-1, 1]; the goal lines at x = ±1).
 pub const HALF_LENGTH: f32 = 1.0;
-/// Half width of the pitch (y in [-0.42, 0.42]).
+/// Half width of the pitch, GRF units (y in [-0.42, 0.42]; the touchlines at y = ±0.42).
 pub const HALF_WIDTH: f32 = 0.42;
-/// Half width of the goal mouth (|y| <= 0.044).
+/// Half width of the goal mouth, GRF units (|y| <= 0.044).
 pub const GOAL_HALF_WIDTH: f32 = 0.044;
 /// Environment steps per second of engine time.
 pub const STEPS_PER_SECOND: u32 = 10;

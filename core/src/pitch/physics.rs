@@ -61,6 +61,9 @@ pub const GAIN_CAP: [Fx; 8] = [
     fx!("0.6"),
     fx!("0.25"),
 ];
+/// x of the goal lines, metres: GRF's engine pitch is 110 m long (the lines at ±55 m, i.e.
+/// ±55 / [`super::X_SCALE`] = ±1.011 GRF units).
+pub const GOAL_LINE_X: Fx = Fx::const_from_int(55);
 /// Players' centre bounds, metres (calibration §6: |x| ≤ 1.066 u, |y| ≤ 0.447 u).
 pub const PLAYER_MAX: V2 = [fx!("58.0"), fx!("37.37")];
 

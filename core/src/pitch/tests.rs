@@ -2,7 +2,10 @@
 
 use super::env::{ACTIONS, Config, Env, OBS_LEN, Outcome, ResetError};
 use super::physics::{self, Ball, Body, V2};
-use super::{Action, Owner, Positions, defence};
+use super::{
+    Action, HALF_WIDTH, Owner, Positions, X_SCALE, X_SCALE_F64, X_SCALE_FX, Y_SCALE, Y_SCALE_F64,
+    Y_SCALE_FX, defence,
+};
 use crate::env::{Env as _, ObserveError, StepError};
 use crate::math::{Fx, abs};
 use crate::rng::{Purpose, Rng};
@@ -35,6 +38,22 @@ fn quiet() -> Positions {
         ],
         ball: [-0.6, 0.0],
     }
+}
+
+#[test]
+fn metres_per_unit_agree_in_f64_f32_and_fixed_point() {
+    // The values themselves (GRF's X_FIELD_SCALE, |Y_FIELD_SCALE|).
+    assert_eq!((X_SCALE_F64, Y_SCALE_F64), (54.4, 83.6));
+    assert_eq!((X_SCALE, Y_SCALE), (54.4f32, 83.6f32));
+    // The fixed-point constants are the f64 values rounded to the nearest 2^-32 ...
+    assert_eq!(Fx::from_num(X_SCALE_F64), X_SCALE_FX);
+    assert_eq!(Fx::from_num(Y_SCALE_F64), Y_SCALE_FX);
+    // ... and round to the f32 constants.
+    assert_eq!(physics::to_f32(X_SCALE_FX), X_SCALE);
+    assert_eq!(physics::to_f32(Y_SCALE_FX), Y_SCALE);
+    // The goal line (55 m) and the touchline clamp in GRF units.
+    assert!(abs(fl(physics::GOAL_LINE_X) / X_SCALE - 1.011) < 1e-3);
+    assert!(fl(physics::PLAYER_MAX[1]) / Y_SCALE > HALF_WIDTH);
 }
 
 fn env_with(cfg: Config, start: &Positions, holder: Option<usize>, seed: u64) -> Env {
@@ -722,7 +741,7 @@ fn calibration_passes_follow_the_grf_release_fits() {
     // 23°, apex within the high-pass p10–p90 (1.0 to 3.18 m) for d = 15 m.
     let mut p = quiet();
     p.attackers[0] = [0.0, 0.0];
-    p.attackers[1] = [15.0 / 54.4, 0.0];
+    p.attackers[1] = [15.0 / X_SCALE, 0.0];
     p.ball = [0.0, 0.0];
     let mut z = [0.0; 30];
     let mut v = [0.0; 30];
@@ -772,7 +791,7 @@ fn calibration_keeper_positions_follow_grf() {
     let k = defence::keeper_spot([f(-10.0), f(5.0)]);
     assert!(abs(fl(k[0]) - 45.6) < 1e-3 && k[1] == Fx::ZERO);
     // Defensive line: 0.585·ball_x + 0.271 u at ball x = −0.5 u.
-    let l = fl(defence::line_x(f(-0.5 * 54.4))) / 54.4;
+    let l = fl(defence::line_x(f(-0.5 * X_SCALE))) / X_SCALE;
     assert!(abs(l - (0.585 * -0.5 + 0.271)) < 0.001);
 }
 

@@ -19,7 +19,9 @@ use super::metrica::{Events, Tracking};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use soccerlab_core::math;
-use soccerlab_core::pitch::{Action, Positions, STEPS_PER_SECOND, Vec2};
+use soccerlab_core::pitch::{
+    Action, Positions, STEPS_PER_SECOND, Vec2, X_SCALE, X_SCALE_F64, Y_SCALE, Y_SCALE_F64,
+};
 use std::path::Path;
 
 /// Below this speed (m/s) a player's step is `Idle`. GRF's data README counts a player as idle
@@ -54,8 +56,8 @@ impl Mapping {
     pub fn to_pitch(&self, p: [f64; 2]) -> Vec2 {
         match self {
             Mapping::Grf => [
-                ((p[0] * 110.0 - 55.0) / 54.4) as f32,
-                ((p[1] * 72.0 - 36.0) / 83.6) as f32,
+                ((p[0] * 110.0 - 55.0) / X_SCALE_F64) as f32,
+                ((p[1] * 72.0 - 36.0) / Y_SCALE_F64) as f32,
             ],
             Mapping::Linear { .. } => [(2.0 * p[0] - 1.0) as f32, (0.84 * (p[1] - 0.5)) as f32],
         }
@@ -64,7 +66,7 @@ impl Mapping {
     /// Metres per pitch unit along x and y.
     pub fn metres_per_unit(&self) -> [f32; 2] {
         match self {
-            Mapping::Grf => [54.4, 83.6],
+            Mapping::Grf => [X_SCALE, Y_SCALE],
             Mapping::Linear { length_m, width_m } => [length_m / 2.0, width_m / 0.84],
         }
     }
@@ -72,7 +74,9 @@ impl Mapping {
     /// A one-line description for reports and files.
     pub fn describe(&self) -> String {
         match self {
-            Mapping::Grf => "grf: x = (110 x_m - 55) / 54.4, y = (72 y_m - 36) / 83.6 (GRF engine pitch 110 x 72 m)".into(),
+            Mapping::Grf => format!(
+                "grf: x = (110 x_m - 55) / {X_SCALE_F64}, y = (72 y_m - 36) / {Y_SCALE_F64} (GRF engine pitch 110 x 72 m)"
+            ),
             Mapping::Linear { length_m, width_m } => format!(
                 "linear (pitch-irl.md §15): x = 2 x_m - 1, y = 0.84 (y_m - 0.5); speeds on a {length_m} x {width_m} m pitch"
             ),
@@ -776,11 +780,15 @@ mod tests {
         assert_eq!(m([0.0, -0.01]), Action::Top);
         assert_eq!(m([0.0, 0.01]), Action::Bottom);
         // 45 degrees in metres is not 45 degrees in GRF units (83.6 m vs 54.4 m per unit).
-        assert_eq!(m([0.01, 0.01 * 54.4 / 83.6]), Action::BottomRight);
-        assert_eq!(m([-0.01, -0.01 * 54.4 / 83.6]), Action::TopLeft);
-        assert_eq!(m([0.01, -0.01 * 54.4 / 83.6]), Action::TopRight);
-        assert_eq!(m([-0.01, 0.01 * 54.4 / 83.6]), Action::BottomLeft);
+        assert_eq!(m([0.01, 0.01 * X_SCALE / Y_SCALE]), Action::BottomRight);
+        assert_eq!(m([-0.01, -0.01 * X_SCALE / Y_SCALE]), Action::TopLeft);
+        assert_eq!(m([0.01, -0.01 * X_SCALE / Y_SCALE]), Action::TopRight);
+        assert_eq!(m([-0.01, 0.01 * X_SCALE / Y_SCALE]), Action::BottomLeft);
         assert_eq!(m([0.01, 0.01 * 0.2]), Action::Right);
+        assert_eq!(
+            g.describe(),
+            "grf: x = (110 x_m - 55) / 54.4, y = (72 y_m - 36) / 83.6 (GRF engine pitch 110 x 72 m)"
+        );
         // 0.0008 u along x per 0.1 s is 0.435 m/s: idle; 0.001 u is 0.544 m/s: moving.
         assert_eq!(m([0.0008, 0.0]), Action::Idle);
         assert_eq!(m([0.001, 0.0]), Action::Right);

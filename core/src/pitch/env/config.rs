@@ -4,7 +4,12 @@
 
 use crate::math::Fx;
 use crate::pitch::reward::RewardConfig;
-use crate::pitch::{ATTACKERS, Positions};
+use crate::pitch::{ATTACKERS, Positions, Vec2};
+
+/// The largest |x| and |y| of a start frame's points, GRF units: the players' reach in GRF
+/// (calibration §6), inside the physics' clamp [`PLAYER_MAX`](crate::pitch::physics::PLAYER_MAX)
+/// (58 m = 1.0662 u, 37.37 m = 0.44701 u) once converted to metres.
+pub const START_MAX: Vec2 = [1.066, 0.447];
 
 /// The default scenario ([`pitch::env`](super) docs, "Scenarios"), GRF units.
 pub const DEFAULT_START: Positions = Positions {
@@ -140,7 +145,7 @@ impl core::fmt::Display for ConfigError {
 pub enum ResetError {
     /// A coordinate is NaN or infinite.
     NonFinite,
-    /// A coordinate is outside |x| ≤ 1.066, |y| ≤ 0.447 (the players' reach in GRF).
+    /// A coordinate is outside |x| ≤ 1.066, |y| ≤ 0.447 ([`START_MAX`]).
     OutOfBounds,
     /// The holder is not an attacker index (0..4).
     NoSuchHolder(u8),
@@ -150,9 +155,11 @@ impl core::fmt::Display for ResetError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             ResetError::NonFinite => f.write_str("a coordinate is not finite"),
-            ResetError::OutOfBounds => {
-                f.write_str("a coordinate is outside |x| <= 1.066, |y| <= 0.447")
-            }
+            ResetError::OutOfBounds => write!(
+                f,
+                "a coordinate is outside |x| <= {}, |y| <= {}",
+                START_MAX[0], START_MAX[1]
+            ),
             ResetError::NoSuchHolder(h) => write!(f, "holder {h} is not an attacker (0..4)"),
         }
     }
@@ -168,7 +175,8 @@ pub(super) fn check_positions(p: &Positions, holder: Option<usize>) -> Result<()
         if !(q[0].is_finite() && q[1].is_finite()) {
             return Err(ResetError::NonFinite);
         }
-        if !(q[0] >= -1.066 && q[0] <= 1.066 && q[1] >= -0.447 && q[1] <= 0.447) {
+        let [mx, my] = START_MAX;
+        if !(q[0] >= -mx && q[0] <= mx && q[1] >= -my && q[1] <= my) {
             return Err(ResetError::OutOfBounds);
         }
     }

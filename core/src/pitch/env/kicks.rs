@@ -77,7 +77,7 @@ impl Env {
                     _ => ZERO,
                 };
                 let target = [
-                    Fx::const_from_int(55),
+                    physics::GOAL_LINE_X,
                     aim_y + uniform_pm1(&mut self.rng) * SHOT_SPREAD,
                 ];
                 let u = (uniform_pm1(&mut self.rng) + Fx::ONE) / 2;

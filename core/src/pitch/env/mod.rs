@@ -140,7 +140,9 @@
 use super::defence::{self, Shape, View};
 use super::physics::{self, Ball, Body, V2, ZERO, add, dist2, len2, scale, sub, to_f32, unit};
 use super::reward::{self, Events};
-use super::{ATTACKERS, Action, DEFENDERS, Owner, Positions, X_SCALE, Y_SCALE};
+use super::{
+    ATTACKERS, Action, DEFENDERS, Owner, Positions, X_SCALE, X_SCALE_FX, Y_SCALE, Y_SCALE_FX,
+};
 use crate::env::{self, Bounds, ObserveError, Status, StepError};
 use crate::math::Fx;
 use crate::rng::{Purpose, Rng};
@@ -151,7 +153,7 @@ mod kicks;
 mod observation;
 mod possession;
 
-pub use config::{Config, ConfigError, DEFAULT_START, ResetError};
+pub use config::{Config, ConfigError, DEFAULT_START, ResetError, START_MAX};
 pub use observation::{OBS_LEN, observation_bounds};
 pub use possession::tackle_hazard;
 
@@ -291,8 +293,8 @@ struct Start {
 /// GRF units to metres.
 fn to_m(p: [f32; 2]) -> V2 {
     [
-        Fx::from_num(p[0]) * fx!("54.4"),
-        Fx::from_num(p[1]) * fx!("83.6"),
+        Fx::from_num(p[0]) * X_SCALE_FX,
+        Fx::from_num(p[1]) * Y_SCALE_FX,
     ]
 }
 

@@ -5,7 +5,7 @@
 use super::{Env, to_u};
 use crate::env::{self, Bounds};
 use crate::pitch::physics::{V2, to_f32};
-use crate::pitch::{KEEPER, Owner};
+use crate::pitch::{GOAL_HALF_WIDTH, HALF_WIDTH, KEEPER, Owner, Vec2};
 
 /// Observation length.
 pub const OBS_LEN: usize = 61;
@@ -34,6 +34,31 @@ pub fn observation_bounds(index: usize) -> Bounds {
         47..OBS_LEN => Bounds::new(0.0, 1.0),
         _ => Bounds::new(f32::NEG_INFINITY, f32::INFINITY),
     }
+}
+
+/// Columns of the text render (the whole length and a margin beyond each goal line).
+const RENDER_COLS: usize = 63;
+/// Rows of the text render (the whole width).
+const RENDER_ROWS: usize = 21;
+/// Render columns per GRF unit along x (1/30 u per column).
+const COLS_PER_UNIT: f32 = 30.0;
+/// Render rows per GRF unit along y (0.04 u per row: the 21 rows cover the width,
+/// 2 · [`HALF_WIDTH`] = 0.84 u).
+const ROWS_PER_UNIT: f32 = 25.0;
+/// The render's left edge, GRF units: column 0 starts at x = −LEFT_EDGE, and the 63 columns
+/// are centred on the halfway line, so LEFT_EDGE = 63 / (2 · 30) = 1.05 (the goal mouth
+/// glyphs sit just beyond the goal lines).
+const LEFT_EDGE: f32 = RENDER_COLS as f32 / (2.0 * COLS_PER_UNIT);
+
+/// The (row, column) of the render in which a point (GRF units) is drawn: cells are
+/// half-open on their low side (truncation), points off the picture go to its edge.
+fn render_cell(u: Vec2) -> (usize, usize) {
+    let c = ((u[0] + LEFT_EDGE) * COLS_PER_UNIT) as i32;
+    let r = ((u[1] + HALF_WIDTH) * ROWS_PER_UNIT) as i32;
+    (
+        r.clamp(0, RENDER_ROWS as i32 - 1) as usize,
+        c.clamp(0, RENDER_COLS as i32 - 1) as usize,
+    )
 }
 
 impl Env {
@@ -67,8 +92,8 @@ impl Env {
 
     /// Writes the text picture ([`pitch::env`](super) docs, "Digest and render").
     pub fn render_text(&self, w: &mut dyn core::fmt::Write) -> core::fmt::Result {
-        const COLS: usize = 63;
-        const ROWS: usize = 21;
+        const COLS: usize = RENDER_COLS;
+        const ROWS: usize = RENDER_ROWS;
         write!(w, "t {} owner ", self.steps)?;
         match self.owner {
             Owner::Free => w.write_str("none")?,
@@ -87,19 +112,14 @@ impl Env {
         }
         w.write_char('\n')?;
         let mut grid = [[b' '; COLS]; ROWS];
-        let cell = |p: V2| -> (usize, usize) {
-            let u = to_u(p);
-            let c = ((u[0] + 1.05) * 30.0) as i32;
-            let r = ((u[1] + 0.42) * 25.0) as i32;
-            (
-                r.clamp(0, ROWS as i32 - 1) as usize,
-                c.clamp(0, COLS as i32 - 1) as usize,
-            )
-        };
+        let cell = |p: V2| render_cell(to_u(p));
         for row in grid.iter_mut() {
             row[COLS / 2] = b':';
         }
-        for row in grid[9..=11].iter_mut() {
+        // The goal mouths: the rows of its posts.
+        let (top, _) = render_cell([0.0, -GOAL_HALF_WIDTH]);
+        let (bottom, _) = render_cell([0.0, GOAL_HALF_WIDTH]);
+        for row in grid[top..=bottom].iter_mut() {
             row[0] = b'[';
             row[COLS - 1] = b']';
         }
@@ -114,5 +134,23 @@ impl Env {
         let (r, c) = cell(self.ball.xy());
         grid[r][c] = b'o';
         env::write_rows(w, &grid)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_render_grid_spans_the_pitch() {
+        assert_eq!(LEFT_EDGE, 1.05);
+        // 21 rows of 0.04 u over the width, 63 columns of 1/30 u over 2.1 u.
+        assert!((RENDER_ROWS as f32 / ROWS_PER_UNIT - 2.0 * HALF_WIDTH).abs() < 1e-6);
+        assert!((RENDER_COLS as f32 / COLS_PER_UNIT - 2.0 * LEFT_EDGE).abs() < 1e-6);
+        assert_eq!(render_cell([0.0, 0.0]), (10, 31));
+        assert_eq!(render_cell([-1.05, -HALF_WIDTH]), (0, 0));
+        assert_eq!(render_cell([2.0, 1.0]), (RENDER_ROWS - 1, RENDER_COLS - 1));
+        assert_eq!(render_cell([0.0, -GOAL_HALF_WIDTH]).0, 9);
+        assert_eq!(render_cell([0.0, GOAL_HALF_WIDTH]).0, 11);
     }
 }
