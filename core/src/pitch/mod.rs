@@ -17,7 +17,8 @@
 //! | [`features`] | relative positional features (Table 1 of the seed paper) |
 //! | [`physics`] | players and ball in fixed point, one call per 0.1 s step |
 //! | [`defence`] | GRF-like built-in defence: formation, pressing, marking, keeper |
-//! | [`reward`] | the basic reward terms and the 5 × 8 shot-rate grid |
+//! | [`grid`] | the 5 × 8 half-court grid (rows along x, columns along y) and its one cell function |
+//! | [`reward`] | the basic reward terms and the shot-rate weights on that grid |
 //! | [`env`](mod@env) | the scenario: reset (default or a demonstration frame), step, 61-dim observation, digest, render; the table "GRF measured vs this engine" |
 
 /// A fixed-point literal, evaluated at compile time (`Fx::lit` outside a const context
@@ -33,6 +34,7 @@ use crate::math::Fx;
 pub mod defence;
 pub mod env;
 pub mod features;
+pub mod grid;
 pub mod heuristic;
 pub mod physics;
 pub mod reward;

@@ -17,17 +17,19 @@
 //! | `offside` | a pass is controlled by an attacker flagged offside when it was played | −1 |
 //! | `out` | the ball leaves the pitch (not a goal) | −1 |
 //!
-//! **Grid**: row `i` covers GRF x ∈ [0.2·i, 0.2·(i+1)) (clamped to rows 0..5 at x ≥ 1), column
-//! `j` covers y ∈ [−0.42 + 0.105·j, −0.42 + 0.105·(j+1)) (clamped to 0..8). The default is
-//! uniform 1.0 (the shot term is then its weight); a grid of real shot shares comes from
-//! data.
+//! **Grid**: the half-court grid of [`super::grid`] (row `i` covers GRF x ∈ [0.2·i, 0.2·(i+1)),
+//! column `j` covers y ∈ [−0.42 + 0.105·j, −0.42 + 0.105·(j+1)); a shot exactly on a line
+//! counts in the cell above it, shots beyond the goal line or the touchlines in the edge
+//! cells, shots from the own half weigh 0: [`super::grid::cell`]). The default is uniform 1.0
+//! (the shot term is then its weight); a grid of real shot shares comes from data.
 //!
 //! **Credit**: [`Credit::Team`] (default) pays every term to all four attackers;
 //! [`Credit::Actor`] pays `shot`, `receive`, `gain`, `offside` and `lost` to the attacker
 //! responsible (the shooter, the receiver, the player who lost or last played the ball) and
 //! the rest to the whole team.
 
-use crate::pitch::ATTACKERS;
+use crate::pitch::grid;
+use crate::pitch::{ATTACKERS, Vec2};
 
 /// The weight of each term.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -90,10 +92,10 @@ pub enum Credit {
     Actor,
 }
 
-/// Rows of the shot-rate grid (along x).
-pub const GRID_ROWS: usize = 5;
-/// Columns of the shot-rate grid (along y).
-pub const GRID_COLS: usize = 8;
+/// Rows of the shot-rate grid (along x): [`grid::ROWS`].
+pub const GRID_ROWS: usize = grid::ROWS;
+/// Columns of the shot-rate grid (along y): [`grid::COLS`].
+pub const GRID_COLS: usize = grid::COLS;
 
 /// The reward configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -120,23 +122,13 @@ impl RewardConfig {
             && self.grid.iter().flatten().all(|g| g.is_finite())
     }
 
-    /// The grid weight of a shot from GRF position `(x, y)` (0 from the own half).
-    pub fn shot_weight(&self, x: f32, y: f32) -> f32 {
-        match shot_cell(x, y) {
+    /// The grid weight of a shot from GRF position `p` ([`grid::cell`]; 0 from the own half).
+    pub fn shot_weight(&self, p: Vec2) -> f32 {
+        match grid::cell(p) {
             Some((r, c)) => self.grid[r][c],
             None => 0.0,
         }
     }
-}
-
-/// The grid cell of GRF position `(x, y)`, `None` for x < 0.
-pub fn shot_cell(x: f32, y: f32) -> Option<(usize, usize)> {
-    if x < 0.0 || x.is_nan() || y.is_nan() {
-        return None;
-    }
-    let r = ((x / 0.2) as i32).clamp(0, GRID_ROWS as i32 - 1) as usize;
-    let c = (((y + 0.42) / 0.105) as i32).clamp(0, GRID_COLS as i32 - 1) as usize;
-    Some((r, c))
 }
 
 /// What happened in one step (who, for the individual terms).
@@ -219,12 +211,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn shot_cells_cover_the_attacking_half() {
-        assert_eq!(shot_cell(0.0, -0.42), Some((0, 0)));
-        assert_eq!(shot_cell(0.99, 0.419), Some((4, 7)));
-        assert_eq!(shot_cell(1.01, 0.0), Some((4, 4)));
-        assert_eq!(shot_cell(0.5, 0.0), Some((2, 4)));
-        assert_eq!(shot_cell(-0.1, 0.0), None);
+    fn shot_weights_are_the_grid_cells_and_zero_from_the_own_half() {
+        let mut cfg = RewardConfig::DEFAULT;
+        for (r, row) in cfg.grid.iter_mut().enumerate() {
+            for (c, g) in row.iter_mut().enumerate() {
+                *g = (1 + 10 * r + c) as f32;
+            }
+        }
+        assert_eq!(cfg.shot_weight([0.0, -0.42]), 1.0);
+        assert_eq!(
+            cfg.shot_weight([0.2, -0.315]),
+            12.0,
+            "on the lines: the cell above"
+        );
+        assert_eq!(cfg.shot_weight([0.99, 0.419]), 48.0);
+        assert_eq!(cfg.shot_weight([1.01, 0.0]), 45.0);
+        assert_eq!(cfg.shot_weight([0.5, 0.0]), 25.0);
+        assert_eq!(cfg.shot_weight([-0.1, 0.0]), 0.0);
+        assert_eq!(cfg.shot_weight([f32::NAN, 0.0]), 0.0);
     }
 
     #[test]

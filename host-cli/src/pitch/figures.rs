@@ -14,12 +14,13 @@
 
 use super::demos::DemoSet;
 use super::prep::Demo;
-use super::shotgrid::{X_CELLS, Y_CELLS, cell};
+use super::shotgrid::{X_CELLS, Y_CELLS};
 use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use soccerlab_core::pitch::grid::cell;
 use soccerlab_core::pitch::{Action, GOAL_HALF_WIDTH, HALF_WIDTH, Vec2};
 use std::fmt::Write as _;
 use std::path::Path;

@@ -1,7 +1,9 @@
 //! The shot-rate grid of the seed paper's basic reward (`reference/pitch-irl.md` §7): the
 //! attacking half cut into **5 cells along x** (x ∈ [0, 1] in steps of 0.2; cell 0 at the
 //! halfway line, cell 4 at the goal line) and **8 along y** (y ∈ [−0.42, 0.42] in steps of
-//! 0.105; cell 0 at the top touchline), in the shooting team's frame (it attacks +x).
+//! 0.105; cell 0 at the top touchline), in the shooting team's frame (it attacks +x). The
+//! cells and their edge rule are the core's, [`soccerlab_core::pitch::grid`], which the
+//! environment's shot reward uses too.
 //!
 //! Each cell counts the shots taken from it (a SHOT event's start position) and their goals.
 //! Two weights are written:
@@ -14,21 +16,24 @@
 //! - `share`: the paper's "share of real shots taken from that cell", Laplace-smoothed:
 //!   `(shots + 1) / (N + 40)`.
 //!
-//! Positions slightly beyond the lines (x > 1, |y| > 0.42) count in the edge cells; shots from
-//! the team's own half (x < 0) and shots without a position are counted apart and left out.
+//! A shot exactly on a line counts in the cell above it (the higher index); positions beyond
+//! the lines (x > 1, |y| > 0.42) count in the edge cells; shots from the team's own half
+//! (x < 0) and shots without a position are counted apart and left out
+//! ([`grid::cell`]).
 
 use super::metrica::Events;
 use super::prep::{Mapping, orient};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
-use soccerlab_core::pitch::{HALF_WIDTH, Vec2};
+use soccerlab_core::pitch::Vec2;
+use soccerlab_core::pitch::grid::{self, COL_EDGES, ROW_EDGES};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-/// Cells along x (the length of the attacking half).
-pub const X_CELLS: usize = 5;
-/// Cells along y (the width).
-pub const Y_CELLS: usize = 8;
+/// Cells along x (the length of the attacking half): the core grid's rows.
+pub const X_CELLS: usize = grid::ROWS;
+/// Cells along y (the width): the core grid's columns.
+pub const Y_CELLS: usize = grid::COLS;
 /// Default prior strength (pseudo-shots at the pooled rate).
 pub const PRIOR_SHOTS: f64 = 2.0;
 
@@ -45,21 +50,6 @@ pub struct ShotGrid {
     pub no_position: u32,
 }
 
-/// The cell of a point of the half court, `None` in the own half (x < 0).
-pub fn cell(p: Vec2) -> Option<(usize, usize)> {
-    if p[0].is_nan() || p[0] < 0.0 || p[1].is_nan() {
-        return None;
-    }
-    let xi = ((p[0] / 0.2) as usize).min(X_CELLS - 1);
-    let yf = (p[1] + HALF_WIDTH) / (2.0 * HALF_WIDTH / Y_CELLS as f32);
-    let yi = if yf <= 0.0 {
-        0
-    } else {
-        (yf as usize).min(Y_CELLS - 1)
-    };
-    Some((xi, yi))
-}
-
 impl ShotGrid {
     /// Counts one shot.
     pub fn add(&mut self, p: Vec2, goal: bool) {
@@ -67,7 +57,7 @@ impl ShotGrid {
             self.no_position += 1;
             return;
         }
-        match cell(p) {
+        match grid::cell(p) {
             Some((x, y)) => {
                 self.shots[x][y] += 1;
                 self.goals[x][y] += goal as u32;
@@ -119,16 +109,15 @@ impl ShotGrid {
     /// The grid as CSV, one row per cell (x cell, then y cell).
     pub fn to_csv(&self, prior: f64) -> String {
         let mut s = String::from("x_cell,y_cell,x_lo,x_hi,y_lo,y_hi,shots,goals,rate,share\n");
-        let dy = 2.0 * HALF_WIDTH as f64 / Y_CELLS as f64;
         for x in 0..X_CELLS {
             for y in 0..Y_CELLS {
                 let _ = writeln!(
                     s,
                     "{x},{y},{:.1},{:.1},{:.3},{:.3},{},{},{:.4},{:.4}",
-                    x as f64 * 0.2,
-                    (x + 1) as f64 * 0.2,
-                    -(HALF_WIDTH as f64) + y as f64 * dy,
-                    -(HALF_WIDTH as f64) + (y + 1) as f64 * dy,
+                    ROW_EDGES[x],
+                    ROW_EDGES[x + 1],
+                    COL_EDGES[y],
+                    COL_EDGES[y + 1],
                     self.shots[x][y],
                     self.goals[x][y],
                     self.rate(x, y, prior),
@@ -258,13 +247,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn cells_follow_section_7() {
-        assert_eq!(cell([0.0, -0.42]), Some((0, 0)));
-        assert_eq!(cell([0.99, 0.41]), Some((4, 7)));
-        assert_eq!(cell([1.02, 0.5]), Some((4, 7)));
-        assert_eq!(cell([0.5, 0.0]), Some((2, 4)));
-        assert_eq!(cell([0.5, -0.001]), Some((2, 3)));
-        assert_eq!(cell([-0.1, 0.0]), None);
+    fn shots_are_counted_in_the_core_grid_cells() {
+        let mut g = ShotGrid::default();
+        g.add([0.2, -0.315], true); // on two lines: the cell above both
+        g.add([1.02, 0.5], false); // beyond the corner: the edge cell
+        g.add([-0.1, 0.0], false);
+        assert_eq!((g.shots[1][1], g.goals[1][1]), (1, 1));
+        assert_eq!(g.shots[4][7], 1);
+        assert_eq!((g.totals(), g.own_half), ((2, 1), 1));
+        let csv = g.to_csv(PRIOR_SHOTS);
+        assert!(csv.contains("\n1,1,0.2,0.4,-0.315,-0.210,1,1,"), "{csv}");
+        assert!(csv.contains("\n4,7,0.8,1.0,0.315,0.420,1,0,"), "{csv}");
     }
 
     #[test]

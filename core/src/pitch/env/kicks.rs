@@ -87,7 +87,7 @@ impl Env {
                 self.shot_live = true;
                 self.pass_live = false;
                 let u = to_u(self.att[i].pos);
-                ev.shot = Some((i as u8, self.cfg.reward.shot_weight(u[0], u[1])));
+                ev.shot = Some((i as u8, self.cfg.reward.shot_weight(u)));
             }
             _ => {
                 let (j, _) = self.pick_receiver(i);
