@@ -1,6 +1,6 @@
 //! Behaviour and calibration tests of the pitch environment.
 
-use super::env::{ACTIONS, Config, Env, OBS_LEN, Outcome, ResetError};
+use super::env::{ACTIONS, Config, End, Env, Kick, Loss, OBS_LEN, Outcome, ResetError};
 use super::physics::{self, Ball, Body, V2};
 use super::{
     Action, HALF_WIDTH, Owner, Positions, X_SCALE, X_SCALE_F64, X_SCALE_FX, Y_SCALE, Y_SCALE_F64,
@@ -311,6 +311,8 @@ fn episode_ends_when_a_defender_wins_the_ball() {
     assert_eq!(run_until_done(&mut e, IDLE, 30), Some(Outcome::Lost));
     assert!(matches!(e.owner(), Owner::Defender(_)));
     assert_eq!(e.events().lost, Some(0));
+    assert_eq!(e.end(), Some(End::Lost(Loss::Tackle)));
+    assert_eq!(e.last_kick(), None);
 }
 
 #[test]
@@ -504,10 +506,28 @@ fn random_rollouts_stay_finite_and_reset_after_the_end() {
     let mut r = [0.0; 4];
     let mut o = [0.0; OBS_LEN];
     let mut counts = [0u32; 7];
+    let mut losses = [0u32; 6];
     let mut episode = 0;
+    // An observer's account of the episode, as `soccerlab pitch rollout` kept it before the
+    // environment classified its ends: the carrier's last kick, and whether the carrier
+    // kept the ball at his feet in the last step.
+    let mut last_kick = None;
     for _ in 0..30_000 {
         let a = [rng.below(12), rng.below(12), rng.below(12), rng.below(12)];
+        let dribbling = match e.owner() {
+            Owner::Attacker(c) => {
+                let kick = match Action::from_index(a[c as usize]) {
+                    Some(Action::Shot) => Some(Kick::Shot),
+                    Some(Action::HighPass | Action::ShortPass) => Some(Kick::Pass),
+                    _ => None,
+                };
+                last_kick = kick.or(last_kick);
+                kick.is_none()
+            }
+            _ => false,
+        };
         let s = e.step(&a, &mut r).unwrap();
+        assert_eq!(e.last_kick(), last_kick);
         assert!(r.iter().all(|x| x.is_finite()));
         for agent in 0..4 {
             e.observe(agent, &mut o).unwrap();
@@ -515,6 +535,28 @@ fn random_rollouts_stay_finite_and_reset_after_the_end() {
             assert!(o[..44].iter().all(|x| abs(*x) <= 1.07));
         }
         if s.done() {
+            let end = e.end().unwrap();
+            assert_eq!(Some(end.outcome()), e.outcome());
+            if let End::Lost(l) = end {
+                let ev = e.events();
+                let keeper = Owner::Defender(super::KEEPER as u8);
+                let want = if ev.block && e.owner() == keeper {
+                    Loss::Save
+                } else if ev.block {
+                    Loss::Block
+                } else if dribbling {
+                    Loss::Tackle
+                } else {
+                    match last_kick {
+                        Some(Kick::Pass) => Loss::PassIntercepted,
+                        Some(Kick::Shot) => Loss::ShotIntercepted,
+                        None => Loss::Intercepted,
+                    }
+                };
+                assert_eq!(l, want, "episode {episode}");
+                losses[l as usize] += 1;
+            }
+            last_kick = None;
             let code = match e.outcome().unwrap() {
                 Outcome::Goal => 0,
                 Outcome::Conceded => 1,
@@ -531,8 +573,13 @@ fn random_rollouts_stay_finite_and_reset_after_the_end() {
         }
     }
     // Random play loses the ball, goes out, is offside and sometimes scores or runs out
-    // of time; every episode ends.
+    // of time; every episode ends. It loses the ball to tackles and to interceptions of
+    // passes and shots.
     assert!(counts[2] > 0 && counts[4] > 0, "{counts:?}");
+    assert!(
+        losses[2] > 0 && losses[3] > 0 && losses[4] > 0,
+        "{losses:?}"
+    );
 }
 
 #[test]

@@ -2,6 +2,10 @@
 //! demonstrations' reception frames (the seed paper's initial states), played by a simple
 //! policy, with the outcomes tallied.
 //!
+//! How each episode ended is the environment's own classification
+//! ([`soccerlab_core::pitch::env::End`]: the outcome, and for a lost ball the save, block,
+//! tackle or interception).
+//!
 //! `replay` plays each sequence's inferred demonstration actions step by step (idle once they
 //! run out); comparing its goal rate with the demonstrations' own (388 of 1,192 on
 //! grf-builtin) shows how far the environment's physics and defence are from the engine that
@@ -10,7 +14,8 @@
 use super::demos::DemoSet;
 use anyhow::{Result, anyhow, bail};
 use soccerlab_core::Env as _;
-use soccerlab_core::pitch::{ATTACKERS, Action, Positions, env};
+use soccerlab_core::pitch::env::{End, Loss};
+use soccerlab_core::pitch::{ATTACKERS, Positions, env};
 use soccerlab_core::rng::Rng;
 use std::collections::BTreeMap;
 
@@ -70,12 +75,14 @@ pub struct Tally {
     pub pressure_demo_m: Vec<f32>,
     /// Goals among the demonstrations the episodes started from.
     pub demo_goals: u32,
-    /// How the episodes that ended in `lost` lost the ball: `tackle` (taken from the
-    /// carrier), `save` (a shot held by the keeper), `block` (a shot controlled by an
-    /// outfield defender), `interception of a pass` / `of a shot` (a loose ball after
-    /// the episode's last kick, a pass or a deflected shot, controlled by a defender),
-    /// `interception` (the same with no kick in the episode).
+    /// How the episodes that ended in `lost` lost the ball, by [`Loss::name`]: `tackle`
+    /// (taken from the carrier), `save` (a shot held by the keeper), `block` (a shot
+    /// controlled by an outfield defender), `interception of a pass` / `of a shot` (a loose
+    /// ball after the episode's last kick, a pass or a deflected shot, controlled by a
+    /// defender), `interception` (the same with no kick in the episode).
     pub lost_by: BTreeMap<&'static str, u32>,
+    /// Episodes per end of [`versus_grf`] (`goal`, `save`, `block`, `out`, `other`).
+    pub ends: BTreeMap<&'static str, u32>,
     /// Episodes in which a shot was taken.
     pub shots: u32,
     /// Episodes that ended (any outcome) before the demonstration's own shot step.
@@ -88,7 +95,19 @@ pub struct Tally {
     pub drift_n: u64,
 }
 
-/// The environment's outcome name that corresponds to a GRF shot subtype.
+/// The ends compared with GRF's shot subtypes, in report order.
+pub const VERSUS_GRF: [&str; 5] = ["goal", "save", "block", "out", "other"];
+
+/// The [`VERSUS_GRF`] name of an episode's end: a goal, a save, a block, the ball out of
+/// play, anything else.
+pub fn versus_grf(end: End) -> &'static str {
+    match end {
+        End::Goal | End::Out | End::Lost(Loss::Save | Loss::Block) => end.name(),
+        _ => "other",
+    }
+}
+
+/// The [`VERSUS_GRF`] name that corresponds to a GRF shot subtype.
 fn grf_outcome(subtype: &str) -> &'static str {
     match subtype {
         "ON TARGET-GOAL" => "goal",
@@ -195,8 +214,6 @@ pub fn run(
         let mut rng = soccerlab_core::policy::stream(ep_seed, 0);
         let mut step = first;
         let mut shot = false;
-        // The last kick of the episode, for naming interceptions.
-        let mut last_kick = "none";
         loop {
             let mut actions = [0u32; ATTACKERS];
             match policy {
@@ -212,19 +229,6 @@ pub fn run(
                 }
                 Policy::Heuristic => actions = soccerlab_core::pitch::heuristic::actions(&e),
             }
-            // Whether an attacker had the ball at his feet and kept it (no kick) this step.
-            let dribbling = match e.owner() {
-                soccerlab_core::pitch::Owner::Attacker(c) => {
-                    let kick = match Action::from_index(actions[c as usize]) {
-                        Some(Action::Shot) => Some("shot"),
-                        Some(Action::HighPass | Action::ShortPass) => Some("pass"),
-                        _ => None,
-                    };
-                    last_kick = kick.unwrap_or(last_kick);
-                    kick.is_none()
-                }
-                _ => false,
-            };
             let s = e
                 .step(&actions, &mut rewards)
                 .map_err(|err| anyhow!("{err}"))?;
@@ -247,27 +251,14 @@ pub fn run(
                 t.drift_n += 1;
             }
             if s.done() {
-                let outcome = e.outcome();
-                let name = outcome.map_or("unknown", |o| o.name());
-                *t.outcomes.entry(name).or_default() += 1;
-                if outcome == Some(env::Outcome::Lost) {
-                    let keeper =
-                        soccerlab_core::pitch::Owner::Defender(soccerlab_core::pitch::KEEPER as u8);
-                    let how = if ev.block && e.owner() == keeper {
-                        "save"
-                    } else if ev.block {
-                        "block"
-                    } else if dribbling {
-                        "tackle"
-                    } else {
-                        match last_kick {
-                            "pass" => "interception of a pass",
-                            "shot" => "interception of a shot",
-                            _ => "interception",
-                        }
-                    };
-                    *t.lost_by.entry(how).or_default() += 1;
+                let end = e
+                    .end()
+                    .ok_or_else(|| anyhow!("sequence {k} of {}: over without an end", d.game))?;
+                *t.outcomes.entry(end.outcome().name()).or_default() += 1;
+                if let End::Lost(loss) = end {
+                    *t.lost_by.entry(loss.name()).or_default() += 1;
                 }
+                *t.ends.entry(versus_grf(end)).or_default() += 1;
                 if step < d.steps.len() {
                     t.ended_before_demo_shot += 1;
                 }
@@ -324,28 +315,12 @@ pub fn report(t: &Tally, policy: Policy) -> String {
         ));
     }
     // Side by side with GRF's outcomes of the same shots.
-    let ours = |name: &str| -> u32 {
-        match name {
-            "goal" | "out" => t.outcomes.get(name).copied().unwrap_or(0),
-            "save" | "block" => t.lost_by.get(name).copied().unwrap_or(0),
-            _ => {
-                t.episodes
-                    - ["goal", "out"]
-                        .iter()
-                        .map(|n| t.outcomes.get(n).copied().unwrap_or(0))
-                        .sum::<u32>()
-                    - ["save", "block"]
-                        .iter()
-                        .map(|n| t.lost_by.get(n).copied().unwrap_or(0))
-                        .sum::<u32>()
-            }
-        }
-    };
-    let ends: Vec<String> = ["goal", "save", "block", "out", "other"]
+    let count = |m: &BTreeMap<&str, u32>, name: &str| m.get(name).copied().unwrap_or(0);
+    let ends: Vec<String> = VERSUS_GRF
         .iter()
         .map(|name| {
-            let g = t.demo_outcomes.get(*name).copied().unwrap_or(0);
-            format!("{name} {:.1} / {:.1} %", pct(ours(name)), pct(g))
+            let (ours, grf) = (count(&t.ends, name), count(&t.demo_outcomes, name));
+            format!("{name} {:.1} / {:.1} %", pct(ours), pct(grf))
         })
         .collect();
     s.push_str(&format!(

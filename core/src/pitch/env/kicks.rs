@@ -1,7 +1,7 @@
 //! The carrier's kicks: the pass receiver, the pass and the shot, and the offside flags a
 //! pass sets (the parent module's docs, "Kicks" and the offside paragraph).
 
-use super::{DIRS, Env, to_u};
+use super::{DIRS, Env, Kick, to_u};
 use crate::math::Fx;
 use crate::pitch::physics::{self, V2, ZERO, add, div, scale, sub, unit};
 use crate::pitch::reward::Events;
@@ -65,6 +65,11 @@ impl Env {
         self.last_touch = i as u8;
         self.offside_flags = 0;
         self.keeper_beaten = false;
+        self.last_kick = Some(if a == Action::Shot {
+            Kick::Shot
+        } else {
+            Kick::Pass
+        });
         match a {
             Action::Shot => {
                 let y = self.att[i].pos[1];

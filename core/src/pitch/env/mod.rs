@@ -66,6 +66,10 @@
 //! | ball out of play (\|x\| > 55.17 m or \|y\| > 36.17 m = 0.4327 u) | terminated |
 //! | [`Config::max_steps`] steps (default 100) | truncated |
 //!
+//! [`Env::outcome`] is the row; [`Env::end`] adds, for a lost ball, how the defence won it
+//! ([`End`], [`Loss`]: a save, a block, a tackle, an interception of a pass or of a shot),
+//! classified from the last step's events and the episode's last kick.
+//!
 //! # Scenarios
 //!
 //! [`crate::Env::reset`] starts from [`Config::start`]; [`Env::reset_to`] from any
@@ -136,12 +140,14 @@
 //! | `env/kicks.rs` | the pass receiver, passes and shots, offside flags |
 //! | `env/possession.rs` | control along the ball's path, deflections, the keeper, tackles ([`tackle_hazard`]), receptions, goal and out tests |
 //! | `env/observation.rs` | the 61-float observation, [`observation_bounds`], the text render |
+//! | `env/outcome.rs` | [`Outcome`], [`End`], [`Loss`], [`Kick`] |
 
 use super::defence::{self, Shape, View};
 use super::physics::{self, Ball, Body, V2, ZERO, add, dist2, len2, scale, sub, to_f32, unit};
 use super::reward::{self, Events};
 use super::{
-    ATTACKERS, Action, DEFENDERS, Owner, Positions, X_SCALE, X_SCALE_FX, Y_SCALE, Y_SCALE_FX,
+    ATTACKERS, Action, DEFENDERS, KEEPER, Owner, Positions, X_SCALE, X_SCALE_FX, Y_SCALE,
+    Y_SCALE_FX,
 };
 use crate::env::{self, Bounds, ObserveError, Status, StepError};
 use crate::math::Fx;
@@ -151,10 +157,12 @@ use crate::trace::Fnv64;
 mod config;
 mod kicks;
 mod observation;
+mod outcome;
 mod possession;
 
 pub use config::{Config, ConfigError, DEFAULT_START, ResetError, START_MAX};
 pub use observation::{OBS_LEN, observation_bounds};
+pub use outcome::{End, Kick, Loss, Outcome};
 pub use possession::tackle_hazard;
 
 use config::{Params, check_positions};
@@ -163,48 +171,6 @@ use config::{Params, check_positions};
 pub const ACTIONS: u32 = 12;
 /// Players on the pitch.
 pub const PLAYERS: usize = ATTACKERS + DEFENDERS;
-
-/// How an episode ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Outcome {
-    /// Goal scored.
-    Goal,
-    /// Own goal.
-    Conceded,
-    /// A defender has the ball.
-    Lost,
-    /// A pass reached an offside attacker.
-    Offside,
-    /// The ball left the pitch.
-    Out,
-    /// The step limit.
-    Truncated,
-}
-
-impl Outcome {
-    /// `goal`, `conceded`, `lost`, `offside`, `out`, `truncated`.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Outcome::Goal => "goal",
-            Outcome::Conceded => "conceded",
-            Outcome::Lost => "lost",
-            Outcome::Offside => "offside",
-            Outcome::Out => "out",
-            Outcome::Truncated => "truncated",
-        }
-    }
-
-    const fn code(self) -> u8 {
-        match self {
-            Outcome::Goal => 1,
-            Outcome::Conceded => 2,
-            Outcome::Lost => 3,
-            Outcome::Offside => 4,
-            Outcome::Out => 5,
-            Outcome::Truncated => 6,
-        }
-    }
-}
 
 /// Unit vectors of the eight direction actions (index 1..9), fixed point.
 const fn dir_table() -> [V2; 9] {
@@ -269,7 +235,10 @@ pub struct Env {
     shape: Shape,
     steps: u32,
     over: bool,
-    outcome: Option<Outcome>,
+    /// How the episode ended, once it has.
+    end: Option<End>,
+    /// The episode's last kick (for [`Loss::classify`]).
+    last_kick: Option<Kick>,
     events: Events,
     seed: u64,
     rng: Rng,
@@ -331,7 +300,8 @@ impl Env {
             shape: Shape::default(),
             steps: 0,
             over: false,
-            outcome: None,
+            end: None,
+            last_kick: None,
             events: Events::default(),
             seed: 0,
             rng: Rng::from_seed(0),
@@ -419,7 +389,8 @@ impl Env {
         self.offside_flags = 0;
         self.steps = 0;
         self.over = false;
-        self.outcome = None;
+        self.end = None;
+        self.last_kick = None;
         self.events = Events::default();
     }
 
@@ -463,7 +434,17 @@ impl Env {
 
     /// How the episode ended, once it has.
     pub fn outcome(&self) -> Option<Outcome> {
-        self.outcome
+        self.end.map(End::outcome)
+    }
+
+    /// How the episode ended, with the way the ball was lost ([`End`]), once it has.
+    pub fn end(&self) -> Option<End> {
+        self.end
+    }
+
+    /// The episode's last kick by a carrier, if any.
+    pub fn last_kick(&self) -> Option<Kick> {
+        self.last_kick
     }
 
     /// Whether the episode is over (reset before stepping again).
@@ -530,6 +511,7 @@ impl Env {
         }
         // 4. The ball.
         let mut outcome = None;
+        let mut tackled = false;
         match self.owner {
             Owner::Attacker(c) => {
                 let c = c as usize;
@@ -544,6 +526,7 @@ impl Env {
                     self.owner = Owner::Defender(d as u8);
                     self.last_touch = (ATTACKERS + d) as u8;
                     ev.lost = Some(c as u8);
+                    tackled = true;
                     outcome = Some(Outcome::Lost);
                 } else if self.ball.pos[0] > OUT_X
                     || self.ball.pos[0] < -OUT_X
@@ -573,7 +556,10 @@ impl Env {
         }
         if status.done() {
             self.over = true;
-            self.outcome = outcome;
+            let by_keeper = self.owner == Owner::Defender(KEEPER as u8);
+            let last_kick = self.last_kick;
+            self.end =
+                outcome.map(|o| End::of(o, || Loss::classify(tackled, &ev, by_keeper, last_kick)));
         }
         // 7. Rewards.
         let mut r = [0.0f32; ATTACKERS];
@@ -674,7 +660,7 @@ impl env::Env for Env {
         let mut h = Fnv64::new();
         h.u32(self.steps);
         h.u8(self.over as u8);
-        h.u8(self.outcome.map_or(0, |o| o.code()));
+        h.u8(self.end.map_or(0, |e| e.outcome().code()));
         for b in self.att.iter().chain(self.def.iter()) {
             for v in [b.pos[0], b.pos[1], b.vel[0], b.vel[1]] {
                 h.u64(v.to_bits() as u64);

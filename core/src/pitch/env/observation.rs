@@ -107,7 +107,7 @@ impl Env {
             to_u(self.ball.xy())[1],
             to_f32(self.ball.pos[2])
         )?;
-        if let Some(o) = self.outcome {
+        if let Some(o) = self.outcome() {
             write!(w, " outcome {}", o.name())?;
         }
         w.write_char('\n')?;
