@@ -463,7 +463,7 @@ enum PitchCommand {
         out: PathBuf,
         /// Discount (the seed paper's DDQN: 0.99).
         #[arg(long, default_value_t = soccerlab_cli::pitch::features::GAMMA)]
-        gamma: f64,
+        gamma: f32,
     },
     /// Episodes of the 4-vs-8 environment started from the demonstrations' reception frames,
     /// played by `replay` (the demonstrated actions), `random` or `heuristic`, with the outcomes tallied.

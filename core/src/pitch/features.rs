@@ -76,6 +76,15 @@
 //! environment and the hosts call. Measured with `soccerlab bench` (2-core Xeon VM, x86_64,
 //! random scenes, all 4 attackers per call): libm `expf` and four one-agent calls
 //! 1.13 µs; with [`exp_neg`] 1.05 µs; four lanes 0.64–0.87 µs.
+//!
+//! # Feature expectations
+//!
+//! [`Discounted`] (one trajectory's `Σ_t γ^t φ(s_t)` per attacker), [`Expectations`] (their
+//! mean over m trajectories) and [`expectations`] (both over caller slices) are the one
+//! summation of the projection method's feature expectations (`reference/pitch-irl.md` §8):
+//! the host's μ_E of the demonstrations and the IRL loop's μ(π) of roll-outs both go through
+//! them, in f32 and in a fixed order, with [`GAMMA`] = 0.99 by default; [`Discounted`] says
+//! which states a trajectory holds, so that both have the same horizon.
 
 use super::{ATTACKERS, DEFENDERS, GOAL_HALF_WIDTH, Positions, Vec2};
 use crate::math::{abs, atan2, exp_neg, exp_neg4, sqrt};
@@ -655,6 +664,150 @@ pub fn extract_all(p: &Positions, out: &mut [[f32; FEATURES]; ATTACKERS]) {
         f[ANGLE] =
             abs(atan2(GOAL_CENTRE[1] - ay[l], GOAL_CENTRE[0] - ax[l])) / core::f32::consts::PI;
     }
+}
+
+/// The discount of the feature expectations: the seed paper's DDQN discount, **γ = 0.99**
+/// (`reference/pitch-irl.md` §9; §8 leaves γ to the RL settings and requires the same γ for
+/// μ_E and μ(π)).
+pub const GAMMA: f32 = 0.99;
+
+/// One trajectory's discounted feature sums per attacker, `Σ_t γ^t φ(s_t)`, accumulated one
+/// state at a time: the one summation of the feature expectations (`reference/pitch-irl.md`
+/// §8), for the demonstrations' μ_E and the policies' μ(π) alike.
+///
+/// Arithmetic (f32, the same on every target): the weight starts at 1 and is a running
+/// product, `w ← w · γ` after each state (never `powf`); each state adds `w · φ_k[j]` to
+/// `sum[k][j]`, a product then a sum (no fused multiply-add), states in trajectory order.
+///
+/// # Horizon
+///
+/// §8 asks for μ(π) with the **same γ and horizon** as μ_E. A trajectory is the states in
+/// which the attackers act, s_0 … s_T: for a demonstration, its steps from the reception of
+/// the assist pass (t = 0, the environment's initial state) to the shot (the state in which
+/// the shooter shoots), at 10 Hz, so its horizon is its own length (1 to 101 states: the
+/// shot comes at most 10 s after the pass); for an episode of the environment, the state
+/// after each reset and before each step, up to the state before the step that ended it
+/// (the state after the last step is not one in which anyone acts), at most
+/// [`Config::max_steps`](crate::pitch::env::Config::max_steps) = 100 (§4). Each trajectory
+/// is discounted from its own start, as §8's μ = E[Σ_t γ^t φ(s_t)] is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Discounted {
+    /// Per attacker, `Σ_t γ^t φ(s_t)` over the states pushed so far.
+    pub sum: [[f32; FEATURES]; ATTACKERS],
+    gamma: f32,
+    /// γ^t of the next state.
+    weight: f32,
+    steps: u32,
+}
+
+impl Discounted {
+    /// An empty trajectory discounted by `gamma`.
+    pub const fn new(gamma: f32) -> Discounted {
+        Discounted {
+            sum: [[0.0; FEATURES]; ATTACKERS],
+            gamma,
+            weight: 1.0,
+            steps: 0,
+        }
+    }
+
+    /// Adds the next state's feature vectors (`phi[k]` of attacker k, as [`extract_all`]
+    /// writes them) with weight γ^t.
+    pub fn push_features(&mut self, phi: &[[f32; FEATURES]; ATTACKERS]) {
+        let w = self.weight;
+        for (row, f) in self.sum.iter_mut().zip(phi) {
+            for (s, v) in row.iter_mut().zip(f) {
+                *s += w * *v;
+            }
+        }
+        self.weight = w * self.gamma;
+        self.steps += 1;
+    }
+
+    /// Adds the next state (its features by [`extract_all`]).
+    pub fn push(&mut self, p: &Positions) {
+        let mut phi = [[0.0; FEATURES]; ATTACKERS];
+        extract_all(p, &mut phi);
+        self.push_features(&phi);
+    }
+
+    /// States pushed.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+}
+
+/// The feature expectations of m trajectories, `μ = (1/m) Σ_i Σ_t γ^t φ(s_t^(i))` per
+/// attacker (§8's μ_E for demonstrations, its Monte-Carlo μ(π) for roll-outs): each
+/// trajectory's [`Discounted`] sum is added to the running total in trajectory order (f32),
+/// and [`Expectations::mean`] divides the total by m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Expectations {
+    sum: [[f32; FEATURES]; ATTACKERS],
+    trajectories: u32,
+}
+
+impl Default for Expectations {
+    fn default() -> Self {
+        Expectations::new()
+    }
+}
+
+impl Expectations {
+    /// No trajectories yet.
+    pub const fn new() -> Expectations {
+        Expectations {
+            sum: [[0.0; FEATURES]; ATTACKERS],
+            trajectories: 0,
+        }
+    }
+
+    /// Adds one trajectory's discounted sums.
+    pub fn add(&mut self, d: &Discounted) {
+        for (row, t) in self.sum.iter_mut().zip(&d.sum) {
+            for (s, v) in row.iter_mut().zip(t) {
+                *s += *v;
+            }
+        }
+        self.trajectories += 1;
+    }
+
+    /// Trajectories added (m).
+    pub fn trajectories(&self) -> u32 {
+        self.trajectories
+    }
+
+    /// μ per attacker: the total divided by m (all zero when m = 0).
+    pub fn mean(&self) -> [[f32; FEATURES]; ATTACKERS] {
+        let mut mu = [[0.0; FEATURES]; ATTACKERS];
+        if self.trajectories > 0 {
+            let m = self.trajectories as f32;
+            for (row, s) in mu.iter_mut().zip(&self.sum) {
+                for (o, v) in row.iter_mut().zip(s) {
+                    *o = *v / m;
+                }
+            }
+        }
+        mu
+    }
+}
+
+/// μ of the trajectories in `trajectories` (each a slice of the states in which the
+/// attackers act: [`Discounted`], "Horizon"), discounted by `gamma`: [`Discounted`] per
+/// trajectory, [`Expectations`] over them. Returns μ per attacker and m.
+pub fn expectations<'a>(
+    trajectories: impl IntoIterator<Item = &'a [Positions]>,
+    gamma: f32,
+) -> ([[f32; FEATURES]; ATTACKERS], u32) {
+    let mut e = Expectations::new();
+    for t in trajectories {
+        let mut d = Discounted::new(gamma);
+        for p in t {
+            d.push(p);
+        }
+        e.add(&d);
+    }
+    (e.mean(), e.trajectories())
 }
 
 #[cfg(test)]

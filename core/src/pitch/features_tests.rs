@@ -543,3 +543,67 @@ fn sorting_networks_sort_every_input() {
         assert_eq!(v.map(f32::to_bits), want.map(f32::to_bits));
     }
 }
+
+// ---- feature expectations ------------------------------------------------------------------
+
+fn all_features(p: &Positions) -> [[f32; FEATURES]; ATTACKERS] {
+    let mut out = [[0.0; FEATURES]; ATTACKERS];
+    extract_all(p, &mut out);
+    out
+}
+
+#[test]
+fn discounted_sums_weight_state_t_by_a_running_product_of_gamma() {
+    let mut rng = Rng::stream(11, 0, Purpose::SCRIPT);
+    let states: [Positions; 3] = core::array::from_fn(|_| random_positions(&mut rng));
+    let g = 0.9f32;
+    let mut d = Discounted::new(g);
+    for p in &states {
+        d.push(p);
+    }
+    assert_eq!(d.steps(), 3);
+    let phi = states.map(|p| all_features(&p));
+    let w = [1.0, g, g * g];
+    for (k, row) in d.sum.iter().enumerate() {
+        for (j, got) in row.iter().enumerate() {
+            // The same operations in the same order: 0 + 1·φ0, + γ·φ1, + (γ·γ)·φ2.
+            let want = ((0.0 + w[0] * phi[0][k][j]) + w[1] * phi[1][k][j]) + w[2] * phi[2][k][j];
+            assert_eq!(got.to_bits(), want.to_bits(), "attacker {k}, feature {j}");
+        }
+    }
+    // push_features and push are the same summation.
+    let mut e = Discounted::new(g);
+    for f in &phi {
+        e.push_features(f);
+    }
+    assert_eq!(d, e);
+}
+
+#[test]
+fn expectations_are_the_mean_of_the_trajectories_discounted_sums() {
+    let mut rng = Rng::stream(12, 0, Purpose::SCRIPT);
+    let states: [Positions; 5] = core::array::from_fn(|_| random_positions(&mut rng));
+    let trajectories: [&[Positions]; 3] = [&states[..2], &states[2..5], &states[4..]];
+    let (mu, m) = expectations(trajectories, GAMMA);
+    assert_eq!(m, 3);
+    let mut sums = [[[0.0f32; FEATURES]; ATTACKERS]; 3];
+    for (s, t) in sums.iter_mut().zip(trajectories) {
+        let mut d = Discounted::new(GAMMA);
+        for p in t {
+            d.push(p);
+        }
+        *s = d.sum;
+    }
+    for (k, row) in mu.iter().enumerate() {
+        for (j, got) in row.iter().enumerate() {
+            let want = ((sums[0][k][j] + sums[1][k][j]) + sums[2][k][j]) / 3.0;
+            assert_eq!(got.to_bits(), want.to_bits(), "attacker {k}, feature {j}");
+        }
+    }
+    // γ = 1: plain sums. One state: its features. No trajectory: zeros.
+    let (one, n) = expectations([&states[..1]], 1.0);
+    assert_eq!((one, n), (all_features(&states[0]), 1));
+    let (none, n) = expectations(core::iter::empty(), GAMMA);
+    assert_eq!((none, n), ([[0.0; FEATURES]; ATTACKERS], 0));
+    assert_eq!(Expectations::default().mean(), none);
+}

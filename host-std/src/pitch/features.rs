@@ -6,9 +6,12 @@
 //! ```
 //!
 //! over the m sequences of a subset, t from 0 (the reception) to the shot, φ_k the relative
-//! positional features of attacker k ([`soccerlab_core::pitch::features`]). §8 leaves γ to the
-//! RL settings; the seed paper's DDQN uses **γ = 0.99** (§9), the default here. Sums run in f64
-//! in sequence and step order, so the result is the same on every platform.
+//! positional features of attacker k ([`soccerlab_core::pitch::features`]). The summation is
+//! the core's ([`features::Discounted`] per sequence, [`features::Expectations`] over them:
+//! f32, sequences and steps in order), the one the IRL loop uses for the policies' μ(π), so
+//! the two are comparable bit for bit; the horizon rule is in [`features::Discounted`]. §8
+//! leaves γ to the RL settings; the seed paper's DDQN uses **γ = 0.99** (§9), the default
+//! here ([`GAMMA`]).
 //!
 //! Subsets: `all`, `goal`, `non_goal`, `train`, `test`, `train_goal` (the paper runs IRL on the
 //! goal sequences of its training split).
@@ -16,12 +19,12 @@
 use super::demos::DemoSet;
 use super::prep::Demo;
 use serde::Serialize;
-use soccerlab_core::pitch::features::{self, FEATURES};
-use soccerlab_core::pitch::{ATTACKERS, Positions};
+use soccerlab_core::pitch::ATTACKERS;
+use soccerlab_core::pitch::features::{self, Discounted, Expectations};
 use std::fmt::Write as _;
 
-/// The seed paper's discount (§9).
-pub const GAMMA: f64 = 0.99;
+/// The seed paper's discount (§9): the core's.
+pub use soccerlab_core::pitch::features::GAMMA;
 
 /// Names of the attacker slots.
 pub const SLOTS: [&str; ATTACKERS] = ["assister", "shooter", "attacker3", "attacker4"];
@@ -34,50 +37,38 @@ pub struct Expectation {
     /// Sequences in it.
     pub sequences: usize,
     /// Per attacker slot, the feature expectation.
-    pub mu: Vec<Vec<f64>>,
+    pub mu: Vec<Vec<f32>>,
+}
+
+/// One demonstration's discounted feature sums, `Σ_t γ^t φ(s_t)` over its steps.
+pub fn discounted(d: &Demo, gamma: f32) -> Discounted {
+    let mut sum = Discounted::new(gamma);
+    for s in &d.steps {
+        sum.push(&s.pos);
+    }
+    sum
 }
 
 /// μ_E over the sequences `keep` selects.
 pub fn expectation(
     set: &DemoSet,
     subset: &str,
-    gamma: f64,
+    gamma: f32,
     keep: impl Fn(&Demo) -> bool,
 ) -> Expectation {
-    let mut sum = [[0f64; FEATURES]; ATTACKERS];
-    let mut m = 0usize;
-    let mut phi = [[0f32; FEATURES]; ATTACKERS];
+    let mut e = Expectations::new();
     for d in set.sequences.iter().filter(|d| keep(d)) {
-        m += 1;
-        let mut g = 1f64;
-        for s in &d.steps {
-            let p: Positions = s.pos;
-            features::extract_all(&p, &mut phi);
-            for k in 0..ATTACKERS {
-                for (j, v) in phi[k].iter().enumerate() {
-                    sum[k][j] += g * *v as f64;
-                }
-            }
-            g *= gamma;
-        }
+        e.add(&discounted(d, gamma));
     }
-    let mu = sum
-        .iter()
-        .map(|row| {
-            row.iter()
-                .map(|v| if m == 0 { 0.0 } else { v / m as f64 })
-                .collect()
-        })
-        .collect();
     Expectation {
         subset: subset.to_string(),
-        sequences: m,
-        mu,
+        sequences: e.trajectories() as usize,
+        mu: e.mean().iter().map(|row| row.to_vec()).collect(),
     }
 }
 
 /// Every subset of the module doc.
-pub fn all_subsets(set: &DemoSet, gamma: f64) -> Vec<Expectation> {
+pub fn all_subsets(set: &DemoSet, gamma: f32) -> Vec<Expectation> {
     vec![
         expectation(set, "all", gamma, |_| true),
         expectation(set, "goal", gamma, |d| d.goal),
