@@ -19,6 +19,7 @@ use super::metrica::{Events, Tracking};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use soccerlab_core::math;
+use soccerlab_core::pitch::features::GOAL_CENTRE;
 use soccerlab_core::pitch::{
     Action, Positions, STEPS_PER_SECOND, Vec2, X_SCALE, X_SCALE_F64, Y_SCALE, Y_SCALE_F64,
 };
@@ -489,15 +490,31 @@ fn dist2(a: Vec2, b: Vec2) -> f32 {
     dx * dx + dy * dy
 }
 
-/// Builds the demonstration of one located sequence (`Err` for broken data, `Ok(Err(skip))`
-/// for a sequence the paper's filter drops). `test` is left false; the caller splits.
-pub fn extract(
-    tr: &Tracking,
-    ev: &Events,
-    sides: &[PeriodSides],
-    spec: &SeqSpec,
-    prep: &Prep,
-) -> Result<Result<Demo, Skip>> {
+/// A sequence located in the tracking: its team's side, the period's directions and keepers,
+/// and the actors' columns.
+struct Located<'a> {
+    /// The attacking team's side (0 Home file, 1 Away file).
+    side: usize,
+    /// The defending team's side.
+    other: usize,
+    /// The period's directions of play and keepers.
+    period: &'a PeriodSides,
+    /// The assister's column.
+    passer: usize,
+    /// The shooter's column.
+    shooter: usize,
+}
+
+impl Located<'_> {
+    /// Whether the attacking team attacks towards Metrica x = 1 in this period.
+    fn attacks_right(&self) -> bool {
+        self.period.attacks_right[self.side]
+    }
+}
+
+/// Step 1: finds the sequence's team, period and actors in the tracking, and checks that
+/// the shot does not come before the reception.
+fn locate<'a>(tr: &Tracking, sides: &'a [PeriodSides], spec: &SeqSpec) -> Result<Located<'a>> {
     let o = &spec.origin;
     let side = tr.side_of(&spec.team).with_context(|| {
         format!(
@@ -507,8 +524,7 @@ pub fn extract(
             tr.team_name(1)
         )
     })? as usize;
-    let other = 1 - side;
-    let ps = sides
+    let period = sides
         .iter()
         .find(|p| p.period == spec.period)
         .with_context(|| format!("{o}: period {} is not in the tracking", spec.period))?;
@@ -528,6 +544,31 @@ pub fn extract(
             spec.pass_end
         );
     }
+    Ok(Located {
+        side,
+        other: 1 - side,
+        period,
+        passer,
+        shooter,
+    })
+}
+
+/// The sequence at the environment's 10 Hz.
+struct Resampled {
+    /// Tracking frames per environment step (2.5 at 25 Hz).
+    frames_per_step: f64,
+    /// The shot's step: steps 0..=last are the sequence.
+    last: usize,
+    /// The samples of steps 0..=last, then the step after the shot when the tracking holds
+    /// it (for the last step's displacement).
+    samples: Vec<Sample>,
+}
+
+/// Step 2: samples the tracking at step `t`'s frame `reception + t · rate / 10` from the
+/// reception to the shot (interpolated between frames), and one step past the shot if the
+/// tracking holds it.
+fn resample(tr: &Tracking, spec: &SeqSpec) -> Result<Resampled> {
+    let o = &spec.origin;
     let Some(rate) = tr.rate_hz else {
         bail!(
             "{o}: the tracking files ({}, {}) hold no frames",
@@ -550,95 +591,169 @@ pub fn extract(
             ),
         }
     }
-    // Broken data first: the passer and the shooter act, so they must be tracked.
-    for s in &samples[..=last] {
+    Ok(Resampled {
+        frames_per_step: step,
+        last,
+        samples,
+    })
+}
+
+/// Step 3: broken data first — the passer and the shooter act, so they must be tracked at
+/// every step (an error); then the paper's filter — all 22 players and the ball on the
+/// pitch at every step (`Some(skip)` when not).
+fn check_tracked(
+    tr: &Tracking,
+    spec: &SeqSpec,
+    loc: &Located,
+    steps: &[Sample],
+) -> Result<Option<Skip>> {
+    for s in steps {
         for (what, c, label) in [
-            ("passer", passer, &spec.passer),
-            ("shooter", shooter, &spec.shooter),
+            ("passer", loc.passer, &spec.passer),
+            ("shooter", loc.shooter, &spec.shooter),
         ] {
-            if s.players[side][c][0].is_nan() {
+            if s.players[loc.side][c][0].is_nan() {
                 bail!(
-                    "{} line {}: the {what} {label} is NaN at frame {}, inside the sequence at {o}, where he must be on the pitch",
-                    tr.teams[side].path.display(),
+                    "{} line {}: the {what} {label} is NaN at frame {}, inside the sequence at {}, where he must be on the pitch",
+                    tr.teams[loc.side].path.display(),
                     s.line,
-                    s.frame
+                    s.frame,
+                    spec.origin
                 );
             }
         }
     }
-    // The paper's filter: all 22 players and the ball on the pitch at every step.
-    for s in &samples[..=last] {
+    for s in steps {
         if s.ball[0].is_nan() {
-            return Ok(Err(Skip::BallMissing));
+            return Ok(Some(Skip::BallMissing));
         }
         for team in &s.players {
             let n = team.iter().filter(|p| !p[0].is_nan()).count();
             if n < 11 {
-                return Ok(Err(Skip::PlayersMissing));
+                return Ok(Some(Skip::PlayersMissing));
             }
             if n > 11 {
-                return Ok(Err(Skip::ExtraPlayers));
+                return Ok(Some(Skip::ExtraPlayers));
             }
         }
     }
-    let right = ps.attacks_right[side];
-    let at =
-        |s: &Sample, sd: usize, c: usize| orient(prep.mapping.to_pitch(s.players[sd][c]), right);
-    let goal = [1.0f32, 0.0];
-    let s0 = &samples[0];
+    Ok(None)
+}
+
+/// A player's position in the attacking team's frame: the mapping, then turned by 180° when
+/// the team attacks −x.
+fn to_frame(mapping: &Mapping, p: [f64; 2], attacks_right: bool) -> Vec2 {
+    orient(mapping.to_pitch(p), attacks_right)
+}
+
+/// The columns of the demonstration's players.
+struct Roles {
+    /// 0 the assister, 1 the shooter, 2 and 3 the other attackers nearest the goal.
+    attackers: [usize; 4],
+    /// 0..7 the outfield defenders nearest the goal, nearest first; 7 the keeper.
+    defenders: [usize; 8],
+}
+
+/// Step 4: picks the 4 attackers and 8 defenders at the first step (module table).
+fn select_players(
+    tr: &Tracking,
+    spec: &SeqSpec,
+    loc: &Located,
+    s0: &Sample,
+    mapping: &Mapping,
+) -> Result<Roles> {
+    let right = loc.attacks_right();
     let nearest = |sd: usize, exclude: &[usize], n: usize| -> Vec<usize> {
         let mut c: Vec<(f32, usize)> = (0..tr.teams[sd].players.len())
             .filter(|k| !exclude.contains(k) && !s0.players[sd][*k][0].is_nan())
-            .map(|k| (dist2(at(s0, sd, k), goal), k))
+            .map(|k| {
+                (
+                    dist2(to_frame(mapping, s0.players[sd][k], right), GOAL_CENTRE),
+                    k,
+                )
+            })
             .collect();
         c.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         c.into_iter().take(n).map(|(_, k)| k).collect()
     };
-    let others = nearest(side, &[passer, shooter], 2);
-    let att = [passer, shooter, others[0], others[1]];
-    let keeper = ps.keeper[other];
-    if s0.players[other][keeper][0].is_nan() {
+    let others = nearest(loc.side, &[loc.passer, loc.shooter], 2);
+    let attackers = [loc.passer, loc.shooter, others[0], others[1]];
+    let keeper = loc.period.keeper[loc.other];
+    if s0.players[loc.other][keeper][0].is_nan() {
         bail!(
-            "{} line {}: the keeper {} is NaN at the reception of the sequence at {o}",
-            tr.teams[other].path.display(),
+            "{} line {}: the keeper {} is NaN at the reception of the sequence at {}",
+            tr.teams[loc.other].path.display(),
             s0.line,
-            tr.teams[other].players[keeper]
+            tr.teams[loc.other].players[keeper],
+            spec.origin
         );
     }
-    let outfield = nearest(other, &[keeper], 7);
-    let mut def = [keeper; 8];
-    def[..7].copy_from_slice(&outfield);
-    let pos_at = |s: &Sample| Positions {
-        attackers: att.map(|c| at(s, side, c)),
-        defenders: def.map(|c| at(s, other, c)),
-        ball: orient(prep.mapping.to_pitch(s.ball), right),
-    };
-    let pos: Vec<Positions> = samples.iter().map(pos_at).collect();
-    let mut steps = Vec::with_capacity(last + 1);
-    for t in 0..=last {
-        let mut actions = [0u8; 4];
-        for (k, a) in actions.iter_mut().enumerate() {
-            let p = |u: usize| {
-                pos.get(u)
-                    .map(|q| q.attackers[k])
-                    .filter(|v| !v[0].is_nan())
-            };
-            let d = match (p(t), p(t + 1)) {
-                (Some(a), Some(b)) => Some([b[0] - a[0], b[1] - a[1]]),
-                (Some(b), None) if t > 0 => p(t - 1).map(|a| [b[0] - a[0], b[1] - a[1]]),
-                _ => None,
-            };
-            *a = d.map_or(Action::Idle, |d| {
-                motion_action(d, &prep.mapping, prep.idle_speed_mps)
-            }) as u8;
-        }
-        steps.push(Step {
-            frame: samples[t].frame as f32,
-            pos: pos[t],
-            actions,
-        });
-    }
-    // Passes by attackers inside the sequence, then the shot.
+    let outfield = nearest(loc.other, &[keeper], 7);
+    let mut defenders = [keeper; 8];
+    defenders[..7].copy_from_slice(&outfield);
+    Ok(Roles {
+        attackers,
+        defenders,
+    })
+}
+
+/// Step 5: everyone's position at every sample, in the attacking team's frame.
+fn map_positions(
+    samples: &[Sample],
+    loc: &Located,
+    roles: &Roles,
+    mapping: &Mapping,
+) -> Vec<Positions> {
+    let right = loc.attacks_right();
+    let at = |s: &Sample, sd: usize, c: usize| to_frame(mapping, s.players[sd][c], right);
+    samples
+        .iter()
+        .map(|s| Positions {
+            attackers: roles.attackers.map(|c| at(s, loc.side, c)),
+            defenders: roles.defenders.map(|c| at(s, loc.other, c)),
+            ball: to_frame(mapping, s.ball, right),
+        })
+        .collect()
+}
+
+/// Step 6: each attacker's movement action at steps 0..=last, from his displacement to the
+/// next step (the last step: from the step after the shot, or the previous one).
+fn motion_actions(pos: &[Positions], last: usize, prep: &Prep) -> Vec<[u8; 4]> {
+    (0..=last)
+        .map(|t| {
+            let mut actions = [0u8; 4];
+            for (k, a) in actions.iter_mut().enumerate() {
+                let p = |u: usize| {
+                    pos.get(u)
+                        .map(|q| q.attackers[k])
+                        .filter(|v| !v[0].is_nan())
+                };
+                let d = match (p(t), p(t + 1)) {
+                    (Some(a), Some(b)) => Some([b[0] - a[0], b[1] - a[1]]),
+                    (Some(b), None) if t > 0 => p(t - 1).map(|a| [b[0] - a[0], b[1] - a[1]]),
+                    _ => None,
+                };
+                *a = d.map_or(Action::Idle, |d| {
+                    motion_action(d, &prep.mapping, prep.idle_speed_mps)
+                }) as u8;
+            }
+            actions
+        })
+        .collect()
+}
+
+/// Step 7: the kicks over the movements — every `PASS` by one of the attackers starting
+/// inside the sequence at the step nearest its start frame, then the shooter's `Shot` at
+/// the last step.
+fn kick_actions(
+    tr: &Tracking,
+    ev: &Events,
+    spec: &SeqSpec,
+    loc: &Located,
+    roles: &Roles,
+    r: &Resampled,
+    actions: &mut [[u8; 4]],
+) {
     for e in &ev.rows {
         if e.kind == "PASS"
             && e.team == spec.team
@@ -646,29 +761,65 @@ pub fn extract(
             && e.start_frame >= spec.pass_end
             && e.start_frame < spec.shot_frame
         {
-            let k = att
+            let k = roles
+                .attackers
                 .iter()
-                .position(|&c| tr.teams[side].players[c] == e.from);
+                .position(|&c| tr.teams[loc.side].players[c] == e.from);
             if let Some(k) = k {
-                let t =
-                    (((e.start_frame - spec.pass_end) as f64 / step).round() as usize).min(last);
+                let t = (((e.start_frame - spec.pass_end) as f64 / r.frames_per_step).round()
+                    as usize)
+                    .min(r.last);
                 let a = if is_high_pass(&e.subtype) {
                     Action::HighPass
                 } else {
                     Action::ShortPass
                 };
-                steps[t].actions[k] = a as u8;
+                actions[t][k] = a as u8;
             }
         }
     }
-    steps[last].actions[1] = Action::Shot as u8;
+    actions[r.last][1] = Action::Shot as u8;
+}
+
+/// Builds the demonstration of one located sequence (`Err` for broken data, `Ok(Err(skip))`
+/// for a sequence the paper's filter drops). `test` is left false; the caller splits.
+///
+/// The steps, in order (the module table gives the rules): `locate` the team, period and
+/// actors; `resample` to 10 Hz; `check_tracked` (actors tracked, then the paper's
+/// 22-players filter); `select_players` at the reception; `map_positions` to the
+/// attacking team's frame; `motion_actions`, then `kick_actions` over them.
+pub fn extract(
+    tr: &Tracking,
+    ev: &Events,
+    sides: &[PeriodSides],
+    spec: &SeqSpec,
+    prep: &Prep,
+) -> Result<Result<Demo, Skip>> {
+    let loc = locate(tr, sides, spec)?;
+    let r = resample(tr, spec)?;
+    if let Some(skip) = check_tracked(tr, spec, &loc, &r.samples[..=r.last])? {
+        return Ok(Err(skip));
+    }
+    let roles = select_players(tr, spec, &loc, &r.samples[0], &prep.mapping)?;
+    let pos = map_positions(&r.samples, &loc, &roles, &prep.mapping);
+    let mut actions = motion_actions(&pos, r.last, prep);
+    kick_actions(tr, ev, spec, &loc, &roles, &r, &mut actions);
+    let steps = actions
+        .into_iter()
+        .enumerate()
+        .map(|(t, actions)| Step {
+            frame: r.samples[t].frame as f32,
+            pos: pos[t],
+            actions,
+        })
+        .collect();
     let label = |sd: usize, c: usize| tr.teams[sd].players[c].clone();
     Ok(Ok(Demo {
         game: spec.game.clone(),
         team: spec.team.clone(),
         period: spec.period,
-        attackers: att.map(|c| label(side, c)),
-        defenders: def.map(|c| label(other, c)),
+        attackers: roles.attackers.map(|c| label(loc.side, c)),
+        defenders: roles.defenders.map(|c| label(loc.other, c)),
         pass_start_frame: spec.pass_start,
         recv_frame: spec.pass_end,
         shot_frame: spec.shot_frame,
