@@ -272,6 +272,11 @@ pub fn grad_norm(grads: &[f32]) -> f32 {
 
 #[cfg(test)]
 mod tests {
+    // The references here are f64 computed with std's methods: an independent check of the
+    // f32 code within stated tolerances, never part of a result, so platform differences
+    // in them do not matter (the determinism contract concerns the code under test).
+    #![allow(clippy::disallowed_methods)]
+
     use super::*;
     extern crate std;
     use std::vec::Vec;

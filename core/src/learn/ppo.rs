@@ -793,6 +793,11 @@ fn shuffle(x: &mut [u32], rng: &mut Rng) {
 
 #[cfg(test)]
 mod tests {
+    // The references here are f64 computed with std's methods: an independent check of the
+    // f32 code within stated tolerances, never part of a result, so platform differences
+    // in them do not matter (the determinism contract concerns the code under test).
+    #![allow(clippy::disallowed_methods)]
+
     use super::*;
     use crate::learn::gae;
     use crate::rng::Purpose;

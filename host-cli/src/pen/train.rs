@@ -66,16 +66,18 @@ impl Observer for FolderObserver<'_> {
             ));
         }
         let f = self.folder;
-        if f.save_every > 0 {
-            let before = s.steps - s.config.samples();
-            if s.steps / f.save_every > before / f.save_every {
-                let p = f
-                    .dir
-                    .join("policies")
-                    .join(format!("step-{:012}.slpol", s.steps));
-                // A failed policy save is reported by the next checkpoint's write.
-                let _ = PolicyFile::of_run(s).save(&p);
-            }
+        let before = s.steps - s.config.samples();
+        if let (Some(now), Some(then)) = (
+            s.steps.checked_div(f.save_every),
+            before.checked_div(f.save_every),
+        ) && now > then
+        {
+            let p = f
+                .dir
+                .join("policies")
+                .join(format!("step-{:012}.slpol", s.steps));
+            // A failed policy save is reported by the next checkpoint's write.
+            let _ = PolicyFile::of_run(s).save(&p);
         }
     }
 

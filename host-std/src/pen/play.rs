@@ -164,7 +164,7 @@ mod tests {
             (Spec::Atul, Spec::Random, 2),
             (Spec::Random, Spec::Atul, 9),
         ] {
-            let t = play_match(&spec(red, blue, 1, seed), |_| {}).unwrap();
+            let t = play_match(&spec(red.clone(), blue.clone(), 1, seed), |_| {}).unwrap();
             let traj = record(Preset::Classic, seed, &red, &blue, Mode::FirstGoal, 1800).unwrap();
             assert_eq!(traj.keys.len() as u64, t.ticks, "{red} vs {blue}");
             let r = super::super::trajectory::replay(&traj, "t", 1, |_, _| {}).unwrap();

@@ -288,7 +288,7 @@ impl RunConfig {
         if self.checkpoint_every == 0 {
             bail!("checkpoint_every must be at least 1 update");
         }
-        if !(self.gamma > 0.0 && self.gamma <= 1.0) || !(0.0..=1.0).contains(&self.lambda) {
+        if !(self.gamma > 0.0 && self.gamma <= 1.0 && (0.0..=1.0).contains(&self.lambda)) {
             bail!("gamma must be in (0, 1] and lambda in [0, 1]");
         }
         if !(0.0..=1.0).contains(&self.eval_jitter) {
@@ -934,13 +934,14 @@ pub fn drive(
             }
         }
         // 5. Evaluation.
-        let eval_due = (cfg.eval_every > 0 && state.updates % cfg.eval_every == 0) || state.done();
+        let eval_due =
+            (cfg.eval_every > 0 && state.updates.is_multiple_of(cfg.eval_every)) || state.done();
         if eval_due && cfg.eval_games > 0 {
             let e = evaluate(&cfg, &r, &state.params, state.updates, state.steps, threads)?;
             state.evals.push(e);
         }
         obs.update(state);
-        if state.updates % cfg.checkpoint_every == 0 || state.done() {
+        if state.updates.is_multiple_of(cfg.checkpoint_every) || state.done() {
             obs.checkpoint(state)?;
         }
     }
