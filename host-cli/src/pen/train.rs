@@ -121,6 +121,11 @@ pub fn train_to_folder(
         .with_context(|| format!("creating {}", dir.join("policies").display()))?;
     let json = serde_json::to_string_pretty(&state.config)?;
     fsutil::write_text(&dir.join("config.json"), &(json + "\n"))?;
+    if !resume {
+        // A checkpoint at update 0, so that a run killed before its first checkpoint is
+        // resumable rather than a folder that refuses both a rerun and --resume.
+        checkpoint::save(&folder.state_path(), KIND, &state)?;
+    }
     let bar = progress.then(|| {
         let b = crate::progress::bar(state.config.steps, "pen train", "steps");
         b.set_position(state.steps);
