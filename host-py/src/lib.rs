@@ -15,8 +15,11 @@
 
 #![forbid(unsafe_code)]
 
+mod envs;
+mod pypolicy;
 mod vec;
 
+use envs::Envs;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -31,17 +34,27 @@ pub(crate) fn value_error(e: impl core::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
+/// A Pen Football reward given from Python: a name or the four weights.
+#[derive(FromPyObject)]
+enum RewardArg {
+    /// `score`, `misc`, `v1`, `paper`.
+    Name(String),
+    /// `(w_s, w_k, w_m, w_j)`.
+    Weights((f32, f32, f32, f32)),
+}
+
 /// One environment of any system (Python: `soccerlab._core.Env`).
 #[pyclass(name = "Env", module = "soccerlab._core")]
 #[derive(Clone)]
 pub struct PyEnv {
-    pub(crate) env: AnyEnv,
+    pub(crate) env: Envs,
     rewards: Vec<f32>,
     actions: Vec<u32>,
 }
 
 impl PyEnv {
-    fn new(env: AnyEnv) -> PyEnv {
+    fn new(env: impl Into<Envs>) -> PyEnv {
+        let env = env.into();
         let agents = env.agents();
         PyEnv {
             env,
@@ -53,7 +66,7 @@ impl PyEnv {
 
 /// Checks Python action values (any integers) against an environment's action counts
 /// and writes them into `out`: negative, too large or non-integral values are refused.
-fn check_actions(env: &AnyEnv, actions: &[i64], out: &mut [u32]) -> PyResult<()> {
+fn check_actions(env: &Envs, actions: &[i64], out: &mut [u32]) -> PyResult<()> {
     if actions.len() != env.agents() {
         return Err(value_error(format!(
             "expected {} actions (one per agent), got {}",
@@ -147,7 +160,7 @@ impl PyEnv {
             cfg.homes = [grid_homes(&left)?, grid_homes(&right)?];
         }
         let game = grid::Env::new(cfg).map_err(value_error)?;
-        Ok(PyEnv::new(match bot {
+        let any: AnyEnv = match bot {
             None => game.into(),
             Some(b) => {
                 let n = team_size as usize;
@@ -155,15 +168,22 @@ impl PyEnv {
                     .map_err(value_error)?
                     .into()
             }
-        }))
+        };
+        Ok(PyEnv::new(any))
     }
 
     /// Pen Football: `mode` "two_player" (red and blue both agents), "versus" (one side,
-    /// `side` "red" or "blue", against the `opponent` bot: dummy, random, atul), "drill"
-    /// (`drill` by name, `par` its parameter, default the middle of its range) or
-    /// "curriculum"; `preset` "default" or "classic".
+    /// `side` "red" or "blue", against `opponent`: the bots dummy, random, atul, or a trained
+    /// policy `net:FILE` (greedy) / `sample:FILE` (sampling), FILE a .slpol or a
+    /// `pen train` run folder), "drill" (`drill` by name, `par` its parameter, default the
+    /// middle of its range) or "curriculum"; `preset` "default" or "classic"; `reward` of the
+    /// two-player and versus modes: "score" (default), "misc", "v1", "paper" (100·S + 10·K +
+    /// 0.1·M − 1·J) or the four weights (w_s, w_k, w_m, w_j) of that shape (drills have
+    /// their own rewards); `max_ticks` the truncation (default 1800); `start_jitter` in
+    /// [0, 1] randomises each kick-off (default 0).
     #[staticmethod]
-    #[pyo3(signature = (mode = "two_player", preset = "default", opponent = None, side = "red", drill = None, par = None))]
+    #[pyo3(signature = (mode = "two_player", preset = "default", opponent = None, side = "red", drill = None, par = None, reward = None, max_ticks = None, start_jitter = None))]
+    #[allow(clippy::too_many_arguments)]
     fn pen(
         mode: &str,
         preset: &str,
@@ -171,6 +191,9 @@ impl PyEnv {
         side: &str,
         drill: Option<&str>,
         par: Option<f32>,
+        reward: Option<RewardArg>,
+        max_ticks: Option<u32>,
+        start_jitter: Option<f32>,
     ) -> PyResult<PyEnv> {
         let preset = pen_preset(preset)?;
         let unused = |what: &str| {
@@ -187,9 +210,33 @@ impl PyEnv {
         if mode != "drill" && (drill.is_some() || par.is_some()) {
             return unused("drill and par");
         }
+        let two = matches!(mode, "two_player" | "versus");
+        if !two && (reward.is_some() || start_jitter.is_some()) {
+            return unused("reward and start_jitter (drills have their own)");
+        }
         let env = match mode {
             "two_player" | "versus" => {
-                pen::Env::new(pen::env::Config::two_player(preset)).map_err(value_error)?
+                let mut cfg = pen::env::Config::two_player(preset);
+                cfg.reward = match reward {
+                    None => pen::reward::Reward::Score,
+                    Some(RewardArg::Name(n)) => {
+                        pen::reward::Reward::from_name(&n).ok_or_else(|| {
+                            value_error(format!(
+                                "unknown pen reward {:?} (known: {}, or (w_s, w_k, w_m, w_j))",
+                                clip(&n),
+                                pen::reward::Reward::NAMES.join(", ")
+                            ))
+                        })?
+                    }
+                    Some(RewardArg::Weights((w_s, w_k, w_m, w_j))) => {
+                        pen::reward::Reward::Shaped { w_s, w_k, w_m, w_j }
+                    }
+                };
+                if let Some(t) = max_ticks {
+                    cfg.max_ticks = t;
+                }
+                cfg.start_jitter = start_jitter.unwrap_or(0.0);
+                pen::Env::new(cfg).map_err(value_error)?
             }
             "drill" => {
                 let name = drill.unwrap_or("shoot_left");
@@ -212,15 +259,11 @@ impl PyEnv {
             }
         };
         if mode != "versus" {
-            return Ok(PyEnv::new(env.into()));
+            return Ok(PyEnv::new(AnyEnv::from(env)));
         }
         let name = opponent.unwrap_or("atul");
-        let bot = policy::pen::Bot::from_name(name).ok_or_else(|| {
-            value_error(format!(
-                "unknown pen opponent {:?} (known: {})",
-                clip(name),
-                policy::pen::Bot::NAMES.join(", ")
-            ))
+        let spec: soccerlab_std::pen::agents::Spec = name.parse().map_err(|e: String| {
+            value_error(e.replace("unknown pen agent", "unknown pen opponent"))
         })?;
         let seats = match side {
             "red" => Seats::one(1),
@@ -232,9 +275,15 @@ impl PyEnv {
                 )));
             }
         };
-        Ok(PyEnv::new(
-            Versus::new(env, bot, seats).map_err(value_error)?.into(),
-        ))
+        let agent = spec.load().map_err(|e| value_error(format!("{e:#}")))?;
+        Ok(match agent {
+            soccerlab_std::pen::agents::Agent::Bot(bot) => PyEnv::new(AnyEnv::from(
+                Versus::new(env, bot, seats).map_err(value_error)?,
+            )),
+            net => PyEnv::new(Envs::PenNet(
+                Versus::new(env, net, seats).map_err(value_error)?,
+            )),
+        })
     }
 
     /// The pitch: the 4-vs-8 attack of the seed paper from its default start, with the
@@ -256,9 +305,9 @@ impl PyEnv {
             tackle_scale,
             ..Default::default()
         };
-        Ok(PyEnv::new(
-            pitch::Env::new(cfg).map_err(value_error)?.into(),
-        ))
+        Ok(PyEnv::new(AnyEnv::from(
+            pitch::Env::new(cfg).map_err(value_error)?,
+        )))
     }
 
     /// The environment of a golden fixture scenario (`soccerlab._core.fixtures()`), not yet
@@ -285,13 +334,14 @@ impl PyEnv {
     #[getter]
     fn opponent(&self) -> Option<&'static str> {
         match &self.env {
-            AnyEnv::GridVersus(v) => Some(match v.policy() {
+            Envs::Any(AnyEnv::GridVersus(v)) => Some(match v.policy() {
                 policy::grid::Bot::Random(_) => "random",
                 policy::grid::Bot::HandCoded => "hc",
                 policy::grid::Bot::Dp(_) => "dp",
                 policy::grid::Bot::Greedy(_) => "q",
             }),
-            AnyEnv::PenVersus(v) => Some(v.policy().name()),
+            Envs::Any(AnyEnv::PenVersus(v)) => Some(v.policy().name()),
+            Envs::PenNet(_) => Some("net"),
             _ => None,
         }
     }
@@ -460,15 +510,47 @@ fn copy_root(seed: u64, copy: u64) -> u64 {
     rng::copy_root(seed, copy)
 }
 
+/// A recorded Pen Football game (`.slpt`, from `soccerlab pen watch --trajectory`), read
+/// with the CLI's own code: `{"preset", "seed", "mode", "red", "blue", "keys", "digest"}`,
+/// `keys` a `(ticks, 2)` array of the game keys red and blue held (blue's not mirrored).
+#[pyfunction]
+fn load_trajectory<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    use pyo3::types::PyDictMethods;
+    let t =
+        soccerlab_std::pen::trajectory::load(&path).map_err(|e| value_error(format!("{e:#}")))?;
+    t.validate(&path.display().to_string())
+        .map_err(|e| value_error(format!("{e:#}")))?;
+    let d = pyo3::types::PyDict::new(py);
+    d.set_item("preset", &t.preset)?;
+    d.set_item("seed", t.seed)?;
+    d.set_item("mode", t.mode.name())?;
+    d.set_item("red", &t.red)?;
+    d.set_item("blue", &t.blue)?;
+    let flat: Vec<u8> = t.keys.iter().flatten().copied().collect();
+    let keys = PyArray1::from_vec(py, flat)
+        .reshape([t.keys.len(), 2])
+        .map_err(value_error)?;
+    d.set_item("keys", keys)?;
+    d.set_item("digest", t.digest)?;
+    Ok(d)
+}
+
 /// The module.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyEnv>()?;
     m.add_class::<vec::PyVecEnv>()?;
+    m.add_class::<pypolicy::PyPolicy>()?;
+    m.add_class::<pypolicy::PyElo>()?;
+    m.add_function(wrap_pyfunction!(pypolicy::elo_expected, m)?)?;
     m.add_function(wrap_pyfunction!(fixtures, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
     m.add_function(wrap_pyfunction!(episode_seed, m)?)?;
     m.add_function(wrap_pyfunction!(copy_root, m)?)?;
+    m.add_function(wrap_pyfunction!(load_trajectory, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -15,6 +15,7 @@
 //! copies never interact, so every result is the same, bit for bit, whatever the number of
 //! threads (tested).
 
+use crate::envs::Envs;
 use crate::{PyEnv, value_error};
 use numpy::{
     PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
@@ -23,7 +24,6 @@ use pyo3::exceptions::PyMemoryError;
 use pyo3::prelude::*;
 use soccerlab_core::batch::{self, Buffers, Slot};
 use soccerlab_core::env::Env;
-use soccerlab_core::systems::AnyEnv;
 use std::sync::{Arc, Mutex, mpsc};
 
 /// The most copies a `VecEnv` holds.
@@ -105,7 +105,7 @@ impl<E: Env + Send + Sync> Block for Copies<E> {
 }
 
 /// `len` copies of `env` as a block of its concrete type, starting at copy `first`.
-fn block_of(env: &AnyEnv, first: usize, len: usize) -> Box<dyn Block> {
+fn block_of(env: &Envs, first: usize, len: usize) -> Box<dyn Block> {
     fn copies<E: Env + Clone + Send + Sync + 'static>(
         e: &E,
         first: usize,
@@ -116,7 +116,7 @@ fn block_of(env: &AnyEnv, first: usize, len: usize) -> Box<dyn Block> {
             slots: (0..len).map(|_| Slot::new(e.clone())).collect(),
         })
     }
-    soccerlab_core::each_env!(env, e => copies(e, first, len))
+    crate::envs::each!(env, e => copies(e, first, len))
 }
 
 enum Job {
@@ -302,7 +302,7 @@ impl PyVecEnv {
                 "{n} copies of {agents} agents x {obs_len} observation values exceed the limit of {MAX_VALUES} values"
             )));
         }
-        let env_bytes = soccerlab_core::each_env!(&env.env, e => std::mem::size_of_val(e));
+        let env_bytes = crate::envs::each!(&env.env, e => std::mem::size_of_val(e));
         if n.saturating_mul(env_bytes) > MAX_ENV_BYTES {
             return Err(PyMemoryError::new_err(format!(
                 "{n} copies of {env_bytes} bytes exceed the limit of {MAX_ENV_BYTES} bytes"

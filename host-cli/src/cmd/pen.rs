@@ -16,6 +16,41 @@ pub enum PenCommand {
     /// Train an agent with PPO into a run folder (progress bar with steps/s and the win rate
     /// against the baseline bot; --resume continues a killed run bit for bit).
     Train(Box<TrainArgs>),
+    /// Elo ratings, the original's procedure: a round robin of a stable pool (the baseline
+    /// bot pinned at 1,500), then each run's saved policies rated incrementally against it
+    /// (sides alternated, games cut at --cap ticks); a ratings table and Elo-versus-steps plot.
+    Elo {
+        /// Run folders of `pen train` (their policies/step-N.slpol are rated in order).
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Output folder (pool.csv, ratings.csv, elo.png, report.md).
+        #[arg(long, default_value = "runs/elo")]
+        out: PathBuf,
+        /// Extra pool players besides atul (pinned), random and dummy: net:FILE or sample:FILE.
+        #[arg(long, value_parser = clipping(Spec::from_str))]
+        pool: Vec<Spec>,
+        /// Games per rated policy.
+        #[arg(long, default_value_t = 100)]
+        games: u32,
+        /// Games per pair of pool players.
+        #[arg(long, default_value_t = 100)]
+        pool_games: u32,
+        /// Games are cut here (the original: 500 ticks); unfinished games are draws.
+        #[arg(long, default_value_t = 500)]
+        cap: u32,
+        /// Physics preset.
+        #[arg(long, default_value = "default", value_parser = clipping(pen::preset_arg))]
+        preset: Preset,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Replace an existing output.
+        #[arg(long)]
+        force: bool,
+        /// Threads (results do not depend on it; 0: one per core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Play episodes (the first goal ends one) and tally red wins, blue wins and draws.
     Match {
         /// Red's agent (starts left, attacks right): dummy, random, atul, net:FILE (a trained
@@ -229,6 +264,41 @@ impl TrainArgs {
 /// Runs a `pen` subcommand.
 pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
     match cmd {
+        PenCommand::Elo {
+            runs,
+            out,
+            pool,
+            games,
+            pool_games,
+            cap,
+            preset,
+            seed,
+            force,
+            threads,
+        } => {
+            let threads = if threads == 0 {
+                std::thread::available_parallelism().map_or(1, |n| n.get())
+            } else {
+                threads
+            };
+            let r = pen::elo_cmd::run(&pen::elo_cmd::Args {
+                runs,
+                out: out.clone(),
+                pool,
+                settings: soccerlab_std::pen::elo::Settings {
+                    preset,
+                    pool_games,
+                    games,
+                    cap,
+                    seed,
+                    threads,
+                },
+                force,
+            })?;
+            print!("{r}");
+            println!("wrote {}", out.display());
+            Ok(())
+        }
         PenCommand::Train(a) => {
             let threads = if a.threads == 0 {
                 std::thread::available_parallelism().map_or(1, |n| n.get())

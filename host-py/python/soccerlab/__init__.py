@@ -7,7 +7,9 @@ Three systems, one engine (see the repository's README):
 - ``pitch`` — the 4-vs-8 attack on the Google Research Football geometry.
 
 ``soccerlab.Env`` and ``soccerlab.VecEnv`` are the core's environments as they are (every
-agent's action each step, NumPy rewards and observations). ``soccerlab.gym`` has Gymnasium
+agent's action each step, NumPy rewards and observations). ``soccerlab.Policy`` loads a
+trained Pen Football policy (``soccerlab pen train`` writes them) and acts on NumPy
+observations; ``soccerlab.Elo`` rates players. ``soccerlab.gym`` has Gymnasium
 environments for the single-agent settings and ``soccerlab.pettingzoo`` PettingZoo parallel
 environments for the multi-agent ones; both are imported lazily, so NumPy is the only
 required dependency. Importing ``soccerlab`` registers the Gymnasium ids (``soccerlab/...``)
@@ -17,9 +19,33 @@ Same seed, same actions: the same states, bit for bit, on every platform — the
 ``Env.digest()`` are those of the golden fixtures.
 """
 
-from ._core import Env, VecEnv, __version__, copy_root, derive_seed, episode_seed, fixtures
+from ._core import (
+    Elo,
+    Env,
+    Policy,
+    VecEnv,
+    __version__,
+    copy_root,
+    derive_seed,
+    elo_expected,
+    episode_seed,
+    fixtures,
+    load_trajectory,
+)
 
-__all__ = ["Env", "VecEnv", "__version__", "copy_root", "derive_seed", "episode_seed", "fixtures"]
+__all__ = [
+    "Elo",
+    "Env",
+    "Policy",
+    "VecEnv",
+    "__version__",
+    "copy_root",
+    "derive_seed",
+    "elo_expected",
+    "episode_seed",
+    "fixtures",
+    "load_trajectory",
+]
 
 
 def _register() -> None:

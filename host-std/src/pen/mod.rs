@@ -9,6 +9,7 @@
 
 pub mod agents;
 pub mod drills;
+pub mod elo;
 pub mod play;
 pub mod policy;
 pub mod train;

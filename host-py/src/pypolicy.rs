@@ -1,0 +1,235 @@
+//! Trained policies and ratings from Python.
+//!
+//! - [`PyPolicy`] (`soccerlab.Policy`): a `.slpol` file (or a run folder's latest policy)
+//!   read with the same code as the CLI (`soccerlab_std::pen::policy`), acting on one
+//!   observation or a batch (NumPy): greedy, or sampling from a seeded stream. A batch goes
+//!   through the core's batched forward pass, whose rows have the same bits as one
+//!   observation at a time, so `act_batch` and `act` agree, and both agree with the CLI.
+//! - [`PyElo`] (`soccerlab.Elo`) and [`elo_expected`]: the core's Elo table.
+
+use crate::value_error;
+use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use soccerlab_core::policy::dist::Heads;
+use soccerlab_core::policy::mlp;
+use soccerlab_core::policy::net::Mode;
+use soccerlab_core::rating::{Elo, Score};
+use soccerlab_core::rng::Rng;
+use soccerlab_std::pen::agents::policy_path;
+use soccerlab_std::pen::policy::PolicyFile;
+
+/// A trained Pen Football policy (Python: `soccerlab.Policy`).
+#[pyclass(name = "Policy", module = "soccerlab._core")]
+pub struct PyPolicy {
+    file: PolicyFile,
+    shape: mlp::Shape,
+    mode: Mode,
+    rng: Rng,
+}
+
+fn obs_row(obs: &[f32], inputs: usize) -> PyResult<()> {
+    if obs.len() != inputs {
+        return Err(value_error(format!(
+            "an observation holds {} values, the policy reads {inputs}",
+            obs.len()
+        )));
+    }
+    if let Some(i) = obs.iter().position(|v| !v.is_finite()) {
+        return Err(value_error(format!(
+            "observation value {i} is NaN or infinite"
+        )));
+    }
+    Ok(())
+}
+
+impl PyPolicy {
+    fn choose(&mut self, row: &[f32]) -> PyResult<u32> {
+        let logits = &row[..Heads::PEN.logits()];
+        let a = match self.mode {
+            Mode::Greedy => Heads::PEN.greedy(logits),
+            Mode::Sample => Heads::PEN.sample(logits, &mut self.rng).map(|(a, _)| a),
+        }
+        .map_err(value_error)?;
+        Heads::PEN
+            .pack(&a[..Heads::PEN.count()])
+            .map_err(value_error)
+    }
+}
+
+#[pymethods]
+impl PyPolicy {
+    /// Reads a policy file (`.slpol`) or a `pen train` run folder's `policy.slpol`;
+    /// `mode` "greedy" (the most likely action of every head) or "sample"; `seed` the
+    /// sampling stream's.
+    #[staticmethod]
+    #[pyo3(signature = (path, mode = "greedy", seed = 0))]
+    fn load(path: std::path::PathBuf, mode: &str, seed: u64) -> PyResult<PyPolicy> {
+        let mode = match mode {
+            "greedy" => Mode::Greedy,
+            "sample" => Mode::Sample,
+            m => {
+                return Err(value_error(format!(
+                    "unknown mode {:?} (known: greedy, sample)",
+                    soccerlab_std::clip(m)
+                )));
+            }
+        };
+        let p = policy_path(&path);
+        let file = PolicyFile::load(&p).map_err(|e| value_error(format!("{e:#}")))?;
+        let shape = file.shape().map_err(|e| value_error(format!("{e:#}")))?;
+        Ok(PyPolicy {
+            file,
+            shape,
+            mode,
+            rng: Rng::from_seed(seed),
+        })
+    }
+
+    /// Hidden layer widths.
+    #[getter]
+    fn hidden(&self) -> Vec<u16> {
+        self.file.hidden.clone()
+    }
+
+    /// Training steps when the policy was saved.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.file.steps
+    }
+
+    /// The parameters (the core's layout: per layer input-major weights, then biases).
+    fn params<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.file.params)
+    }
+
+    /// The network's outputs for one observation (12 values): 6 logits (left, right, jump;
+    /// two each), then the value.
+    fn outputs<'py>(
+        &self,
+        py: Python<'py>,
+        obs: PyReadonlyArray1<'py, f32>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let o = obs.as_slice().map_err(value_error)?;
+        obs_row(o, self.shape.inputs as usize)?;
+        let mut out = vec![0.0f32; self.shape.outputs as usize];
+        mlp::forward_one(&self.shape, &self.file.params, o, &mut out).map_err(value_error)?;
+        Ok(PyArray1::from_vec(py, out))
+    }
+
+    /// The action (0..8: left | right << 1 | jump << 2, in the agent's own frame) for one
+    /// observation.
+    fn act(&mut self, obs: PyReadonlyArray1<'_, f32>) -> PyResult<u32> {
+        let o = obs.as_slice().map_err(value_error)?;
+        obs_row(o, self.shape.inputs as usize)?;
+        let mut out = [0.0f32; mlp::MAX_WIDTH];
+        let out = &mut out[..self.shape.outputs as usize];
+        mlp::forward_one(&self.shape, &self.file.params, o, out).map_err(value_error)?;
+        self.choose(out)
+    }
+
+    /// Actions for a batch of observations `(n, 12)`: one batched forward pass.
+    fn act_batch<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray2<'py, f32>,
+    ) -> PyResult<Bound<'py, PyArray1<u32>>> {
+        let [n, k] = obs.shape() else {
+            return Err(value_error("observations must be a 2-d array"));
+        };
+        let (n, k) = (*n, *k);
+        if k != self.shape.inputs as usize {
+            return Err(value_error(format!(
+                "observations hold {k} values each, the policy reads {}",
+                self.shape.inputs
+            )));
+        }
+        let flat: Vec<f32> = obs.as_array().iter().copied().collect();
+        for r in 0..n {
+            obs_row(&flat[r * k..(r + 1) * k], k)
+                .map_err(|e| value_error(format!("row {r}: {e}")))?;
+        }
+        let outs = self.shape.outputs as usize;
+        let mut out = vec![0.0f32; n * outs];
+        let mut work = vec![0.0f32; self.shape.workspace_len(n)];
+        mlp::forward(
+            &self.shape,
+            &self.file.params,
+            &flat,
+            n,
+            &mut work,
+            &mut out,
+        )
+        .map_err(value_error)?;
+        let mut acts = Vec::with_capacity(n);
+        for r in 0..n {
+            acts.push(self.choose(&out[r * outs..(r + 1) * outs])?);
+        }
+        Ok(PyArray1::from_vec(py, acts))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Policy(mlp 12-{:?}-7, {} steps, {:?})",
+            self.file.hidden, self.file.steps, self.mode
+        )
+    }
+}
+
+/// The expected score of a player rated `ra` against one rated `rb`.
+#[pyfunction]
+pub fn elo_expected(ra: f32, rb: f32) -> f32 {
+    soccerlab_core::rating::elo::expected(ra, rb)
+}
+
+/// An Elo table (Python: `soccerlab.Elo`): `players` ratings starting at 1,500, update
+/// factor `k`, an optional pinned player kept at 1,500 after every game.
+#[pyclass(name = "Elo", module = "soccerlab._core")]
+pub struct PyElo {
+    ratings: Vec<f32>,
+    k: f32,
+    pinned: Option<usize>,
+}
+
+#[pymethods]
+impl PyElo {
+    #[new]
+    #[pyo3(signature = (players, k = 16.0, pinned = None))]
+    fn new(players: usize, k: f32, pinned: Option<usize>) -> PyResult<PyElo> {
+        if players == 0 || players > 1_000_000 {
+            return Err(value_error("an Elo table holds 1 to 1,000,000 players"));
+        }
+        if !(k.is_finite() && k > 0.0) {
+            return Err(value_error("k must be a positive number"));
+        }
+        if pinned.is_some_and(|p| p >= players) {
+            return Err(value_error("the pinned player must be one of the players"));
+        }
+        Ok(PyElo {
+            ratings: vec![soccerlab_core::rating::elo::BASE; players],
+            k,
+            pinned,
+        })
+    }
+
+    /// Rates one game of `a` against `b`: `score` 1 (a won), 0.5 (draw) or 0 (a lost).
+    fn game(&mut self, a: usize, b: usize, score: f32) -> PyResult<()> {
+        let s = if score == 1.0 {
+            Score::Win
+        } else if score == 0.5 {
+            Score::Draw
+        } else if score == 0.0 {
+            Score::Loss
+        } else {
+            return Err(value_error("score must be 1, 0.5 or 0"));
+        };
+        Elo::new(&mut self.ratings, self.k, self.pinned)
+            .game(a, b, s)
+            .map_err(value_error)
+    }
+
+    /// The ratings.
+    #[getter]
+    fn ratings<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.ratings)
+    }
+}

@@ -1,0 +1,169 @@
+"""Trained policies, rewards, Elo and recordings from Python: the same games and actions as
+the CLI, read with the CLI's own code."""
+
+import os
+import pathlib
+import subprocess
+
+import gymnasium
+import numpy as np
+import pytest
+
+import soccerlab
+from soccerlab import Elo, Env, Policy
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def cli():
+    """The release CLI (built by .ci/test before the Python tests; built here if not)."""
+    exe = ROOT / "target" / "release" / "soccerlab"
+    if not exe.exists():
+        subprocess.run(
+            ["cargo", "build", "--release", "-q", "-p", "soccerlab-cli"], cwd=ROOT, check=True
+        )
+    return str(exe)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """A tiny policy trained by the CLI (a few updates: it plays, it is not good)."""
+    out = tmp_path_factory.mktemp("run") / "pen"
+    subprocess.run(
+        [cli(), "pen", "train", "--out", str(out), "--steps", "4096", "--workers", "2",
+         "--copies", "4", "--horizon", "8", "--hidden", "16,16", "--minibatch", "32",
+         "--epochs", "2", "--eval-games", "0",
+         "--quiet"],
+        check=True, capture_output=True,
+    )
+    return out
+
+
+def test_the_cli_and_python_play_the_same_game_from_the_same_seed(tmp_path):
+    # The CLI records blue's random bot against a do-nothing red; Python's versus
+    # environment seats the same bot on blue with the same seed: every digest agrees with the
+    # two-player game driven by the recorded keys.
+    t = tmp_path / "g.slpt"
+    subprocess.run(
+        [cli(), "pen", "watch", "--red", "dummy", "--blue", "random", "--seed", "5",
+         "--preset", "default", "--first-goal", "--ticks", "400", "--out",
+         str(tmp_path / "g.gif"), "--trajectory", str(t)],
+        check=True, capture_output=True,
+    )
+    rec = soccerlab.load_trajectory(str(t))
+    assert rec["seed"] == 5 and rec["blue"] == "random" and rec["keys"].shape[1] == 2
+    versus = Env.pen(mode="versus", opponent="random", preset="default", max_ticks=400)
+    two = Env.pen(mode="two_player", preset="default", max_ticks=400)
+    versus.reset(5)
+    two.reset(5)
+    for k, (red, blue) in enumerate(rec["keys"]):
+        assert red == 0
+        # Game keys to blue's own frame: left and right swap.
+        own = (blue & 4) | ((blue & 1) << 1) | ((blue & 2) >> 1)
+        _, t1, u1 = versus.step([0])
+        _, t2, u2 = two.step([0, int(own)])
+        assert (t1, u1) == (t2, u2), k
+        assert versus.observe_all()[0].tolist() == two.observe(0).tolist(), k
+    assert versus.is_over and two.is_over
+
+
+def test_a_trained_policy_acts_as_the_cli_plays_it(trained, tmp_path):
+    t = tmp_path / "p.slpt"
+    subprocess.run(
+        [cli(), "pen", "watch", "--red", f"net:{trained}", "--blue", "atul", "--seed", "2",
+         "--preset", "default", "--first-goal", "--ticks", "300", "--out",
+         str(tmp_path / "p.gif"), "--trajectory", str(t)],
+        check=True, capture_output=True,
+    )
+    keys = soccerlab.load_trajectory(str(t))["keys"]
+    pol = Policy.load(str(trained))
+    assert pol.hidden == [16, 16] and pol.steps == 4096
+    env = Env.pen(mode="versus", opponent="atul", preset="default", max_ticks=300)
+    env.reset(2)
+    seen = []
+    for red, _ in keys:
+        obs = env.observe(0)
+        a = pol.act(obs)
+        assert a == red  # red's keys are its own frame
+        seen.append(obs)
+        env.step([a])
+    # A batch gives the same actions as one observation at a time.
+    batch = np.stack(seen)
+    assert pol.act_batch(batch).tolist() == [int(k) for k in keys[:, 0]]
+    out = pol.outputs(seen[0])
+    assert out.shape == (7,) and np.all(np.isfinite(out))
+
+
+def test_a_policy_can_be_the_gymnasium_opponent(trained):
+    env = gymnasium.make("soccerlab/PenVersus-v0", opponent=f"sample:{trained}")
+    obs, _ = env.reset(seed=3)
+    for _ in range(50):
+        obs, r, term, trunc, _ = env.step(env.action_space.sample())
+        if term or trunc:
+            break
+    assert env.unwrapped.core.opponent == "net"
+
+
+def test_bad_policies_and_observations_are_refused(trained, tmp_path):
+    with pytest.raises(ValueError, match="not a soccerlab checkpoint|No such file|nonexistent"):
+        Policy.load(str(tmp_path / "nonexistent.slpol"))
+    bad = tmp_path / "bad.slpol"
+    bad.write_bytes(b"SLCK" + bytes(40))
+    with pytest.raises(ValueError):
+        Policy.load(str(bad))
+    pol = Policy.load(str(trained), mode="sample", seed=1)
+    with pytest.raises(ValueError, match="NaN"):
+        pol.act(np.full(12, np.nan, dtype=np.float32))
+    with pytest.raises(ValueError, match="12"):
+        pol.act(np.zeros(11, dtype=np.float32))
+    with pytest.raises(ValueError, match="row 1"):
+        obs = np.zeros((3, 12), dtype=np.float32)
+        obs[1, 4] = np.inf
+        pol.act_batch(obs)
+    with pytest.raises(ValueError, match="mode"):
+        Policy.load(str(trained), mode="argmax")
+    with pytest.raises(ValueError, match="unknown pen opponent"):
+        Env.pen(mode="versus", opponent="messi")
+
+
+def test_every_reward_option_is_offered():
+    def goal_reward(**kw):
+        env = Env.pen(mode="two_player", preset="classic", **kw)
+        env.reset(3)
+        # atul against atul in classic: blue scores at tick 76.
+        total = np.zeros(2)
+        for _ in range(76):
+            r, term, trunc = env.step([0, 0])
+            total += r
+        return total
+
+    assert goal_reward(reward="score").tolist() == [0.0, 0.0]
+    paper = Env.pen(reward="paper")
+    weights = Env.pen(reward=(100.0, 10.0, 0.1, 1.0))
+    paper.reset(1)
+    weights.reset(1)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        a = [int(x) for x in rng.integers(0, 8, size=2)]
+        r1, *_ = paper.step(a)
+        r2, *_ = weights.step(a)
+        assert np.array_equal(r1, r2)
+    for name in ["score", "misc", "v1", "paper"]:
+        Env.pen(mode="versus", reward=name)
+    with pytest.raises(ValueError, match="unknown pen reward"):
+        Env.pen(reward="goals")
+    with pytest.raises(ValueError, match="drills have their own"):
+        Env.pen(mode="drill", drill="volley", reward="paper")
+
+
+def test_elo_follows_the_core():
+    assert soccerlab.elo_expected(1500.0, 1500.0) == 0.5
+    elo = Elo(3, k=16.0, pinned=0)
+    elo.game(1, 0, 1.0)
+    elo.game(2, 1, 0.5)
+    r = elo.ratings
+    assert r[0] == 1500.0 and r[1] > 1500.0
+    with pytest.raises(ValueError):
+        elo.game(0, 5, 1.0)
+    with pytest.raises(ValueError):
+        elo.game(0, 1, 0.7)

@@ -1,0 +1,262 @@
+//! Elo ratings of Pen Football agents, the original's procedure (`reference/pen-football.md`
+//! §15), with its side bias removed:
+//!
+//! 1. **Baseline tournament** (`run_baseline_tournament`): a round robin among the pool's
+//!    players, `games` games per pair, K = 16, every player starting at 1,500 and every
+//!    rating shifted after **each** game so that the pinned player (the `atul` bot) stays
+//!    at 1,500.
+//! 2. **Incremental rating** (`run_incremental_elo_tournament`): a run's saved policies in
+//!    the order of their training steps; the first starts at 1,500, each later one at the
+//!    previous one's rating; each plays `games` games against pool players drawn uniformly,
+//!    K = 16, the pool's ratings updated too and re-pinned after every game.
+//!
+//! Differences from the original, on purpose: sides alternate (game `g` puts the rated
+//! player on red when `g` is even; the original always put it on red, and with blue
+//! winning kick ties in `classic` that biased every rating), and winners are match results
+//! (a goal, or the winner when a game is cut at `cap` ticks: the original's 500; unfinished
+//! games are draws, as in the original).
+//!
+//! Games are seeded from (seed, player, game) and the opponents drawn from their own stream,
+//! so a rating is reproducible; the games themselves do not depend on ratings, so they run
+//! on threads and their results are applied in game order.
+
+use super::agents::{Agent, Spec};
+use anyhow::{Result, anyhow, bail};
+use soccerlab_core::pen::{self, env::MatchResult};
+use soccerlab_core::play;
+use soccerlab_core::rating::{Elo, Score};
+use soccerlab_core::rng::{Purpose, Rng, episode_seed};
+
+/// The original's K in the baseline and incremental tournaments.
+pub const K: f32 = 16.0;
+
+/// Settings of a rating.
+#[derive(Clone, Debug)]
+pub struct Settings {
+    /// Physics preset.
+    pub preset: pen::Preset,
+    /// Games per pair in the baseline tournament.
+    pub pool_games: u32,
+    /// Games per rated policy.
+    pub games: u32,
+    /// Games are cut here (the original: 500 ticks); unfinished = draw.
+    pub cap: u32,
+    /// Seed.
+    pub seed: u64,
+    /// Threads for the games (results do not depend on it).
+    pub threads: usize,
+}
+
+/// A named player.
+#[derive(Clone, Debug)]
+pub struct Player {
+    /// What the tables call it.
+    pub name: String,
+    /// Its agent.
+    pub spec: Spec,
+}
+
+/// The pool after its round robin.
+#[derive(Clone, Debug)]
+pub struct Pool {
+    /// The players, the pinned one first.
+    pub players: Vec<Player>,
+    /// Their ratings.
+    pub ratings: Vec<f32>,
+}
+
+/// One rated policy of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rated {
+    /// The policy's training steps.
+    pub steps: u64,
+    /// Its rating after its games.
+    pub rating: f32,
+    /// Its score (win 1, draw ½) over its games.
+    pub score: f32,
+}
+
+/// The score of `a` (red when `a_red`) against `b` in one game seeded `seed`.
+fn game(
+    cfg: pen::env::Config,
+    a: &mut Agent,
+    b: &mut Agent,
+    a_red: bool,
+    seed: u64,
+) -> Result<Score> {
+    let mut env = pen::Env::new(cfg).map_err(|e| anyhow!("{e}"))?;
+    let g = if a_red {
+        play::pen_game(&mut env, a, b, seed, |_, _| {})
+    } else {
+        play::pen_game(&mut env, b, a, seed, |_, _| {})
+    }
+    .map_err(|e| anyhow!("{e}"))?;
+    Ok(match (g.result, a_red) {
+        (MatchResult::Red, true) | (MatchResult::Blue, false) => Score::Win,
+        (MatchResult::Draw, _) => Score::Draw,
+        _ => Score::Loss,
+    })
+}
+
+fn env_config(s: &Settings) -> pen::env::Config {
+    let mut c = pen::env::Config::two_player(s.preset);
+    c.match_cap = Some(s.cap);
+    c
+}
+
+/// Plays `jobs` (a, b, a on red, seed) on `threads` threads; results in job order.
+fn play_all(
+    cfg: pen::env::Config,
+    agents: &[Agent],
+    jobs: &[(usize, usize, bool, u64)],
+    threads: usize,
+) -> Result<Vec<Score>> {
+    let mut out = vec![Score::Draw; jobs.len()];
+    let threads = threads.clamp(1, jobs.len().max(1));
+    let chunk = jobs.len().div_ceil(threads).max(1);
+    let results: Vec<Result<()>> = std::thread::scope(|s| {
+        let handles: Vec<_> = out
+            .chunks_mut(chunk)
+            .zip(jobs.chunks(chunk))
+            .map(|(part, js)| {
+                s.spawn(move || -> Result<()> {
+                    for (o, &(a, b, a_red, seed)) in part.iter_mut().zip(js) {
+                        let (mut x, mut y) = (agents[a].clone(), agents[b].clone());
+                        *o = game(cfg, &mut x, &mut y, a_red, seed)?;
+                    }
+                    Ok(())
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(anyhow!("a game thread panicked")))
+            })
+            .collect()
+    });
+    for r in results {
+        r?;
+    }
+    Ok(out)
+}
+
+/// The baseline tournament (module docs): every pair plays `pool_games` games, sides
+/// alternating; player 0 is pinned at 1,500.
+pub fn baseline(players: Vec<Player>, s: &Settings) -> Result<Pool> {
+    if players.len() < 2 {
+        bail!("a pool needs at least two players");
+    }
+    let agents: Vec<Agent> = players
+        .iter()
+        .map(|p| p.spec.load())
+        .collect::<Result<_>>()?;
+    let root = Rng::derive_seed(s.seed, 0x7001);
+    let mut jobs = Vec::new();
+    for a in 0..players.len() {
+        for b in a + 1..players.len() {
+            for g in 0..s.pool_games {
+                let k = jobs.len() as u64;
+                jobs.push((a, b, g % 2 == 0, episode_seed(root, k)));
+            }
+        }
+    }
+    let scores = play_all(env_config(s), &agents, &jobs, s.threads)?;
+    let mut ratings = vec![soccerlab_core::rating::elo::BASE; players.len()];
+    let mut elo = Elo::new(&mut ratings, K, Some(0));
+    for (&(a, b, _, _), &score) in jobs.iter().zip(&scores) {
+        elo.game(a, b, score).map_err(|e| anyhow!("{e}"))?;
+    }
+    Ok(Pool { players, ratings })
+}
+
+/// Rates `policies` (a run's, in training order: (steps, agent)) incrementally against the
+/// pool (module docs); the pool's ratings move too. `tag` names the run in the seed, so two
+/// runs rated against the same pool play different games.
+pub fn incremental(
+    pool: &mut Pool,
+    policies: &[(u64, Spec)],
+    s: &Settings,
+    tag: u64,
+) -> Result<Vec<Rated>> {
+    let mut agents: Vec<Agent> = pool
+        .players
+        .iter()
+        .map(|p| p.spec.load())
+        .collect::<Result<_>>()?;
+    let n_pool = agents.len();
+    let root = Rng::derive_seed(s.seed, tag);
+    let mut pick = Rng::stream(root, 0, Purpose::EPISODE);
+    let mut out = Vec::with_capacity(policies.len());
+    let mut prev = soccerlab_core::rating::elo::BASE;
+    for (i, (steps, spec)) in policies.iter().enumerate() {
+        agents.truncate(n_pool);
+        agents.push(spec.load()?);
+        let me = n_pool;
+        let jobs: Vec<(usize, usize, bool, u64)> = (0..s.games)
+            .map(|g| {
+                let opp = pick.below(n_pool as u32) as usize;
+                let seed = episode_seed(Rng::derive_seed(root, i as u64 + 1), g as u64);
+                (me, opp, g % 2 == 0, seed)
+            })
+            .collect();
+        let scores = play_all(env_config(s), &agents, &jobs, s.threads)?;
+        let mut ratings = pool.ratings.clone();
+        ratings.push(prev);
+        let mut elo = Elo::new(&mut ratings, K, Some(0));
+        let mut points = 0.0f32;
+        for (&(a, b, _, _), &score) in jobs.iter().zip(&scores) {
+            elo.game(a, b, score).map_err(|e| anyhow!("{e}"))?;
+            points += score.value();
+        }
+        prev = ratings[me];
+        pool.ratings.copy_from_slice(&ratings[..n_pool]);
+        out.push(Rated {
+            steps: *steps,
+            rating: prev,
+            score: points / s.games.max(1) as f32,
+        });
+    }
+    Ok(out)
+}
+
+/// A run folder's saved policies (`policies/step-N.slpol`) in training order.
+pub fn run_policies(dir: &std::path::Path) -> Result<Vec<(u64, Spec)>> {
+    let pdir = dir.join("policies");
+    let rd = std::fs::read_dir(&pdir).map_err(|e| {
+        anyhow!(
+            "reading {}: {e} (is {} a pen train run folder?)",
+            pdir.display(),
+            dir.display()
+        )
+    })?;
+    let mut out = Vec::new();
+    for entry in rd {
+        let p = entry
+            .map_err(|e| anyhow!("reading {}: {e}", pdir.display()))?
+            .path();
+        let Some(stem) = p.file_name().and_then(|n| n.to_str()) else {
+            continue;
+        };
+        let Some(n) = stem
+            .strip_prefix("step-")
+            .and_then(|r| r.strip_suffix(".slpol"))
+            .and_then(|n| n.parse::<u64>().ok())
+        else {
+            continue;
+        };
+        out.push((
+            n,
+            Spec::Net {
+                path: p,
+                sample: true,
+            },
+        ));
+    }
+    if out.is_empty() {
+        bail!("{} holds no saved policies (step-N.slpol)", pdir.display());
+    }
+    out.sort_by_key(|(n, _)| *n);
+    Ok(out)
+}
