@@ -120,6 +120,72 @@ impl Arena {
         self.learner_rng.is_valid() && self.opponent_rng.is_valid()
     }
 
+    /// The learner's action from its network outputs (`logits`: the 6 of the three heads),
+    /// sampled from its seat's stream: the heads' actions and their log-probability.
+    pub fn sample_learner(&mut self, logits: &[f32]) -> Result<([u32; HEADS], f32), RolloutError> {
+        let (a, logp) = Heads::PEN
+            .sample(logits, &mut self.learner_rng)
+            .map_err(|_| RolloutError::NonFinite)?;
+        Ok(([a[0], a[1], a[2]], logp))
+    }
+
+    /// The opponent's action: its bot's, or sampled from a network's `logits` (6 values)
+    /// from its seat's stream.
+    pub fn opponent_action(&mut self, logits: Option<&[f32]>) -> Result<u32, RolloutError> {
+        match logits {
+            None => Ok(self.bot.act(&self.slot.env, self.opponent())),
+            Some(l) => {
+                let (b, _) = Heads::PEN
+                    .sample(l, &mut self.opponent_rng)
+                    .map_err(|_| RolloutError::NonFinite)?;
+                Ok(b[0] | b[1] << 1 | b[2] << 2)
+            }
+        }
+    }
+
+    /// Plays one step with the learner's heads' actions and the opponent's action. When the
+    /// game ends it is counted in `tally`, `final_obs` gets the learner's last observation
+    /// (before the reset) and the copy moves to its next episode with both players reseated.
+    /// Returns the learner's reward and the step's status.
+    pub fn advance(
+        &mut self,
+        mine: [u32; HEADS],
+        theirs: u32,
+        tally: &mut Tally,
+        final_obs: &mut [f32; OBS],
+    ) -> Result<(f32, crate::env::Status), RolloutError> {
+        let mut actions = [0u32; 2];
+        actions[self.learner()] = mine[0] | mine[1] << 1 | mine[2] << 2;
+        actions[self.opponent()] = theirs;
+        let mut rewards = [0.0f32; 2];
+        let status = self
+            .slot
+            .env
+            .step(&actions, &mut rewards)
+            .map_err(RolloutError::Step)?;
+        let r = rewards[self.learner()];
+        self.episode_return += r;
+        if status.done() {
+            let _ = self.slot.env.observe(self.learner(), final_obs);
+            let side = self.learner();
+            let won = match self.slot.env.result() {
+                Some(MatchResult::Red) => Some(side == 0),
+                Some(MatchResult::Blue) => Some(side == 1),
+                _ => None,
+            };
+            match won {
+                Some(true) => tally.wins[side] += 1,
+                Some(false) => tally.losses[side] += 1,
+                None => tally.draws[side] += 1,
+            }
+            tally.ticks += u64::from(self.slot.env.ticks());
+            tally.returns += f64::from(self.episode_return);
+            self.slot.next_episode();
+            self.seat_players();
+        }
+        Ok((r, status))
+    }
+
     fn seat_players(&mut self) {
         let seed = self.slot.env.seed();
         let (me, them) = (self.learner(), self.opponent());
@@ -302,7 +368,6 @@ pub fn collect(
     if !sizes_ok {
         return Err(RolloutError::Length);
     }
-    let heads = Heads::PEN;
     let (obs, rest) = scratch.split_at_mut(e * OBS);
     let (opp_obs, rest) = rest.split_at_mut(e * OBS);
     let (out, rest) = rest.split_at_mut(e * OUTPUTS);
@@ -336,66 +401,30 @@ pub fn collect(
         for (c, copy) in copies.iter_mut().enumerate() {
             let k = t * e + c;
             let row = &out[c * OUTPUTS..(c + 1) * OUTPUTS];
-            let (a, logp) = heads
-                .sample(&row[..6], &mut copy.learner_rng)
-                .map_err(|_| RolloutError::NonFinite)?;
+            let (a, logp) = copy.sample_learner(&row[..6])?;
             rollout.obs[k * OBS..(k + 1) * OBS].copy_from_slice(&obs[c * OBS..(c + 1) * OBS]);
-            rollout.actions[k * HEADS..(k + 1) * HEADS].copy_from_slice(&a[..HEADS]);
+            rollout.actions[k * HEADS..(k + 1) * HEADS].copy_from_slice(&a);
             rollout.logp[k] = logp;
             rollout.values[k] = row[6];
-            let mine = a[0] | a[1] << 1 | a[2] << 2;
             let theirs = match opponent {
-                Opponent::Bot => copy.bot.act(&copy.slot.env, copy.opponent()),
+                Opponent::Bot => copy.opponent_action(None)?,
                 Opponent::Net(_) => {
-                    let r = &opp_out[c * OUTPUTS..c * OUTPUTS + 6];
-                    let (b, _) = heads
-                        .sample(r, &mut copy.opponent_rng)
-                        .map_err(|_| RolloutError::NonFinite)?;
-                    b[0] | b[1] << 1 | b[2] << 2
+                    copy.opponent_action(Some(&opp_out[c * OUTPUTS..c * OUTPUTS + 6]))?
                 }
             };
-            let mut actions = [0u32; 2];
-            actions[copy.learner()] = mine;
-            actions[copy.opponent()] = theirs;
-            let mut rewards = [0.0f32; 2];
-            let status = copy
-                .slot
-                .env
-                .step(&actions, &mut rewards)
-                .map_err(RolloutError::Step)?;
-            let r = rewards[copy.learner()];
+            let mut fo = [0.0f32; OBS];
+            let (r, status) = copy.advance(a, theirs, tally, &mut fo)?;
             rollout.rewards[k] = r;
             rollout.terminated[k] = status.terminated as u8;
             rollout.truncated[k] = status.truncated as u8;
             rollout.final_values[k] = 0.0;
-            copy.episode_return += r;
-            if status.done() {
-                if status.truncated && !status.terminated {
-                    let mut fo = [0.0f32; OBS];
-                    let _ = copy.slot.env.observe(copy.learner(), &mut fo);
-                    let mut fv = [0.0f32; OUTPUTS];
-                    mlp::forward_one(shape, params, &fo, &mut fv)
-                        .map_err(|_| RolloutError::Shape)?;
-                    if !fv[6].is_finite() {
-                        return Err(RolloutError::NonFinite);
-                    }
-                    rollout.final_values[k] = fv[6];
+            if status.truncated && !status.terminated {
+                let mut fv = [0.0f32; OUTPUTS];
+                mlp::forward_one(shape, params, &fo, &mut fv).map_err(|_| RolloutError::Shape)?;
+                if !fv[6].is_finite() {
+                    return Err(RolloutError::NonFinite);
                 }
-                let side = copy.learner();
-                let won = match copy.slot.env.result() {
-                    Some(MatchResult::Red) => Some(side == 0),
-                    Some(MatchResult::Blue) => Some(side == 1),
-                    _ => None,
-                };
-                match won {
-                    Some(true) => tally.wins[side] += 1,
-                    Some(false) => tally.losses[side] += 1,
-                    None => tally.draws[side] += 1,
-                }
-                tally.ticks += u64::from(copy.slot.env.ticks());
-                tally.returns += f64::from(copy.episode_return);
-                copy.slot.next_episode();
-                copy.seat_players();
+                rollout.final_values[k] = fv[6];
             }
         }
     }
@@ -432,4 +461,76 @@ pub fn advantages(
         last_values: rollout.last_values,
     };
     gae::compute(cfg, &r, advantages, returns)
+}
+
+/// The buffers of one game of [`play_episode`], each for the environment's longest game.
+#[derive(Debug)]
+pub struct EpisodeBuffers<'a> {
+    /// The learner's observations, `T × OBS`.
+    pub obs: &'a mut [f32],
+    /// Its actions, `T × HEADS`.
+    pub actions: &'a mut [u32],
+    /// Its rewards.
+    pub rewards: &'a mut [f32],
+}
+
+/// One whole game of `arena` (from where it stands to its end) with the learner's
+/// parameters, for episode-wise learners (REINFORCE): the learner's observations, actions
+/// (per head) and rewards are written into the buffers, which must hold the environment's
+/// longest episode; returns the game's length. Batch-1 forward passes: the same bits as the
+/// batched ones.
+pub fn play_episode(
+    shape: &Shape,
+    params: &[f32],
+    opponent: Opponent<'_>,
+    arena: &mut Arena,
+    buf: EpisodeBuffers<'_>,
+    tally: &mut Tally,
+) -> Result<usize, RolloutError> {
+    let EpisodeBuffers {
+        obs,
+        actions,
+        rewards,
+    } = buf;
+    if shape.inputs as usize != OBS || shape.outputs as usize != OUTPUTS {
+        return Err(RolloutError::Shape);
+    }
+    let cap = rewards.len();
+    if obs.len() != cap * OBS || actions.len() != cap * HEADS {
+        return Err(RolloutError::Length);
+    }
+    let games = tally.games();
+    let mut t = 0usize;
+    while tally.games() == games {
+        if t >= cap {
+            return Err(RolloutError::Length);
+        }
+        let o = &mut obs[t * OBS..(t + 1) * OBS];
+        let _ = arena.slot.env.observe(arena.learner(), o);
+        if o.iter().any(|v| !v.is_finite()) {
+            return Err(RolloutError::NonFinite);
+        }
+        let mut out = [0.0f32; OUTPUTS];
+        mlp::forward_one(shape, params, o, &mut out).map_err(|_| RolloutError::Shape)?;
+        if out.iter().any(|v| !v.is_finite()) {
+            return Err(RolloutError::NonFinite);
+        }
+        let (a, _) = arena.sample_learner(&out[..6])?;
+        let theirs = match opponent {
+            Opponent::Bot => arena.opponent_action(None)?,
+            Opponent::Net(p) => {
+                let mut oo = [0.0f32; OBS];
+                let _ = arena.slot.env.observe(arena.opponent(), &mut oo);
+                let mut po = [0.0f32; OUTPUTS];
+                mlp::forward_one(shape, p, &oo, &mut po).map_err(|_| RolloutError::Shape)?;
+                arena.opponent_action(Some(&po[..6]))?
+            }
+        };
+        actions[t * HEADS..(t + 1) * HEADS].copy_from_slice(&a);
+        let mut fo = [0.0f32; OBS];
+        let (r, _) = arena.advance(a, theirs, tally, &mut fo)?;
+        rewards[t] = r;
+        t += 1;
+    }
+    Ok(t)
 }

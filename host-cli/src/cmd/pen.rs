@@ -171,6 +171,9 @@ pub struct TrainArgs {
     /// Replace an existing run in --out.
     #[arg(long)]
     force: bool,
+    /// Algorithm: ppo or reinforce.
+    #[arg(long)]
+    algo: Option<String>,
     /// League: none (the baseline bot), recent (last-C uniform), pfsp (prioritized).
     #[arg(long)]
     league: Option<String>,
@@ -238,6 +241,19 @@ impl TrainArgs {
             Some(p) => RunConfig::from_file(p)?,
             None => RunConfig::default(),
         };
+        if let Some(a) = &self.algo {
+            c.algo = match a.as_str() {
+                "ppo" => soccerlab_std::pen::train::Algo::Ppo,
+                "reinforce" => soccerlab_std::pen::train::Algo::Reinforce,
+                _ => bail!(
+                    "unknown algorithm {:?} (known: ppo, reinforce)",
+                    soccerlab_std::clip(a)
+                ),
+            };
+        }
+        if self.lr.is_some() {
+            c.lr = self.lr;
+        }
         if let Some(l) = &self.league {
             c.league = match l.as_str() {
                 "none" => LeagueKind::None,
@@ -254,7 +270,7 @@ impl TrainArgs {
         }
         set!(
             opponent, reward, preset, steps, workers, copies, horizon, hidden, epochs, minibatch,
-            lr, ent_coef, seed, eval_every, eval_games
+            ent_coef, seed, eval_every, eval_games
         );
         c.resolve()?;
         Ok(c)

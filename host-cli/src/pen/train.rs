@@ -289,26 +289,28 @@ pub fn write_outputs(
 /// The report.
 pub fn report(s: &RunState, wall: std::time::Duration, steps_here: u64) -> String {
     let c = &s.config;
+    let net = c
+        .hidden
+        .iter()
+        .map(|h| h.to_string())
+        .collect::<Vec<_>>()
+        .join("-");
+    let batch = match c.algo {
+        train::Algo::Ppo => format!(
+            "{} workers x {} copies x {} steps = {} samples per update",
+            c.workers,
+            c.copies,
+            c.horizon,
+            c.samples()
+        ),
+        train::Algo::Reinforce => format!(
+            "one update per game, the {} environment copies playing in turn",
+            c.workers * c.copies
+        ),
+    };
     let mut r = format!(
-        "# Pen Football training run\n\n{:?} on the {} preset, {} reward, network 12-{}-7, league {:?} (opponent {}), learner on {} sides; {} workers x {} copies x {} steps = {} samples per update, {} updates, {} steps, seed {}.\n\n",
-        c.algo,
-        c.preset,
-        c.reward,
-        c.hidden
-            .iter()
-            .map(|h| h.to_string())
-            .collect::<Vec<_>>()
-            .join("-"),
-        c.league,
-        c.opponent,
-        c.sides,
-        c.workers,
-        c.copies,
-        c.horizon,
-        c.samples(),
-        s.updates,
-        s.steps,
-        c.seed
+        "# Pen Football training run\n\n{:?} on the {} preset, {} reward, network 12-{net}-7, league {:?} (opponent {}), learner on {} sides; {batch}; {} updates, {} steps, seed {}.\n\n",
+        c.algo, c.preset, c.reward, c.league, c.opponent, c.sides, s.updates, s.steps, c.seed
     );
     let secs = wall.as_secs_f64();
     if steps_here > 0 && secs > 0.0 {

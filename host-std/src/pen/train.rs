@@ -53,6 +53,9 @@ pub const MAX_POOL: u32 = 1000;
 pub enum Algo {
     /// PPO-clip with GAE (the reference's later runs).
     Ppo,
+    /// REINFORCE as the reference first ran it: one update per game, no baseline (Adam lr
+    /// 1e-4 by default); the run's environment copies play one game each in turn.
+    Reinforce,
 }
 
 /// How opponents are chosen.
@@ -110,8 +113,9 @@ pub struct RunConfig {
     pub epochs: u32,
     /// PPO minibatch size.
     pub minibatch: u32,
-    /// Adam learning rate.
-    pub lr: f32,
+    /// Adam learning rate (default: the algorithm's reference, 3e-4 for PPO, 1e-4 for
+    /// REINFORCE).
+    pub lr: Option<f32>,
     /// Learning rate at the end of the run for a linear schedule (none: constant).
     pub lr_end: Option<f32>,
     /// Clip range ε.
@@ -170,7 +174,7 @@ impl Default for RunConfig {
             horizon: 16,
             epochs: 10,
             minibatch: 256,
-            lr: 3e-4,
+            lr: None,
             lr_end: None,
             clip: 0.2,
             vf_coef: 0.5,
@@ -219,6 +223,14 @@ impl RunConfig {
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         serde_json::from_str(&text)
             .with_context(|| format!("{} is not a valid pen run configuration", path.display()))
+    }
+
+    /// The learning rate: the configured one, else the algorithm's reference.
+    pub fn lr(&self) -> f32 {
+        self.lr.unwrap_or(match self.algo {
+            Algo::Ppo => 3e-4,
+            Algo::Reinforce => 1e-4,
+        })
     }
 
     /// Samples per update.
@@ -322,7 +334,7 @@ impl RunConfig {
             ent_coef: self.ent_coef,
             epochs: self.epochs,
             minibatch: self.minibatch,
-            lr: self.lr,
+            lr: self.lr(),
             lr_end: self.lr_end,
             normalize_advantages: self.normalize_advantages,
             clip_value: self.clip_value,
@@ -352,6 +364,8 @@ pub struct Row {
     pub update: u64,
     /// Environment steps of the learner so far.
     pub steps: u64,
+    /// Samples this update learned from.
+    pub samples: u64,
     /// Games finished in this update's rollout.
     pub games: u32,
     /// Won as red and as blue.
@@ -713,6 +727,9 @@ pub fn drive(
     obs: &mut dyn Observer,
 ) -> Result<std::time::Duration> {
     let r = state.validate()?;
+    if state.config.algo == Algo::Reinforce {
+        return drive_reinforce(state, &r, threads, max_updates, obs);
+    }
     let cfg = state.config.clone();
     let shape = r.shape;
     let mut buf = Buffers::new(&cfg, &shape);
@@ -724,19 +741,7 @@ pub fn drive(
     let mut done_here = 0u64;
     while !state.done() && max_updates.is_none_or(|m| done_here < m) {
         // 1. Opponents, drawn in worker order from the league's stream.
-        let mut choices = Vec::with_capacity(cfg.workers as usize);
-        {
-            let mut entries = state.pool.entries.clone();
-            let league = r.sampling.and_then(|s| {
-                League::restore(&mut entries, state.pool.len, state.pool.head, cfg.window, s)
-            });
-            for _ in 0..cfg.workers {
-                choices.push(match &league {
-                    Some(l) => l.sample(&mut state.league_rng),
-                    None => Choice::Empty,
-                });
-            }
-        }
+        let choices: Vec<Choice> = (0..cfg.workers).map(|_| draw_opponent(state, &r)).collect();
         let mut counts = [0u32; 3];
         // 2. Rollouts.
         let mut tallies = Vec::with_capacity(cfg.workers as usize);
@@ -812,26 +817,10 @@ pub fn drive(
         }
         // League results: every finished game against a snapshot, wins then draws then
         // losses of each worker, in worker order.
-        if let Some(s) = r.sampling {
-            let mut entries = std::mem::take(&mut state.pool.entries);
-            if let Some(mut l) =
-                League::restore(&mut entries, state.pool.len, state.pool.head, cfg.window, s)
-            {
-                for (choice, t) in choices.iter().zip(&tallies) {
-                    if let Choice::Slot(k) = *choice {
-                        for (n, score) in [
-                            (t.wins[0] + t.wins[1], Score::Win),
-                            (t.draws[0] + t.draws[1], Score::Draw),
-                            (t.losses[0] + t.losses[1], Score::Loss),
-                        ] {
-                            for _ in 0..n {
-                                l.record(k, score);
-                            }
-                        }
-                    }
-                }
+        for (choice, t) in choices.iter().zip(&tallies) {
+            if let Choice::Slot(k) = *choice {
+                record(state, &r, k, t);
             }
-            state.pool.entries = entries;
         }
         // 3. The update.
         let progress = (state.steps as f64 / cfg.steps as f64) as f32;
@@ -889,6 +878,7 @@ pub fn drive(
         state.rows.push(Row {
             update: state.updates,
             steps: state.steps,
+            samples: cfg.samples(),
             games,
             wins: tally.wins,
             draws: tally.draws,
@@ -913,31 +903,204 @@ pub fn drive(
             lr: stats.lr,
         });
         // 4. Snapshots into the league.
-        if r.sampling.is_some() {
-            let before = state.steps - cfg.samples();
-            if state.steps / cfg.snapshot_every > before / cfg.snapshot_every {
-                let mut entries = std::mem::take(&mut state.pool.entries);
-                let s = r.sampling.unwrap_or(Sampling::Recent);
-                if let Some(mut l) =
-                    League::restore(&mut entries, state.pool.len, state.pool.head, cfg.window, s)
-                    && let Some((slot, _)) = l.push(state.steps)
-                {
-                    if slot < state.pool.snapshots.len() {
-                        state.pool.snapshots[slot] = state.params.clone();
-                    } else {
-                        state.pool.snapshots.push(state.params.clone());
-                    }
-                    state.pool.len = l.len();
-                    state.pool.head = l.head();
-                }
-                state.pool.entries = entries;
-            }
-        }
+        maybe_snapshot(state, &r, cfg.samples());
         // 5. Evaluation.
         let eval_due =
             (cfg.eval_every > 0 && state.updates.is_multiple_of(cfg.eval_every)) || state.done();
         if eval_due && cfg.eval_games > 0 {
             let e = evaluate(&cfg, &r, &state.params, state.updates, state.steps, threads)?;
+            state.evals.push(e);
+        }
+        obs.update(state);
+        if state.updates.is_multiple_of(cfg.checkpoint_every) || state.done() {
+            obs.checkpoint(state)?;
+        }
+    }
+    Ok(t0.elapsed())
+}
+
+/// Draws the opponent of the next rollout or game from the league (or the bot).
+fn draw_opponent(state: &mut RunState, r: &Resolved) -> Choice {
+    let mut entries = state.pool.entries.clone();
+    match r.sampling.and_then(|s| {
+        League::restore(
+            &mut entries,
+            state.pool.len,
+            state.pool.head,
+            state.config.window,
+            s,
+        )
+    }) {
+        Some(l) => l.sample(&mut state.league_rng),
+        None => Choice::Empty,
+    }
+}
+
+/// Records one game against the snapshot in `slot`.
+fn record(state: &mut RunState, r: &Resolved, slot: usize, t: &Tally) {
+    let Some(s) = r.sampling else { return };
+    let mut entries = std::mem::take(&mut state.pool.entries);
+    if let Some(mut l) = League::restore(
+        &mut entries,
+        state.pool.len,
+        state.pool.head,
+        state.config.window,
+        s,
+    ) {
+        for (n, score) in [
+            (t.wins[0] + t.wins[1], Score::Win),
+            (t.draws[0] + t.draws[1], Score::Draw),
+            (t.losses[0] + t.losses[1], Score::Loss),
+        ] {
+            for _ in 0..n {
+                l.record(slot, score);
+            }
+        }
+    }
+    state.pool.entries = entries;
+}
+
+/// Adds a snapshot of the learner to the league when one is due after `samples` more steps.
+fn maybe_snapshot(state: &mut RunState, r: &Resolved, samples: u64) {
+    let Some(s) = r.sampling else { return };
+    let every = state.config.snapshot_every;
+    let before = state.steps - samples;
+    if state.steps / every <= before / every {
+        return;
+    }
+    let mut entries = std::mem::take(&mut state.pool.entries);
+    if let Some(mut l) = League::restore(
+        &mut entries,
+        state.pool.len,
+        state.pool.head,
+        state.config.window,
+        s,
+    ) && let Some((slot, _)) = l.push(state.steps)
+    {
+        if slot < state.pool.snapshots.len() {
+            state.pool.snapshots[slot] = state.params.clone();
+        } else {
+            state.pool.snapshots.push(state.params.clone());
+        }
+        state.pool.len = l.len();
+        state.pool.head = l.head();
+    }
+    state.pool.entries = entries;
+}
+
+/// REINFORCE (module docs of [`Algo::Reinforce`]): game after game on the run's arenas in
+/// turn, one update after each.
+fn drive_reinforce(
+    state: &mut RunState,
+    r: &Resolved,
+    threads: usize,
+    max_updates: Option<u64>,
+    obs: &mut dyn Observer,
+) -> Result<std::time::Duration> {
+    use soccerlab_core::learn::reinforce;
+    let cfg = state.config.clone();
+    let shape = r.shape;
+    let cap = cfg.max_ticks as usize;
+    let (mut o, mut a, mut rw) = (
+        vec![0.0f32; cap * tp::OBS],
+        vec![0u32; cap * tp::HEADS],
+        vec![0.0f32; cap],
+    );
+    let rcfg = reinforce::Config {
+        gamma: cfg.gamma,
+        lr: cfg.lr(),
+        chunk: 256,
+        max_grad_norm: cfg.max_grad_norm,
+    };
+    let mut work = vec![0.0f32; reinforce::workspace_len(&shape, rcfg.chunk as usize, cap)];
+    let t0 = Instant::now();
+    let mut done_here = 0u64;
+    while !state.done() && max_updates.is_none_or(|m| done_here < m) {
+        let choice = draw_opponent(state, r);
+        let k = (state.updates % state.copies.len() as u64) as usize;
+        let mut tally = Tally::default();
+        let n = {
+            let opponent = match choice {
+                Choice::SelfPlay => Opponent::Net(&state.params),
+                Choice::Slot(s) => Opponent::Net(&state.pool.snapshots[s]),
+                Choice::Empty => Opponent::Bot,
+            };
+            let params = state.params.clone();
+            let buf = tp::EpisodeBuffers {
+                obs: &mut o,
+                actions: &mut a,
+                rewards: &mut rw,
+            };
+            tp::play_episode(
+                &shape,
+                &params,
+                opponent,
+                &mut state.copies[k],
+                buf,
+                &mut tally,
+            )
+            .map_err(|e| Diverged {
+                update: state.updates + 1,
+                reason: e.to_string(),
+            })?
+        };
+        if let Choice::Slot(s) = choice {
+            record(state, r, s, &tally);
+        }
+        let stats = {
+            let adam = Adam::resume(
+                adam::Config::TORCH,
+                state.adam,
+                &mut state.adam_m,
+                &mut state.adam_v,
+            )
+            .map_err(|e| anyhow!("{e}"))?;
+            let mut learner = reinforce::Learner::new(rcfg, shape, Heads::PEN, adam, &mut work)
+                .map_err(|e| anyhow!("{e}"))?;
+            let mut params = state.params.clone();
+            let ep = reinforce::Episode {
+                obs: &o[..n * tp::OBS],
+                actions: &a[..n * tp::HEADS],
+                rewards: &rw[..n],
+            };
+            let s = learner.update(&mut params, &ep).map_err(|e| Diverged {
+                update: state.updates + 1,
+                reason: e.to_string(),
+            })?;
+            state.adam = learner.adam().state();
+            state.params = params;
+            s
+        };
+        state.updates += 1;
+        state.steps += n as u64;
+        done_here += 1;
+        let counts = match choice {
+            Choice::Slot(_) => [1, 0, 0],
+            Choice::SelfPlay => [0, 1, 0],
+            Choice::Empty => [0, 0, 1],
+        };
+        state.rows.push(Row {
+            update: state.updates,
+            steps: state.steps,
+            samples: n as u64,
+            games: tally.games(),
+            wins: tally.wins,
+            draws: tally.draws,
+            losses: tally.losses,
+            mean_ticks: tally.ticks as f32,
+            mean_return: tally.returns as f32,
+            opponents: counts,
+            policy_loss: stats.loss,
+            grad_norm: stats.grad_norm,
+            lr: rcfg.lr,
+            ..Row::default()
+        });
+        maybe_snapshot(state, r, n as u64);
+        // Evaluations and checkpoints every `eval_every` / `checkpoint_every` games.
+        let due =
+            (cfg.eval_every > 0 && state.updates.is_multiple_of(cfg.eval_every)) || state.done();
+        if due && cfg.eval_games > 0 {
+            let e = evaluate(&cfg, r, &state.params, state.updates, state.steps, threads)?;
             state.evals.push(e);
         }
         obs.update(state);
