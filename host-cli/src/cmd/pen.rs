@@ -16,6 +16,22 @@ pub enum PenCommand {
     /// Train an agent with PPO into a run folder (progress bar with steps/s and the win rate
     /// against the baseline bot; --resume continues a killed run bit for bit).
     Train(Box<TrainArgs>),
+    /// Train an agent from scratch on the embedded defaults (a few minutes), then show it
+    /// against the baseline bot: match tallies on both sides and a GIF of a game on each.
+    Demo {
+        /// Output folder.
+        #[arg(long, default_value = "runs/pen-demo")]
+        out: PathBuf,
+        /// Environment steps to train for.
+        #[arg(long, default_value_t = 2_457_600)]
+        steps: u64,
+        /// Worker threads (0: one per core; results do not depend on it).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Replace an existing output.
+        #[arg(long)]
+        force: bool,
+    },
     /// Elo ratings, the original's procedure: a round robin of a stable pool (the baseline
     /// bot pinned at 1,500), then each run's saved policies rated incrementally against it
     /// (sides alternated, games cut at --cap ticks); a ratings table and Elo-versus-steps plot.
@@ -75,6 +91,10 @@ pub enum PenCommand {
         /// Rating-game cap (the original's Elo scripts use 500); unfinished = draw.
         #[arg(long)]
         cap: Option<u32>,
+        /// Kick-off jitter in [0, 1]: varied starts (0, the default: the original's fixed
+        /// kick-off, where a greedy agent against atul plays one game over and over).
+        #[arg(long, default_value_t = 0.0)]
+        jitter: f32,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -315,6 +335,22 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
             println!("wrote {}", out.display());
             Ok(())
         }
+        PenCommand::Demo {
+            out,
+            steps,
+            threads,
+            force,
+        } => {
+            let threads = if threads == 0 {
+                std::thread::available_parallelism().map_or(1, |n| n.get())
+            } else {
+                threads
+            };
+            let r = pen::demo::run(&out, steps, threads, force, ui.progress)?;
+            print!("{r}");
+            println!("wrote {}", out.display());
+            Ok(())
+        }
         PenCommand::Train(a) => {
             let threads = if a.threads == 0 {
                 std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -355,6 +391,7 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
             seed,
             max_ticks,
             cap,
+            jitter,
             quiet,
         } => {
             let m = pen::play::MatchSpec {
@@ -365,6 +402,7 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
                 seed,
                 max_ticks,
                 cap,
+                jitter,
             };
             let bar = (ui.progress && !quiet && games > 1)
                 .then(|| crate::progress::bar(games, &format!("{} v {}", m.red, m.blue), "games"));

@@ -8,6 +8,7 @@
 //! | `soccerlab pen watch` | one game rendered as a GIF (and SVG), optionally recorded | [`play`], [`render`], [`trajectory`] |
 //! | `soccerlab pen replay` | a recorded game re-simulated, verified, rendered | [`trajectory`], [`render`] |
 
+pub mod demo;
 pub mod elo_cmd;
 pub mod render;
 pub mod train;

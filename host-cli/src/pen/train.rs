@@ -4,6 +4,9 @@
 //! RUN/config.json        the resolved configuration
 //! RUN/state.slrun        the whole run state (checkpoint kind PENR), written atomically
 //! RUN/policy.slpol       the latest policy alone (kind PENP): an agent for `pen match`
+//! RUN/best.slpol         the policy of the best evaluation so far (the higher of its two
+//!                        sides' lower greedy win rate; sampling breaks ties), saved when
+//!                        it happens
 //! RUN/policies/          a policy every `save_every` steps (step-000000409600.slpol), for `pen elo`
 //! RUN/metrics.csv        one row per update
 //! RUN/evals.csv          evaluations against the baseline bot
@@ -51,8 +54,22 @@ struct FolderObserver<'a> {
     steps0: u64,
 }
 
+/// An evaluation's rank for `best.slpol`: the lower greedy win rate of the two sides, then
+/// the lower sampling one.
+fn rank(e: &train::Eval) -> (u32, u32) {
+    (e.greedy[0].min(e.greedy[1]), e.sampled[0].min(e.sampled[1]))
+}
+
 impl Observer for FolderObserver<'_> {
     fn update(&mut self, s: &RunState) {
+        // A new best evaluation of this update's parameters: saved at once (atomically), so
+        // a resumed run's best is the file on disk and the evaluations before it.
+        if let Some((last, before)) = s.evals.split_last()
+            && last.update == s.updates
+            && before.iter().all(|e| rank(e) < rank(last))
+        {
+            let _ = PolicyFile::of_run(s).save(&self.folder.dir.join("best.slpol"));
+        }
         if let Some(b) = &self.bar {
             b.set_position(s.steps.min(s.config.steps));
             let rate = (s.steps - self.steps0) as f64 / self.t0.elapsed().as_secs_f64().max(1e-9);

@@ -80,7 +80,7 @@ fn short_name(s: &Spec) -> String {
 }
 
 /// A match's settings.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct MatchSpec {
     /// Physics preset.
     pub preset: Preset,
@@ -96,6 +96,9 @@ pub struct MatchSpec {
     pub max_ticks: u32,
     /// Rating-game cap (the original's Elo scripts: 500); unfinished = draw.
     pub cap: Option<u32>,
+    /// Kick-off jitter in [0, 1] (0: the original's fixed kick-off; against a deterministic
+    /// bot a greedy agent then plays one game over and over).
+    pub jitter: f32,
 }
 
 /// Plays the match: `games` two-player games of `soccerlab_core::pen::env` (first goal
@@ -108,6 +111,7 @@ pub fn play_match(m: &MatchSpec, mut tick: impl FnMut(u64)) -> Result<Tally> {
     let mut cfg = Config::two_player(m.preset);
     cfg.max_ticks = m.max_ticks;
     cfg.match_cap = m.cap;
+    cfg.start_jitter = m.jitter;
     let mut env = pen::Env::new(cfg).map_err(|e| anyhow!("pen match: {e}"))?;
     let (mut r, mut b) = (m.red.load()?, m.blue.load()?);
     soccerlab_core::play::pen_match(&mut env, &mut r, &mut b, m.seed, m.games, |g, _| {
@@ -147,6 +151,7 @@ mod tests {
             seed,
             max_ticks: 1800,
             cap: None,
+            jitter: 0.0,
         }
     }
 
