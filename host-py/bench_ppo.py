@@ -36,8 +36,14 @@ soccerlab's trainer is the release CLI (`target/release/soccerlab`, built with `
 --release -p soccerlab-cli` when missing), run for the same number of steps with `--threads`
 T, no evaluations and no saved policies; its figure is the report's "This process: N steps
 in S s (R steps/s ...)" line, which includes its first update and its checkpoints (so it is,
-if anything, a little low). Runs alternate NumPy / soccerlab per thread count so that load
-from other users of the machine falls on both.
+if anything, a little low). soccerlab's rollout / update split is estimated from a second run
+with `--epochs 1`. Runs alternate NumPy / soccerlab per thread count so that load from other
+users of the machine falls on both, and ratios are taken per repeat.
+
+Two more columns keep the comparison honest: soccerlab at T threads against the best NumPy run
+at <= T threads (OpenBLAS with 2 threads is slower than with 1 at these sizes, 256 x 128
+matrices, and collapses when the cores are shared), and steps per CPU-second (all threads of
+the process), which other users of the machine disturb much less than steps per second.
 
 The learning check trains the NumPy PPO for `--learn-updates` updates and prints its mean score
 against atul (win 1, draw 1/2, loss 0, over the games that finished) in the first and the last
@@ -190,7 +196,9 @@ class Rollouts:
             for side in ("red", "blue")
         ]
         self.half = half
-        self.obs = np.concatenate([v.reset(seed + i * half)[:, 0, :] for i, v in enumerate(self.vecs)])
+        self.obs = np.concatenate(
+            [v.reset(seed + i * half)[:, 0, :] for i, v in enumerate(self.vecs)]
+        )
         self.rng = np.random.default_rng(seed)
         e, t = COPIES, HORIZON
         self.b_obs = np.empty((t, e, OBS), F32)
@@ -313,7 +321,8 @@ def ppo_update(net, opt, batch, rng):
         order = rng.permutation(n)
         for s in range(0, n, MINIBATCH):
             idx = order[s : s + MINIBATCH]
-            _, gout, acts, st = minibatch_loss(net, obs[idx], act[idx], logp_old[idx], adv[idx], ret[idx])
+            mb = (obs[idx], act[idx], logp_old[idx], adv[idx], ret[idx])
+            _, gout, acts, st = minibatch_loss(net, *mb)
             net.backward(acts, gout)
             opt.step(net.flat, net.grad)
             steps += 1
@@ -398,7 +407,8 @@ def soccerlab_binary(path):
         path = os.path.join(ROOT, "target", "release", "soccerlab")
         if not os.path.exists(path):
             print("building soccerlab-cli (cargo build --release -p soccerlab-cli) ...", flush=True)
-            subprocess.run(["cargo", "build", "--release", "-p", "soccerlab-cli"], cwd=ROOT, check=True)
+            cmd = ["cargo", "build", "--release", "-p", "soccerlab-cli"]
+            subprocess.run(cmd, cwd=ROOT, check=True)
     if not os.path.exists(path):
         sys.exit(f"no soccerlab binary at {path}")
     return path
@@ -436,7 +446,8 @@ def soccerlab_run(binary, steps, threads, seed=1, epochs=EPOCHS):
                 for r in csv.DictReader(f)
             ]
         return {"steps": int(m[1]), "secs": float(m[2]), "steps_per_s": float(m[3]),
-                "process_wall_s": wall, "steps_per_cpu_s": int(m[1]) / cpu if cpu > 0 else float("nan"),
+                "process_wall_s": wall,
+                "steps_per_cpu_s": int(m[1]) / cpu if cpu > 0 else float("nan"),
                 "rows": rows}
     finally:
         shutil.rmtree(out, ignore_errors=True)
@@ -471,7 +482,8 @@ def learning_check(updates, binary, seed):
         runs["soccerlab"] = soccerlab_run(binary, updates * HORIZON * COPIES, 0, seed)["rows"]
     for name, rows in runs.items():
         (s0, g0), (s1, g1) = score(rows[:k]), score(rows[-k:])
-        line = f"  {name:<10} updates 1-{k}: {s0:.3f} ({g0} games)   updates {updates - k + 1}-{updates}: {s1:.3f} ({g1} games)"
+        line = (f"  {name:<10} updates 1-{k}: {s0:.3f} ({g0} games)   "
+                f"updates {updates - k + 1}-{updates}: {s1:.3f} ({g1} games)")
         if "stats" in rows[-1]:
             line += f"   entropy {rows[0]['stats'][2]:.2f} -> {rows[-1]['stats'][2]:.2f}"
         print(line)
@@ -496,16 +508,19 @@ def main():
         description=__doc__.splitlines()[0],
         epilog="See the module docstring (head of this file) for what is measured and how.",
     )
-    p.add_argument("--updates", type=int, default=20, help="timed updates per run, after 1 warm-up (default 20)")
+    p.add_argument("--updates", type=int, default=20,
+                   help="timed updates per run, after 1 warm-up (default 20)")
     p.add_argument("--threads", choices=("1", "2", "both"), default="both",
                    help="BLAS threads of the NumPy PPO and --threads of soccerlab (default both)")
     p.add_argument("--env-threads", default="1",
                    help="VecEnv threads of the NumPy PPO: a number, or 'same' for the BLAS count "
                    "(default 1: VecEnv's default, and faster for 64 copies a VecEnv)")
-    p.add_argument("--repeats", type=int, default=1, help="runs per configuration; the table shows median (min-max)")
+    p.add_argument("--repeats", type=int, default=1,
+                   help="runs per configuration; the table shows median (min-max)")
     p.add_argument("--learn-updates", type=int, default=100,
                    help="updates of the learning check (0: skip it; default 100)")
-    p.add_argument("--soccerlab", metavar="PATH", help="soccerlab CLI binary (default target/release/soccerlab, built when missing)")
+    p.add_argument("--soccerlab", metavar="PATH",
+                   help="soccerlab CLI (default target/release/soccerlab, built when missing)")
     p.add_argument("--no-soccerlab", action="store_true", help="time the NumPy PPO only")
     p.add_argument("--seed", type=int, default=1)
     args = p.parse_args()
@@ -556,11 +571,14 @@ def main():
             t10 = np.array([samples / s["steps_per_s"] for s in res[t]["sl"]])
             t1 = np.array([samples / s["steps_per_s"] for s in res[t]["sl1"]])
             epoch = (t10 - t1) / (EPOCHS - 1)
-            best = [max(res[u]["np"][k]["steps_per_s"] for u in threads if u <= t)
-                    for k in range(args.repeats)]
+            if all(u in threads for u in range(1, t + 1)):
+                best = [max(res[u]["np"][k]["steps_per_s"] for u in range(1, t + 1))
+                        for k in range(args.repeats)]
+                best_text = ratio_text([s / b for s, b in zip(sls, best)])
+            else:
+                best_text = "- (needs --threads both)"
             row += (f" {span(sls)} | {ms(np.median(t1 - epoch))} | {ms(np.median(EPOCHS * epoch))} "
-                    f"| {ratio_text([s / n for s, n in zip(sls, nps)])} "
-                    f"| {ratio_text([s / b for s, b in zip(sls, best)])} |")
+                    f"| {ratio_text([s / n for s, n in zip(sls, nps)])} | {best_text} |")
         print(row)
     if binary:
         print("\nsoccerlab's split is estimated from a second run with --epochs 1 "
@@ -571,11 +589,13 @@ def main():
         # written at the end), the NumPy one only its timed updates.
         print("\nsteps per CPU-second (all threads; less sensitive to load from other users): "
               "median (min-max)\n")
-        print("| threads | numpy PPO | soccerlab (whole process) | soccerlab / numpy |\n|---|---|---|---|")
+        print("| threads | numpy PPO | soccerlab (whole process) | soccerlab / numpy |")
+        print("|---|---|---|---|")
         for t in threads:
             nc = [r["steps_per_cpu_s"] for r in res[t]["np"]]
             sc = [s["steps_per_cpu_s"] for s in res[t]["sl"]]
-            print(f"| {t} | {span(nc)} | {span(sc)} | {ratio_text([s / n for s, n in zip(sc, nc)])} |")
+            rs = ratio_text([s / n for s, n in zip(sc, nc)])
+            print(f"| {t} | {span(nc)} | {span(sc)} | {rs} |")
     if args.learn_updates:
         learning_check(args.learn_updates, binary, args.seed)
 
