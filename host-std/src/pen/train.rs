@@ -132,6 +132,9 @@ pub struct RunConfig {
     pub max_grad_norm: Option<f32>,
     /// Target KL for early stopping of an update.
     pub target_kl: Option<f32>,
+    /// Rewards are multiplied by this before the advantages and value targets are computed
+    /// (1: the reference; the score reward's ±100 makes the value loss dwarf the policy's).
+    pub reward_scale: f32,
     /// Discount γ.
     pub gamma: f32,
     /// GAE λ.
@@ -183,6 +186,7 @@ impl Default for RunConfig {
             clip_value: None,
             max_grad_norm: None,
             target_kl: None,
+            reward_scale: 1.0,
             gamma: 0.99,
             lambda: 0.95,
             truncation: "bootstrap".into(),
@@ -302,6 +306,9 @@ impl RunConfig {
         }
         if !(self.gamma > 0.0 && self.gamma <= 1.0 && (0.0..=1.0).contains(&self.lambda)) {
             bail!("gamma must be in (0, 1] and lambda in [0, 1]");
+        }
+        if !(self.reward_scale.is_finite() && self.reward_scale > 0.0) {
+            bail!("reward_scale must be a positive number");
         }
         if !(0.0..=1.0).contains(&self.eval_jitter) {
             bail!("eval_jitter must be in [0, 1]");
@@ -652,6 +659,7 @@ fn run_jobs(
     shape: &Shape,
     params: &[f32],
     gae: &gae::Config,
+    reward_scale: f32,
 ) {
     let work = |job: &mut Job<'_>| {
         let r = tp::collect(
@@ -663,6 +671,11 @@ fn run_jobs(
             job.scratch,
             &mut job.tally,
         );
+        if reward_scale != 1.0 {
+            for x in job.rollout.rewards.iter_mut() {
+                *x *= reward_scale;
+            }
+        }
         job.error = match r {
             Err(e) => Some(e.to_string()),
             Ok(()) => tp::advantages(
@@ -799,7 +812,7 @@ pub fn drive(
                     error: None,
                 });
             }
-            run_jobs(&mut jobs, threads, &shape, params, &r.gae);
+            run_jobs(&mut jobs, threads, &shape, params, &r.gae, cfg.reward_scale);
             for job in &jobs {
                 if let Some(e) = &job.error {
                     return Err(Diverged {
@@ -1058,6 +1071,11 @@ fn drive_reinforce(
             let mut learner = reinforce::Learner::new(rcfg, shape, Heads::PEN, adam, &mut work)
                 .map_err(|e| anyhow!("{e}"))?;
             let mut params = state.params.clone();
+            if cfg.reward_scale != 1.0 {
+                for x in rw[..n].iter_mut() {
+                    *x *= cfg.reward_scale;
+                }
+            }
             let ep = reinforce::Episode {
                 obs: &o[..n * tp::OBS],
                 actions: &a[..n * tp::HEADS],
