@@ -59,6 +59,8 @@ pub enum Buffer {
     Grads,
     /// The backward scratch.
     Scratch,
+    /// The gradients of the loss with respect to the inputs ([`backward_with_inputs`]).
+    DInputs,
 }
 
 /// Why a shape or a call was refused (nothing was written).
@@ -463,7 +465,8 @@ pub fn forward_one(
 /// [`forward`] filled (read only); `scratch` holds at least [`Shape::scratch_len`] values.
 ///
 /// At a ReLU, the gradient passes where the activation is > 0 (PyTorch's
-/// `threshold_backward`). The gradient with respect to the inputs is not computed.
+/// `threshold_backward`). The gradient with respect to the inputs is not computed (see
+/// [`backward_with_inputs`]).
 // Eight slices and sizes, all needed; bundling them would only move the checks.
 #[allow(clippy::too_many_arguments)]
 pub fn backward(
@@ -475,6 +478,73 @@ pub fn backward(
     d_outputs: &[f32],
     grads: &mut [f32],
     scratch: &mut [f32],
+) -> Result<(), Error> {
+    backward_into(
+        shape, params, inputs, batch, workspace, d_outputs, grads, scratch, None,
+    )
+}
+
+/// [`backward`], and also the gradient of the loss with respect to the inputs, written to
+/// `d_inputs` (`batch × shape.inputs`, overwritten): for a network whose inputs are
+/// themselves computed (a feature extractor below it). The parameter gradients have the
+/// same bits as [`backward`]'s; `d_inputs[r][i] = Σ_o δ[r][o] · w[i][o]` over the first
+/// layer's outputs `o` in order, from 0, as every activation gradient (no ReLU mask: the
+/// inputs are not an activation of this network).
+///
+/// ```
+/// use soccerlab_core::policy::mlp;
+/// // 2 → 1 linear, y = 1·x0 + 2·x1 + 0.5: ∂y/∂x = (1, 2).
+/// let s = mlp::Shape::new(2, &[], 1).unwrap();
+/// let (mut g, mut dx) = ([0.0; 3], [0.0; 2]);
+/// let mut scratch = [0.0; 8];
+/// mlp::backward_with_inputs(&s, &[1.0, 2.0, 0.5], &[3.0, -1.0], 1, &[], &[1.0], &mut g,
+///     &mut scratch, &mut dx).unwrap();
+/// assert_eq!(dx, [1.0, 2.0]);
+/// assert_eq!(g, [3.0, -1.0, 1.0]);
+/// ```
+#[allow(clippy::too_many_arguments)]
+pub fn backward_with_inputs(
+    shape: &Shape,
+    params: &[f32],
+    inputs: &[f32],
+    batch: usize,
+    workspace: &[f32],
+    d_outputs: &[f32],
+    grads: &mut [f32],
+    scratch: &mut [f32],
+    d_inputs: &mut [f32],
+) -> Result<(), Error> {
+    shape.validate()?;
+    exact(
+        Buffer::DInputs,
+        (batch as u64).saturating_mul(shape.inputs as u64),
+        d_inputs.len(),
+    )?;
+    backward_into(
+        shape,
+        params,
+        inputs,
+        batch,
+        workspace,
+        d_outputs,
+        grads,
+        scratch,
+        Some(d_inputs),
+    )
+}
+
+/// The body of [`backward`] and [`backward_with_inputs`].
+#[allow(clippy::too_many_arguments)]
+fn backward_into(
+    shape: &Shape,
+    params: &[f32],
+    inputs: &[f32],
+    batch: usize,
+    workspace: &[f32],
+    d_outputs: &[f32],
+    grads: &mut [f32],
+    scratch: &mut [f32],
+    mut d_inputs: Option<&mut [f32]>,
 ) -> Result<(), Error> {
     shape.validate()?;
     let rows = |w: usize| (batch as u64).saturating_mul(w as u64);
@@ -546,6 +616,20 @@ pub fn backward(
         transpose(batch, n_in, x, xt);
         gemm(n_in, n_out, batch, xt, delta, gw, Init::Keep, false);
         if l == 0 {
+            if let Some(d_in) = d_inputs.as_deref_mut() {
+                // The input gradient: delta · wᵀ as for a hidden activation below, through
+                // the transposed weights when they fit the scratch (the same sums either
+                // way), without a ReLU mask.
+                let w = &params[layer.weights..layer.bias];
+                let d_in = &mut d_in[..batch * n_in];
+                if batch == 1 || n_in * n_out > wt.len() {
+                    gemm_nt(batch, n_in, n_out, delta, w, d_in);
+                } else {
+                    let wt = &mut wt[..n_in * n_out];
+                    transpose(n_in, n_out, w, wt);
+                    gemm(batch, n_in, n_out, delta, wt, d_in, Init::Zero, false);
+                }
+            }
             break;
         }
         // Gradient of the input activation: delta (batch × n_out) · wᵀ (n_out × n_in),
@@ -1017,6 +1101,93 @@ pub(crate) mod tests {
         backward(&s, &p, &x, batch, &ws, &c, &mut g2, &mut scratch).unwrap();
         for (a, b) in g.iter().zip(&g2) {
             assert!((*a * 2.0 - *b).abs() <= 1e-6 * (1.0 + a.abs()));
+        }
+    }
+
+    #[test]
+    fn input_gradients_match_finite_differences_and_keep_the_parameter_bits() {
+        // Shapes whose first layer fits the transposed-weight scratch (16 × 12 < 12 × 20)
+        // and one whose does not (40 × 9 > 9 × 3), so both input-gradient paths run; and a
+        // linear model (no hidden layer, no scratch for weights).
+        for (inputs, hidden, outputs) in
+            [(16u16, &[12u16, 20][..], 3u16), (40, &[9], 3), (5, &[], 4)]
+        {
+            let s = Shape::new(inputs, hidden, outputs).unwrap();
+            let mut p = vec![0.0; s.param_count()];
+            init(&s, &mut p, &mut Rng::from_seed(21)).unwrap();
+            let (n_in, n_out) = (inputs as usize, outputs as usize);
+            let batch = 6;
+            let x = random(batch * n_in, 22);
+            let c = random(batch * n_out, 23);
+            let mut ws = vec![0.0; s.workspace_len(batch)];
+            let mut y = vec![0.0; batch * n_out];
+            forward(&s, &p, &x, batch, &mut ws, &mut y).unwrap();
+            let mut scratch = vec![0.0; s.scratch_len(batch)];
+            let mut g = vec![0.0; s.param_count()];
+            backward(&s, &p, &x, batch, &ws, &c, &mut g, &mut scratch).unwrap();
+            let mut g2 = vec![0.0; s.param_count()];
+            let mut dx = vec![f32::NAN; batch * n_in];
+            backward_with_inputs(&s, &p, &x, batch, &ws, &c, &mut g2, &mut scratch, &mut dx)
+                .unwrap();
+            assert!(g.iter().zip(&g2).all(|(a, b)| a.to_bits() == b.to_bits()));
+            // Row by row (the dot-product path) gives the same bits.
+            for r in 0..batch {
+                let xr = &x[r * n_in..(r + 1) * n_in];
+                let mut ws1 = vec![0.0; s.workspace_len(1)];
+                let mut y1 = vec![0.0; n_out];
+                forward(&s, &p, xr, 1, &mut ws1, &mut y1).unwrap();
+                let mut g1 = vec![0.0; s.param_count()];
+                let mut dx1 = vec![0.0; n_in];
+                let mut sc = vec![0.0; s.scratch_len(1)];
+                let cr = &c[r * n_out..(r + 1) * n_out];
+                backward_with_inputs(&s, &p, xr, 1, &ws1, cr, &mut g1, &mut sc, &mut dx1).unwrap();
+                let row = &dx[r * n_in..(r + 1) * n_in];
+                assert!(
+                    row.iter()
+                        .zip(&dx1)
+                        .all(|(a, b)| a.to_bits() == b.to_bits())
+                );
+            }
+            // ∂(Σ c ⊙ outputs)/∂x by central differences in f64.
+            let p64: Vec<f64> = p.iter().map(|&v| v as f64).collect();
+            let loss = |x: &[f64]| -> f64 {
+                let acts = forward_f64(&s, &p64, x);
+                acts.last()
+                    .unwrap()
+                    .iter()
+                    .zip(&c)
+                    .map(|(o, &c)| o * c as f64)
+                    .sum()
+            };
+            let x64: Vec<f64> = x.iter().map(|&v| v as f64).collect();
+            for k in 0..x64.len() {
+                let (mut up, mut down) = (x64.clone(), x64.clone());
+                up[k] += 1e-6;
+                down[k] -= 1e-6;
+                let fd = (loss(&up) - loss(&down)) / 2e-6;
+                assert!(
+                    (dx[k] as f64 - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "{s:?} input {k}: {} vs {fd}",
+                    dx[k]
+                );
+            }
+            assert!(matches!(
+                backward_with_inputs(
+                    &s,
+                    &p,
+                    &x,
+                    batch,
+                    &ws,
+                    &c,
+                    &mut g2,
+                    &mut scratch,
+                    &mut dx[1..]
+                ),
+                Err(Error::Length {
+                    buffer: Buffer::DInputs,
+                    ..
+                })
+            ));
         }
     }
 
