@@ -27,8 +27,10 @@
 //! | [`mlp`] | a ReLU MLP over caller parameters: PyTorch's default init, batched and batch-1 forward, backward |
 //! | [`dist`] | factored categorical heads over MLP outputs: sampling, greedy, log-probabilities, entropy and their gradient |
 //! | [`net`] | a network as a policy (greedy or sampling): a frozen checkpoint sits in any seat |
+//! | [`feudal`] | the feudal manager/worker network (§13): forward, backward, goal state, acting, a frozen feudal policy |
 
 pub mod dist;
+pub mod feudal;
 pub mod grid;
 pub mod mlp;
 pub mod net;
