@@ -8,11 +8,13 @@
 //! | [`adam`] | Adam as `torch.optim.Adam`, gradient-norm clipping | Kingma and Ba (2015); PyTorch documentation |
 //! | [`gae`] | generalised advantage estimation, truncation bootstrapped or cut | Schulman et al. (2016) |
 //! | [`ppo`] | PPO-clip over an MLP with factored heads and a value output | Schulman et al. (2017) |
+//! | [`feudal`] | PPO for the feudal network: worker and manager in one loss | Schulman et al. (2017); Vezhnevets et al. (2017) |
 //! | [`reinforce`] | REINFORCE as Pen Football's reference ran it (no baseline) | Williams (1992) |
 //!
 //! Every rule is plain `f32` arithmetic in a fixed order over caller storage.
 
 pub mod adam;
+pub mod feudal;
 pub mod gae;
 pub mod policy_iteration;
 pub mod ppo;
