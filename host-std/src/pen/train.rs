@@ -143,6 +143,9 @@ pub struct RunConfig {
     pub truncation: String,
     /// Training games are cut at this tick (the original: 1,800).
     pub max_ticks: u32,
+    /// Kick-off jitter of training games in [0, 1] (0: the original's fixed kick-off; the
+    /// evaluations' varied starts are learned from when it matches `eval_jitter`).
+    pub train_jitter: f32,
     /// Seed of every random stream of the run.
     pub seed: u64,
     /// Updates between checkpoints.
@@ -191,6 +194,7 @@ impl Default for RunConfig {
             lambda: 0.95,
             truncation: "bootstrap".into(),
             max_ticks: 1800,
+            train_jitter: 0.0,
             seed: 1,
             checkpoint_every: 50,
             eval_every: 25,
@@ -255,6 +259,7 @@ impl RunConfig {
         let mut env = pen::env::Config::two_player(preset);
         env.reward = reward;
         env.max_ticks = self.max_ticks;
+        env.start_jitter = self.train_jitter;
         env.validate().map_err(|e| anyhow!("{e}"))?;
         let shape = Shape::new(tp::OBS as u16, &self.hidden, tp::OUTPUTS as u16)
             .map_err(|e| anyhow!("hidden layers {:?}: {e}", self.hidden))?;
