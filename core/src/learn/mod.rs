@@ -9,11 +9,13 @@
 //! | [`gae`] | generalised advantage estimation, truncation bootstrapped or cut | Schulman et al. (2016) |
 //! | [`ppo`] | PPO-clip over an MLP with factored heads and a value output | Schulman et al. (2017) |
 //! | [`reinforce`] | REINFORCE as Pen Football's reference ran it (no baseline) | Williams (1992) |
+//! | [`par`] | data-parallel chunk jobs behind a runner the host implements (no threads in the core) | — |
 //!
 //! Every rule is plain `f32` arithmetic in a fixed order over caller storage.
 
 pub mod adam;
 pub mod gae;
+pub mod par;
 pub mod policy_iteration;
 pub mod ppo;
 pub mod q;

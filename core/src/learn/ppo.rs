@@ -37,17 +37,44 @@
 //!   Stable-Baselines3 does (which compares against `1.5 · target_kl`: pass that if you
 //!   want its behaviour).
 //!
-//! Everything is deterministic: the shuffle is the only randomness, sums run in index order,
-//! and the network arithmetic is [`mlp`]'s. A minibatch whose loss or gradient is not
-//! finite stops the update with [`Error::NonFinite`] **before** its step; the inputs are
-//! checked for finiteness before anything moves.
+//! # Chunks (data-parallel, deterministic)
+//!
+//! With `chunks = K`, each minibatch of `b` samples (in its shuffled order) is cut into `K`
+//! contiguous chunks by [`par::chunk`] (the first `b mod K` chunks one sample longer; when
+//! `b < K` the last ones are empty and contribute nothing). First, on the calling thread,
+//! the minibatch's advantages are gathered and, when asked, normalised with the whole
+//! minibatch's mean and standard deviation (sums in index order). Then every chunk is one
+//! job for a [`Runner`]: it gathers its observations, runs its own forward pass, computes
+//! each of its samples' loss terms and output gradients (divided by `b`, the whole
+//! minibatch's size) with per-chunk sums of the loss terms in sample order, and runs its
+//! own backward into its own zeroed gradient. Then, in chunk order, the chunks' sums are
+//! added (chunk 0's, plus chunk 1's, …; the clip count is an integer) and divided by `b`,
+//! and their gradients are added elementwise into chunk 0's (`g₀ + g₁ + …`, one rounding
+//! per addition, left to right); clipping and the Adam step follow as above. The loss is
+//! the same function of the parameters for every `K` (the rows' sums are merely
+//! associated differently), so the bits depend on `K` — a configuration value — and never
+//! on the runner: [`Learner::update`] runs the chunks in order on the calling thread,
+//! [`Learner::update_with`] hands them to any runner (soccerlab-std's `exec::Threads`),
+//! and both give the same bits. `K = 1` is the plain computation above, with the same bits
+//! as before chunks existed (a forward row does not depend on its batch, and the backward
+//! adds rows in order into a zeroed gradient).
+//!
+//! Everything is deterministic: the shuffle is the only randomness, sums run in index order
+//! (within a chunk, then over the chunks in chunk order), and the network arithmetic is
+//! [`mlp`]'s. A minibatch whose loss or gradient is not finite stops the update with
+//! [`Error::NonFinite`] **before** its step; the inputs are checked for finiteness before
+//! anything moves. (Each chunk job runs its backward right after its forward, so a
+//! minibatch that the loss check or the KL target stops has computed a gradient that is
+//! then dropped: time, not bits.)
 
 use crate::learn::adam::{self, Adam};
+use crate::learn::par::{self, Runner};
 use crate::math;
 use crate::policy::dist::{self, Heads};
 use crate::policy::mlp::{self, Shape};
 use crate::rng::Rng;
 use core::fmt;
+use core::ops::Range;
 
 /// The hyperparameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,11 +101,17 @@ pub struct Config {
     pub max_grad_norm: Option<f32>,
     /// Stop the update when a minibatch's approximate KL divergence exceeds this.
     pub target_kl: Option<f32>,
+    /// Chunks each minibatch's rows are cut into, each with its own forward, backward and
+    /// gradient, the gradients summed in chunk order (module docs, "Chunks"):
+    /// `1..=min(minibatch, 64)`. 1 is the plain minibatch gradient. Part of the
+    /// configuration because it changes the bits (the sum runs in another order), not the
+    /// threads: they never change a bit.
+    pub chunks: u32,
 }
 
 impl Config {
     /// Pen Football's reference PPO (pen-football.md §14): clip 0.2, vf_coef 0.5, ent_coef
-    /// 0.01, 10 epochs, minibatch 256, Adam lr 3e-4, no options.
+    /// 0.01, 10 epochs, minibatch 256, Adam lr 3e-4, no options; one chunk.
     pub const PEN: Config = Config {
         clip: 0.2,
         vf_coef: 0.5,
@@ -91,6 +124,7 @@ impl Config {
         clip_value: None,
         max_grad_norm: None,
         target_kl: None,
+        chunks: 1,
     };
 
     /// The learning rate at `progress` (clamped to `[0, 1]`; NaN counts as 0).
@@ -176,7 +210,8 @@ pub enum Error {
     NoValue,
     /// A distribution function refused (cannot happen after the rollout's checks).
     Dist(dist::Error),
-    /// `minibatch` or `epochs` is 0, or a coefficient is not finite.
+    /// `minibatch` or `epochs` is 0, `chunks` is outside `1..=min(minibatch, 64)`, or a
+    /// coefficient is not finite.
     Config,
     /// A slice has the wrong length.
     Length {
@@ -231,7 +266,7 @@ impl fmt::Display for Error {
             Error::Dist(e) => write!(f, "distribution: {e}"),
             Error::Config => write!(
                 f,
-                "PPO needs epochs >= 1, minibatch >= 1 and finite coefficients"
+                "PPO needs epochs >= 1, minibatch >= 1, chunks in 1..=min(minibatch, 64) and finite coefficients"
             ),
             Error::Length {
                 buffer,
@@ -299,46 +334,187 @@ pub struct Stats {
 }
 
 /// Values of the workspace a [`Learner`] needs for minibatches of up to `minibatch`
-/// samples: the gathered observations, the forward workspace, outputs and their gradient,
-/// the advantages, the backward scratch and one gradient of every parameter.
-pub fn workspace_len(shape: &Shape, minibatch: usize) -> usize {
-    let (n_in, n_out) = (shape.inputs as usize, shape.outputs as usize);
-    minibatch * n_in
-        + shape.workspace_len(minibatch)
-        + 2 * minibatch * n_out
-        + minibatch
-        + shape.scratch_len(minibatch)
-        + shape.param_count()
+/// samples cut into `chunks` chunks (module docs; 0 counts as 1): the minibatch's
+/// advantages, then per chunk of up to `⌈minibatch / chunks⌉` rows the gathered
+/// observations, the forward workspace, the outputs and their gradient, the backward
+/// scratch and one gradient of every parameter.
+///
+/// ```
+/// use soccerlab_core::{learn::ppo, policy::mlp::Shape};
+/// let shape = Shape::new(12, &[128, 128], 7).unwrap();
+/// // Two chunks of 128 rows need one more gradient (and weight scratch) than one of 256.
+/// let (one, two) = (ppo::workspace_len(&shape, 256, 1), ppo::workspace_len(&shape, 256, 2));
+/// assert!(two > one + shape.param_count());
+/// ```
+pub fn workspace_len(shape: &Shape, minibatch: usize, chunks: usize) -> usize {
+    let chunks = chunks.max(1);
+    let cap = par::capacity(minibatch, chunks);
+    minibatch.saturating_add(chunks.saturating_mul(chunk_len(shape, cap)))
 }
 
-/// The workspace cut into its parts.
+/// Values of one chunk's part of the workspace, for up to `cap` rows.
+fn chunk_len(shape: &Shape, cap: usize) -> usize {
+    let (n_in, n_out) = (shape.inputs as usize, shape.outputs as usize);
+    cap.saturating_mul(n_in + 2 * n_out)
+        .saturating_add(shape.workspace_len(cap))
+        .saturating_add(shape.scratch_len(cap))
+        .saturating_add(shape.param_count())
+}
+
+/// One chunk's part of the workspace cut into its parts.
 struct Parts<'w> {
     obs: &'w mut [f32],
     acts: &'w mut [f32],
     out: &'w mut [f32],
     d_out: &'w mut [f32],
-    adv: &'w mut [f32],
     scratch: &'w mut [f32],
     grads: &'w mut [f32],
 }
 
-fn split<'w>(work: &'w mut [f32], shape: &Shape, minibatch: usize) -> Parts<'w> {
+/// Cuts one chunk's part (at least [`chunk_len`]`(shape, cap)` values, checked by the
+/// caller) for up to `cap` rows.
+fn split<'w>(work: &'w mut [f32], shape: &Shape, cap: usize) -> Parts<'w> {
     let (n_in, n_out) = (shape.inputs as usize, shape.outputs as usize);
-    let (obs, rest) = work.split_at_mut(minibatch * n_in);
-    let (acts, rest) = rest.split_at_mut(shape.workspace_len(minibatch));
-    let (out, rest) = rest.split_at_mut(minibatch * n_out);
-    let (d_out, rest) = rest.split_at_mut(minibatch * n_out);
-    let (adv, rest) = rest.split_at_mut(minibatch);
-    let (scratch, rest) = rest.split_at_mut(shape.scratch_len(minibatch));
+    let (obs, rest) = work.split_at_mut(cap * n_in);
+    let (acts, rest) = rest.split_at_mut(shape.workspace_len(cap));
+    let (out, rest) = rest.split_at_mut(cap * n_out);
+    let (d_out, rest) = rest.split_at_mut(cap * n_out);
+    let (scratch, rest) = rest.split_at_mut(shape.scratch_len(cap));
     let grads = &mut rest[..shape.param_count()];
     Parts {
         obs,
         acts,
         out,
         d_out,
-        adv,
         scratch,
         grads,
+    }
+}
+
+/// Per-chunk sums of the loss terms (over the chunk's rows, in row order).
+#[derive(Clone, Copy, Debug, Default)]
+struct Sums {
+    policy: f32,
+    value: f32,
+    entropy: f32,
+    approx_kl: f32,
+    clipped: u32,
+}
+
+/// One chunk of a minibatch: its rows (positions in the minibatch's sample list), its part
+/// of the workspace, and what it computed.
+struct Job<'w> {
+    rows: Range<usize>,
+    work: &'w mut [f32],
+    out: Result<Sums, Error>,
+}
+
+/// What every chunk of one minibatch reads.
+struct Minibatch<'c> {
+    config: Config,
+    shape: Shape,
+    heads: Heads,
+    /// Rows each chunk's part of the workspace is cut for.
+    cap: usize,
+    params: &'c [f32],
+    rollout: &'c Rollout<'c>,
+    samples: &'c [u32],
+    /// The minibatch's advantages, normalised over the whole minibatch when asked.
+    adv: &'c [f32],
+}
+
+impl Minibatch<'_> {
+    /// One chunk: gather its observations, forward, the loss gradient of each row (each
+    /// term divided by the whole minibatch's size), backward into its own zeroed gradient.
+    fn chunk(&self, rows: Range<usize>, work: &mut [f32]) -> Result<Sums, Error> {
+        let mut sums = Sums::default();
+        let b = rows.len();
+        if b == 0 {
+            return Ok(sums);
+        }
+        let (cfg, shape, heads, r) = (self.config, self.shape, self.heads, self.rollout);
+        let (n_in, n_out) = (shape.inputs as usize, shape.outputs as usize);
+        let n_heads = heads.count();
+        let n_logits = heads.logits();
+        let samples = &self.samples[rows.clone()];
+        let adv = &self.adv[rows];
+        let p = split(work, &shape, self.cap);
+        let obs = &mut p.obs[..b * n_in];
+        for (row, &s) in obs.chunks_exact_mut(n_in).zip(samples) {
+            let s = s as usize;
+            row.copy_from_slice(&r.obs[s * n_in..(s + 1) * n_in]);
+        }
+        let obs = &*obs;
+        let out = &mut p.out[..b * n_out];
+        mlp::forward(&shape, self.params, obs, b, p.acts, out).map_err(Error::Shape)?;
+
+        let nf = self.samples.len() as f32;
+        let (lo, hi) = (1.0 - cfg.clip, 1.0 + cfg.clip);
+        let d_out = &mut p.d_out[..b * n_out];
+        for (i, &s) in samples.iter().enumerate() {
+            let s = s as usize;
+            let row = &out[i * n_out..(i + 1) * n_out];
+            let d_row = &mut d_out[i * n_out..(i + 1) * n_out];
+            let (logits, value) = (&row[..n_logits], row[n_logits]);
+            let actions = &r.actions[s * n_heads..(s + 1) * n_heads];
+            let (old_logp, a) = (r.logp[s], adv[i]);
+            // Policy: max(−A·r, −A·clip(r)), its gradient with respect to log π (through
+            // ∂r/∂ log π = r) known once log π is: one pass of `grad_with`.
+            let mut policy = (0.0f32, 0.0f32, 0.0f32); // (loss, ratio, log ratio)
+            let ent_coef = -cfg.ent_coef / nf;
+            let (_, ent) = heads
+                .grad_with(logits, actions, &mut d_row[..n_logits], |logp, _| {
+                    let log_ratio = logp - old_logp;
+                    let ratio = math::exp(log_ratio);
+                    let (pg, d_logp) = surrogate(a, ratio, lo, hi);
+                    policy = (pg, ratio, log_ratio);
+                    (d_logp / nf, ent_coef)
+                })
+                .map_err(Error::Dist)?;
+            let (pg, ratio, log_ratio) = policy;
+
+            // Value: (V − R)², or the clipped variant.
+            let ret = r.returns[s];
+            let diff = value - ret;
+            let (vl, d_value) = match cfg.clip_value {
+                None => (diff * diff, 2.0 * diff),
+                Some(c) => {
+                    let dv = value - r.values[s];
+                    let (dv_c, passes) = if dv < -c {
+                        (-c, false)
+                    } else if dv > c {
+                        (c, false)
+                    } else {
+                        (dv, true)
+                    };
+                    let diff_c = (r.values[s] + dv_c) - ret;
+                    let g_c = if passes { 2.0 * diff_c } else { 0.0 };
+                    max_with_grad(diff * diff, 2.0 * diff, diff_c * diff_c, g_c)
+                }
+            };
+            d_row[n_logits] = cfg.vf_coef * d_value / nf;
+
+            sums.policy += pg;
+            sums.value += vl;
+            sums.entropy += ent;
+            sums.approx_kl += (ratio - 1.0) - log_ratio;
+            if math::abs(ratio - 1.0) > cfg.clip {
+                sums.clipped += 1;
+            }
+        }
+        p.grads.fill(0.0);
+        mlp::backward(
+            &shape,
+            self.params,
+            obs,
+            b,
+            p.acts,
+            d_out,
+            p.grads,
+            p.scratch,
+        )
+        .map_err(Error::Shape)?;
+        Ok(sums)
     }
 }
 
@@ -352,7 +528,7 @@ fn split<'w>(work: &'w mut [f32], shape: &Shape, minibatch: usize) -> Parts<'w> 
 /// let cfg = ppo::Config::PEN;
 /// let n = shape.param_count();
 /// let (mut m, mut v) = (vec![0.0; n], vec![0.0; n]);
-/// let mut work = vec![0.0; ppo::workspace_len(&shape, cfg.minibatch as usize)];
+/// let mut work = vec![0.0; ppo::workspace_len(&shape, cfg.minibatch as usize, 1)];
 /// let adam = Adam::new(adam::Config::TORCH, &mut m, &mut v).unwrap();
 /// let learner = ppo::Learner::new(cfg, shape, Heads::PEN, adam, &mut work).unwrap();
 /// # let _ = learner;
@@ -360,7 +536,7 @@ fn split<'w>(work: &'w mut [f32], shape: &Shape, minibatch: usize) -> Parts<'w> 
 #[derive(Debug)]
 pub struct Learner<'a> {
     /// The hyperparameters (may change between updates, e.g. an entropy schedule; the
-    /// workspace must fit `minibatch`).
+    /// workspace must fit `minibatch` and `chunks`).
     pub config: Config,
     shape: Shape,
     heads: Heads,
@@ -430,10 +606,16 @@ impl<'a> Learner<'a> {
             .chain(c.clip_value.iter())
             .chain(c.max_grad_norm.iter())
             .all(|v| v.is_finite());
-        if c.epochs == 0 || c.minibatch == 0 || !finite {
+        if c.epochs == 0
+            || c.minibatch == 0
+            || c.chunks == 0
+            || c.chunks > c.minibatch
+            || c.chunks as usize > par::MAX_CHUNKS
+            || !finite
+        {
             return Err(Error::Config);
         }
-        let needed = workspace_len(&self.shape, c.minibatch as usize);
+        let needed = workspace_len(&self.shape, c.minibatch as usize, c.chunks as usize);
         if self.work.len() < needed {
             return Err(Error::Length {
                 buffer: Buffer::Work,
@@ -500,9 +682,10 @@ impl<'a> Learner<'a> {
         Ok(n)
     }
 
-    /// One PPO update over `rollout` (module docs). `indices` holds at least `n` values
-    /// (the shuffled order; its first `n` are overwritten), `rng` drives the shuffles and
-    /// `progress ∈ [0, 1]` the learning-rate schedule.
+    /// One PPO update over `rollout` (module docs) with the chunks run in order on this
+    /// thread: [`Learner::update_with`] and [`par::Sequential`]. `indices` holds at least
+    /// `n` values (the shuffled order; its first `n` are overwritten), `rng` drives the
+    /// shuffles and `progress ∈ [0, 1]` the learning-rate schedule.
     ///
     /// On error nothing moved, except after [`Error::NonFinite`]: the minibatches before
     /// the bad one took their steps (their parameters are finite), the bad one none.
@@ -513,6 +696,27 @@ impl<'a> Learner<'a> {
         indices: &mut [u32],
         rng: &mut Rng,
         progress: f32,
+    ) -> Result<Stats, Error> {
+        self.update_with(
+            params,
+            rollout,
+            indices,
+            rng,
+            progress,
+            &mut par::Sequential,
+        )
+    }
+
+    /// [`Learner::update`] with each minibatch's chunks handed to `runner` (module docs,
+    /// "Chunks"): the same bits whatever the runner and however many threads it uses.
+    pub fn update_with<R: Runner>(
+        &mut self,
+        params: &mut [f32],
+        rollout: &Rollout<'_>,
+        indices: &mut [u32],
+        rng: &mut Rng,
+        progress: f32,
+        runner: &mut R,
     ) -> Result<Stats, Error> {
         self.check_config()?;
         let n = self.check_rollout(params, rollout)?;
@@ -544,7 +748,7 @@ impl<'a> Learner<'a> {
                     epoch,
                     minibatch: mb as u32,
                 };
-                let l = self.forward_loss(params, rollout, samples)?;
+                let l = self.minibatch(params, rollout, samples, runner)?;
                 if !l.loss.is_finite() {
                     return Err(bad);
                 }
@@ -558,13 +762,17 @@ impl<'a> Learner<'a> {
                     stats.early_stop = true;
                     break 'epochs;
                 }
-                let norm = self.backward(params, samples.len(), cfg.max_grad_norm)?;
+                let (shape, minibatch, chunks) = (self.shape, self.minibatch_len(), self.chunks());
+                let grads = grads_of(self.work, &shape, minibatch, chunks);
+                let norm = match cfg.max_grad_norm {
+                    Some(m) => adam::clip_grad_norm(grads, m),
+                    None => adam::grad_norm(grads),
+                };
                 if !norm.is_finite() {
                     return Err(bad);
                 }
-                let p = split(self.work, &self.shape, cfg.minibatch as usize);
                 self.adam
-                    .step(lr, params, p.grads)
+                    .step(lr, params, grads)
                     .map_err(|_| Error::Length {
                         buffer: Buffer::Params,
                         needed: self.adam.len() as u64,
@@ -585,8 +793,9 @@ impl<'a> Learner<'a> {
     }
 
     /// The loss of the minibatch `samples` (indices into `rollout`, at most `minibatch` of
-    /// them) and its gradient with respect to the parameters, without a step: the
-    /// computation [`Learner::update`] does per minibatch, for tests and diagnostics.
+    /// them) and its gradient with respect to the parameters (unclipped), without a step:
+    /// the computation [`Learner::update`] does per minibatch, chunks included, for tests
+    /// and diagnostics.
     pub fn gradient(
         &mut self,
         params: &[f32],
@@ -605,132 +814,114 @@ impl<'a> Learner<'a> {
         if let Some(&s) = samples.iter().find(|&&s| s as usize >= n) {
             return Err(Error::BadSample { sample: s });
         }
-        let l = self.forward_loss(params, rollout, samples)?;
-        self.backward(params, samples.len(), None)?;
-        let p = split(self.work, &self.shape, self.config.minibatch as usize);
-        Ok((l, p.grads))
+        let l = self.minibatch(params, rollout, samples, &mut par::Sequential)?;
+        Ok((l, self.grads()))
     }
 
-    /// Forward pass and loss of one minibatch; leaves ∂L/∂outputs in the workspace.
-    fn forward_loss(
+    fn minibatch_len(&self) -> usize {
+        self.config.minibatch as usize
+    }
+
+    fn chunks(&self) -> usize {
+        self.config.chunks as usize
+    }
+
+    /// The minibatch gradient: chunk 0's gradient, where the chunks are summed.
+    fn grads(&mut self) -> &mut [f32] {
+        let (shape, minibatch, chunks) = (self.shape, self.minibatch_len(), self.chunks());
+        grads_of(self.work, &shape, minibatch, chunks)
+    }
+
+    /// One minibatch (at most `minibatch` samples, at least one, checked): the advantages
+    /// gathered and normalised over the whole minibatch in index order, then one job per
+    /// chunk (forward, loss gradient, backward into the chunk's own gradient) run by
+    /// `runner`, then the chunks combined in chunk order: the loss sums added, each
+    /// gradient added to chunk 0's, which holds the minibatch gradient afterwards. The
+    /// first chunk (in chunk order) that failed gives the error.
+    fn minibatch<R: Runner>(
         &mut self,
         params: &[f32],
-        r: &Rollout<'_>,
+        rollout: &Rollout<'_>,
         samples: &[u32],
+        runner: &mut R,
     ) -> Result<Losses, Error> {
         let cfg = self.config;
-        let (shape, heads) = (self.shape, self.heads);
-        let (n_in, n_out) = (shape.inputs as usize, shape.outputs as usize);
-        let n_heads = heads.count();
-        let n_logits = heads.logits();
+        let (minibatch, chunks) = (self.minibatch_len(), self.chunks());
+        let cap = par::capacity(minibatch, chunks);
         let b = samples.len();
-        let p = split(self.work, &shape, cfg.minibatch as usize);
-        for (row, &s) in p.obs.chunks_exact_mut(n_in).zip(samples) {
-            let s = s as usize;
-            row.copy_from_slice(&r.obs[s * n_in..(s + 1) * n_in]);
-        }
-        let out = &mut p.out[..b * n_out];
-        mlp::forward(&shape, params, &p.obs[..b * n_in], b, p.acts, out).map_err(Error::Shape)?;
-
-        let adv = &mut p.adv[..b];
+        let (adv, mut rest) = self.work.split_at_mut(minibatch);
+        let adv = &mut adv[..b];
         for (a, &s) in adv.iter_mut().zip(samples) {
-            *a = r.advantages[s as usize];
+            *a = rollout.advantages[s as usize];
         }
         if cfg.normalize_advantages && b > 1 {
             normalize(adv);
         }
-
-        let nf = b as f32;
-        let (lo, hi) = (1.0 - cfg.clip, 1.0 + cfg.clip);
-        let mut sums = Losses::default();
-        let mut clipped = 0u32;
-        for (i, &s) in samples.iter().enumerate() {
-            let s = s as usize;
-            let row = &out[i * n_out..(i + 1) * n_out];
-            let d_row = &mut p.d_out[i * n_out..(i + 1) * n_out];
-            let (logits, value) = (&row[..n_logits], row[n_logits]);
-            let actions = &r.actions[s * n_heads..(s + 1) * n_heads];
-            let (old_logp, a) = (r.logp[s], adv[i]);
-            // Policy: max(−A·r, −A·clip(r)), its gradient with respect to log π (through
-            // ∂r/∂ log π = r) known once log π is: one pass of `grad_with`.
-            let mut policy = (0.0f32, 0.0f32, 0.0f32); // (loss, ratio, log ratio)
-            let ent_coef = -cfg.ent_coef / nf;
-            let (_, ent) = heads
-                .grad_with(logits, actions, &mut d_row[..n_logits], |logp, _| {
-                    let log_ratio = logp - old_logp;
-                    let ratio = math::exp(log_ratio);
-                    let (pg, d_logp) = surrogate(a, ratio, lo, hi);
-                    policy = (pg, ratio, log_ratio);
-                    (d_logp / nf, ent_coef)
-                })
-                .map_err(Error::Dist)?;
-            let (pg, ratio, log_ratio) = policy;
-
-            // Value: (V − R)², or the clipped variant.
-            let ret = r.returns[s];
-            let diff = value - ret;
-            let (vl, d_value) = match cfg.clip_value {
-                None => (diff * diff, 2.0 * diff),
-                Some(c) => {
-                    let dv = value - r.values[s];
-                    let (dv_c, passes) = if dv < -c {
-                        (-c, false)
-                    } else if dv > c {
-                        (c, false)
-                    } else {
-                        (dv, true)
-                    };
-                    let diff_c = (r.values[s] + dv_c) - ret;
-                    let g_c = if passes { 2.0 * diff_c } else { 0.0 };
-                    max_with_grad(diff * diff, 2.0 * diff, diff_c * diff_c, g_c)
-                }
+        let mut jobs = heapless::Vec::<Job<'_>, { par::MAX_CHUNKS }>::new();
+        let len = chunk_len(&self.shape, cap);
+        for c in 0..chunks {
+            let (work, tail) = core::mem::take(&mut rest).split_at_mut(len);
+            rest = tail;
+            let job = Job {
+                rows: par::chunk(b, chunks, c),
+                work,
+                out: Ok(Sums::default()),
             };
-            d_row[n_logits] = cfg.vf_coef * d_value / nf;
-
-            sums.policy += pg;
-            sums.value += vl;
-            sums.entropy += ent;
-            sums.approx_kl += (ratio - 1.0) - log_ratio;
-            if math::abs(ratio - 1.0) > cfg.clip {
-                clipped += 1;
+            if jobs.push(job).is_err() {
+                return Err(Error::Config);
             }
         }
-        let policy = sums.policy / nf;
-        let value = sums.value / nf;
-        let entropy = sums.entropy / nf;
+        let ctx = Minibatch {
+            config: cfg,
+            shape: self.shape,
+            heads: self.heads,
+            cap,
+            params,
+            rollout,
+            samples,
+            adv,
+        };
+        runner.run(&mut jobs, |job: &mut Job<'_>| {
+            job.out = ctx.chunk(job.rows.clone(), job.work);
+        });
+        let Some((first, others)) = jobs.split_first_mut() else {
+            return Err(Error::Config);
+        };
+        let mut total = first.out?;
+        let grads = split(first.work, &self.shape, cap).grads;
+        for job in others.iter_mut().filter(|j| !j.rows.is_empty()) {
+            let s = job.out?;
+            total.policy += s.policy;
+            total.value += s.value;
+            total.entropy += s.entropy;
+            total.approx_kl += s.approx_kl;
+            total.clipped += s.clipped;
+            par::add_into(grads, split(job.work, &self.shape, cap).grads);
+        }
+        let nf = b as f32;
+        let policy = total.policy / nf;
+        let value = total.value / nf;
+        let entropy = total.entropy / nf;
         Ok(Losses {
             loss: policy + cfg.vf_coef * value - cfg.ent_coef * entropy,
             policy,
             value,
             entropy,
-            approx_kl: sums.approx_kl / nf,
-            clip_fraction: clipped as f32 / nf,
+            approx_kl: total.approx_kl / nf,
+            clip_fraction: total.clipped as f32 / nf,
         })
     }
+}
 
-    /// Backward pass of the last [`Learner::forward_loss`] of `b` samples into the
-    /// workspace gradient; clips it when asked; returns the norm before clipping.
-    fn backward(&mut self, params: &[f32], b: usize, max_norm: Option<f32>) -> Result<f32, Error> {
-        let shape = self.shape;
-        let (n_in, n_out) = (shape.inputs as usize, shape.outputs as usize);
-        let p = split(self.work, &shape, self.config.minibatch as usize);
-        p.grads.fill(0.0);
-        mlp::backward(
-            &shape,
-            params,
-            &p.obs[..b * n_in],
-            b,
-            p.acts,
-            &p.d_out[..b * n_out],
-            p.grads,
-            p.scratch,
-        )
-        .map_err(Error::Shape)?;
-        Ok(match max_norm {
-            Some(m) => adam::clip_grad_norm(p.grads, m),
-            None => adam::grad_norm(p.grads),
-        })
-    }
+/// Chunk 0's gradient in a workspace for `minibatch` and `chunks` (sizes checked).
+fn grads_of<'w>(
+    work: &'w mut [f32],
+    shape: &Shape,
+    minibatch: usize,
+    chunks: usize,
+) -> &'w mut [f32] {
+    let cap = par::capacity(minibatch, chunks);
+    split(&mut work[minibatch..], shape, cap).grads
 }
 
 /// The clipped surrogate `max(−A·r, −A·clip(r, lo, hi))` of one sample and its derivative
@@ -823,7 +1014,7 @@ mod tests {
                 params,
                 m: vec![0.0; n],
                 v: vec![0.0; n],
-                work: vec![0.0; workspace_len(shape, cfg.minibatch as usize)],
+                work: vec![0.0; workspace_len(shape, cfg.minibatch as usize, cfg.chunks as usize)],
             }
         }
     }
@@ -925,15 +1116,22 @@ mod tests {
     }
 
     #[test]
-    fn the_loss_gradient_matches_finite_differences() {
+    fn the_loss_gradient_matches_finite_differences_whatever_the_chunks() {
         let shape = Shape::new(3, &[6], 5).unwrap();
         let heads = Heads::new(&[2, 2], true).unwrap();
-        for options in [false, true] {
+        // The plain gradient per option, for the chunked ones to be compared with.
+        let mut plain: Vec<(f32, Vec<f32>)> = Vec::new();
+        // 8 samples in 3 chunks (3, 3, 2) and in 8 chunks of one.
+        for (options, chunks) in [false, true]
+            .into_iter()
+            .flat_map(|o| [1u32, 3, 8].map(|c| (o, c)))
+        {
             let cfg = Config {
                 minibatch: 8,
                 normalize_advantages: options,
                 clip_value: options.then_some(0.2),
                 ent_coef: 0.05,
+                chunks,
                 ..Config::PEN
             };
             let mut st = Store::new(&shape, &cfg, 3);
@@ -955,6 +1153,18 @@ mod tests {
             let (losses, grads) = learner.gradient(&st.params, &d.rollout(), &all).unwrap();
             let grads = grads.to_vec();
             assert!(losses.clip_fraction > 0.3 && losses.clip_fraction < 0.7);
+            if chunks == 1 {
+                plain.push((losses.loss, grads.clone()));
+            }
+            // The same math summed in another order: equal within rounding.
+            let (loss1, grads1) = plain.last().unwrap();
+            assert!((losses.loss - loss1).abs() <= 1e-6 * (1.0 + loss1.abs()));
+            for (a, b) in grads.iter().zip(grads1) {
+                assert!(
+                    (a - b).abs() <= 1e-6 * (1.0 + b.abs()),
+                    "{chunks}: {a} vs {b}"
+                );
+            }
             let p64: Vec<f64> = st.params.iter().map(|&v| v as f64).collect();
             let l64 = loss_f64(&cfg, &shape, &heads, &p64, &d);
             assert!(
@@ -973,7 +1183,7 @@ mod tests {
                 let err = (grads[k] as f64 - fd).abs();
                 assert!(
                     err < 1e-5 + 1e-3 * fd.abs(),
-                    "options {options} param {k}: {} vs {fd}",
+                    "options {options} chunks {chunks} param {k}: {} vs {fd}",
                     grads[k]
                 );
             }
@@ -1036,13 +1246,14 @@ mod tests {
         };
         let (before, after) = bandit(cfg, 15);
         assert!(after > 0.95 && after > before, "{before} -> {after}");
-        // With every option on, too.
+        // With every option on and the minibatches in chunks, too.
         let cfg = Config {
             normalize_advantages: true,
             clip_value: Some(0.2),
             max_grad_norm: Some(0.5),
             lr_end: Some(1e-3),
             target_kl: Some(0.05),
+            chunks: 4,
             ..cfg
         };
         let (before, after) = bandit(cfg, 15);
@@ -1057,10 +1268,19 @@ mod tests {
 
     #[test]
     fn non_finite_inputs_and_losses_leave_the_parameters_alone() {
+        // Chunked or not, run in order or not: the same errors before any step.
+        for chunks in [1u32, 4] {
+            non_finite(chunks, &mut par::Sequential);
+            non_finite(chunks, &mut Reverse);
+        }
+    }
+
+    fn non_finite(chunks: u32, runner: &mut impl Runner) {
         let shape = Shape::new(4, &[8], 5).unwrap();
         let heads = Heads::new(&[2, 2], true).unwrap();
         let cfg = Config {
             minibatch: 8,
+            chunks,
             ..Config::PEN
         };
         let mut st = Store::new(&shape, &cfg, 9);
@@ -1070,13 +1290,16 @@ mod tests {
         let mut learner = Learner::new(cfg, shape, heads, adam, &mut st.work).unwrap();
         let mut indices = vec![0u32; 20];
         let mut rng = Rng::from_seed(2);
+        let mut update = |learner: &mut Learner<'_>, params: &mut [f32], d: &Data| {
+            learner.update_with(params, &d.rollout(), &mut indices, &mut rng, 0.0, runner)
+        };
         let mut bad = Data {
             obs: d.obs.clone(),
             ..d.clone_data()
         };
         bad.obs[5] = f32::NAN;
         assert_eq!(
-            learner.update(&mut st.params, &bad.rollout(), &mut indices, &mut rng, 0.0),
+            update(&mut learner, &mut st.params, &bad),
             Err(Error::NonFiniteInput {
                 buffer: Buffer::Obs,
                 index: 5
@@ -1087,7 +1310,7 @@ mod tests {
         huge.returns[0] = 3e38;
         huge.returns[19] = -3e38;
         assert_eq!(
-            learner.update(&mut st.params, &huge.rollout(), &mut indices, &mut rng, 0.0),
+            update(&mut learner, &mut st.params, &huge),
             Err(Error::NonFinite {
                 epoch: 0,
                 minibatch: 0
@@ -1097,16 +1320,14 @@ mod tests {
         let mut nan_params = st.params.clone();
         nan_params[0] = f32::NAN;
         assert!(matches!(
-            learner.update(&mut nan_params, &d.rollout(), &mut indices, &mut rng, 0.0),
+            update(&mut learner, &mut nan_params, &d),
             Err(Error::NonFinite { .. })
         ));
         assert_eq!(learner.adam().state(), adam::State::START);
         assert!(learner.adam().m().iter().all(|&m| m == 0.0));
         assert_eq!(digest(&st.params), before);
         // And a good rollout still trains.
-        let stats = learner
-            .update(&mut st.params, &d.rollout(), &mut indices, &mut rng, 0.0)
-            .unwrap();
+        let stats = update(&mut learner, &mut st.params, &d).unwrap();
         assert_ne!(digest(&st.params), before);
         // 20 samples in minibatches of 8: 8, 8, 4 per epoch (the last one kept).
         assert_eq!((stats.epochs, stats.minibatches), (10, 30));
@@ -1225,13 +1446,47 @@ mod tests {
                 ..
             })
         ));
+        learner.config.minibatch = 8;
+        learner.config.chunks = 2; // the workspace was sized for one chunk
+        let got = workspace_len(&shape, 8, 1) as u64;
+        assert_eq!(
+            learner.update(&mut st.params, &d.rollout(), &mut [0; 10], &mut rng, 0.0),
+            Err(Error::Length {
+                buffer: Buffer::Work,
+                needed: workspace_len(&shape, 8, 2) as u64,
+                got,
+            })
+        );
+        for chunks in [0, 9] {
+            learner.config.chunks = chunks; // none, or more than a minibatch's samples
+            assert_eq!(
+                learner.update(&mut st.params, &d.rollout(), &mut [0; 10], &mut rng, 0.0),
+                Err(Error::Config)
+            );
+        }
+        let cfg = Config {
+            minibatch: 256,
+            chunks: 65,
+            ..Config::PEN
+        };
+        let mut work = vec![0.0; workspace_len(&shape, 256, 65)];
+        let adam = Adam::new(adam::Config::TORCH, &mut st.m, &mut st.v).unwrap();
+        assert_eq!(
+            Learner::new(cfg, shape, heads, adam, &mut work).err(),
+            Some(Error::Config)
+        );
     }
 
-    /// Every target must compute these same bits: a fixed-seed init, a GAE rollout and
-    /// three updates with every option on, digested (FNV-1a over little-endian bits) with
-    /// the optimiser's moments and the statistics.
-    #[test]
-    fn pinned_digest_after_init_and_updates() {
+    /// A fixed-seed init, then three updates on GAE rollouts of `n_envs × steps` samples with
+    /// every option on and `chunks` chunks run by `runner`; returns the digest of the
+    /// initial parameters and the digest (FNV-1a over little-endian bits) of every update's
+    /// statistics, then the parameters and the optimiser's moments.
+    fn pinned_run(
+        chunks: u32,
+        runner: &mut impl Runner,
+        n_envs: usize,
+        steps: usize,
+    ) -> (u64, u64) {
         let shape = Shape::new(8, &[32, 32], 7).unwrap();
         let heads = Heads::PEN;
         let cfg = Config {
@@ -1241,6 +1496,7 @@ mod tests {
             clip_value: Some(0.2),
             max_grad_norm: Some(0.5),
             lr_end: Some(3e-5),
+            chunks,
             ..Config::PEN
         };
         let mut st = Store::new(&shape, &cfg, 42);
@@ -1251,7 +1507,6 @@ mod tests {
         let mut learner = Learner::new(cfg, shape, heads, adam, &mut st.work).unwrap();
         let mut explore = Rng::stream(42, 0, Purpose::EXPLORE);
         let mut shuffles = Rng::stream(42, 0, Purpose(100));
-        let (n_envs, steps) = (4usize, 75usize);
         let n = n_envs * steps;
         let mut indices = vec![0u32; n];
         for update in 0..3 {
@@ -1270,7 +1525,7 @@ mod tests {
                 terminated: &terminated,
                 truncated: &truncated,
                 final_values: &finals,
-                last_values: &[0.1, -0.1, 0.2, 0.0],
+                last_values: &[0.1, -0.1, 0.2, 0.0][..n_envs],
             };
             let g = gae::Config {
                 truncation: gae::Truncation::Bootstrap,
@@ -1281,12 +1536,13 @@ mod tests {
             d.advantages = adv;
             d.returns = ret;
             let stats = learner
-                .update(
+                .update_with(
                     &mut st.params,
                     &d.rollout(),
                     &mut indices,
                     &mut shuffles,
                     update as f32 / 3.0,
+                    runner,
                 )
                 .unwrap();
             for v in [
@@ -1305,9 +1561,83 @@ mod tests {
         h.f32s(&st.params);
         h.f32s(learner.adam().m());
         h.f32s(learner.adam().v());
-        let got = h.finish();
+        (init_digest, h.finish())
+    }
+
+    /// Every target must compute these same bits: [`pinned_run`] with one chunk, 300
+    /// samples (minibatches of 64, 64, 64, 64 and 44). The digest predates chunks: one chunk
+    /// is the plain minibatch gradient, bit for bit.
+    #[test]
+    fn pinned_digest_after_init_and_updates() {
+        let (init_digest, got) = pinned_run(1, &mut par::Sequential, 4, 75);
         std::println!("ppo digest: init {init_digest:#018x}, after updates {got:#018x}");
         assert_eq!(init_digest, 0xab56_096c_598a_dcba);
         assert_eq!(got, 0xe942_3c31_6df3_f18c);
+        // `update` is `update_with` the sequential runner.
+        assert_eq!(pinned_run(1, &mut Reverse, 4, 75).1, got);
+    }
+
+    /// Every target must compute these same bits with two chunks (the minibatch of 44 cut
+    /// 22 + 22), whatever the order the runner takes the chunks in.
+    #[test]
+    fn pinned_digest_with_two_chunks() {
+        let (_, got) = pinned_run(2, &mut par::Sequential, 4, 75);
+        std::println!("ppo digest, 2 chunks: {got:#018x}");
+        assert_eq!(got, 0x43fa_532e_71b1_4765);
+        assert_eq!(pinned_run(2, &mut Reverse, 4, 75).1, got);
+    }
+
+    /// Runs the jobs last to first.
+    struct Reverse;
+
+    impl Runner for Reverse {
+        fn run<J: Send, F: Fn(&mut J) + Sync>(&mut self, jobs: &mut [J], f: F) {
+            for job in jobs.iter_mut().rev() {
+                f(job);
+            }
+        }
+    }
+
+    /// Runs the odd-numbered jobs, then the even-numbered ones, each set last to first.
+    struct Interleaved;
+
+    impl Runner for Interleaved {
+        fn run<J: Send, F: Fn(&mut J) + Sync>(&mut self, jobs: &mut [J], f: F) {
+            for parity in [1, 0] {
+                for (_, job) in jobs
+                    .iter_mut()
+                    .enumerate()
+                    .rev()
+                    .filter(|(i, _)| i % 2 == parity)
+                {
+                    f(job);
+                }
+            }
+        }
+    }
+
+    /// Counts the jobs it runs (in order).
+    struct Counting(usize);
+
+    impl Runner for Counting {
+        fn run<J: Send, F: Fn(&mut J) + Sync>(&mut self, jobs: &mut [J], f: F) {
+            self.0 += jobs.len();
+            jobs.iter_mut().for_each(f);
+        }
+    }
+
+    #[test]
+    fn the_chunks_give_the_same_bits_in_any_order_and_a_tiny_minibatch_has_empty_chunks() {
+        // 2 × 97 = 194 samples: minibatches of 64, 64, 64 and 2; in 4 chunks the last one
+        // is cut 1, 1, 0, 0.
+        let (_, one) = pinned_run(1, &mut par::Sequential, 2, 97);
+        let (_, four) = pinned_run(4, &mut par::Sequential, 2, 97);
+        assert_ne!(one, four, "another order of the sums, other bits");
+        assert_eq!(pinned_run(4, &mut Reverse, 2, 97).1, four);
+        assert_eq!(pinned_run(4, &mut Interleaved, 2, 97).1, four);
+        let mut counting = Counting(0);
+        assert_eq!(pinned_run(4, &mut counting, 2, 97).1, four);
+        // 3 updates × 3 epochs × 4 minibatches × 4 chunks.
+        assert_eq!(counting.0, 3 * 3 * 4 * 4);
     }
 }
