@@ -442,24 +442,24 @@ pub fn mlp_figures(min_time: Duration) -> Result<Vec<Figure>> {
             });
         }
     }
-    out.push(ppo_figure(min_time)?);
+    out.extend(ppo_figures(min_time)?);
     Ok(out)
 }
 
 /// PPO update throughput: one epoch over a 2,048-sample rollout in minibatches of 256 on
 /// Pen Football's actor-critic (Pen's reference configuration otherwise), synthetic data
-/// acted by the network itself.
-fn ppo_figure(min_time: Duration) -> Result<Figure> {
+/// acted by the network itself; with one chunk per minibatch on one thread (the baseline,
+/// `Learner::update`), then two chunks run by `soccerlab_std::exec::Threads` on one and
+/// on two threads (spawned per minibatch, spawn included), each with its ratio to the
+/// baseline. Times are the fastest of 40 windows ([`time_calls`]).
+fn ppo_figures(min_time: Duration) -> Result<Vec<Figure>> {
     use soccerlab_core::learn::{adam, ppo};
     use soccerlab_core::policy::{dist::Heads, mlp};
+    use soccerlab_std::exec::Threads;
     let err = |e: &dyn std::fmt::Display| anyhow!("{e}");
     let shape = mlp::Shape::new(12, &[128, 128], 7).map_err(|e| err(&e))?;
     let heads = Heads::PEN;
     let n = 2048usize;
-    let cfg = ppo::Config {
-        epochs: 1,
-        ..ppo::Config::PEN
-    };
     let count = shape.param_count();
     let mut params = vec![0f32; count];
     mlp::init(&shape, &mut params, &mut Rng::from_seed(1)).map_err(|e| err(&e))?;
@@ -484,25 +484,63 @@ fn ppo_figure(min_time: Duration) -> Result<Figure> {
         advantages: &advantages,
         returns: &returns,
     };
-    let (mut m, mut v) = (vec![0f32; count], vec![0f32; count]);
-    let mut work = vec![0f32; ppo::workspace_len(&shape, cfg.minibatch as usize)];
-    let opt = adam::Adam::new(adam::Config::TORCH, &mut m, &mut v).map_err(|e| err(&e))?;
-    let mut learner = ppo::Learner::new(cfg, shape, heads, opt, &mut work).map_err(|e| err(&e))?;
-    let mut indices = vec![0u32; n];
-    let (ns, calls) = time_calls(min_time, || {
-        learner
-            .update(&mut params, &rollout, &mut indices, &mut rng, 0.0)
+    let mut out = Vec::new();
+    let mut baseline = f64::NAN;
+    // (chunks, threads); threads 0 = `update`, the core's sequential runner.
+    for (chunks, threads) in [(1u32, 0usize), (2, 1), (2, 2)] {
+        let cfg = ppo::Config {
+            epochs: 1,
+            chunks,
+            ..ppo::Config::PEN
+        };
+        let mut params = params.clone();
+        let (mut m, mut v) = (vec![0f32; count], vec![0f32; count]);
+        let mut work = vec![0f32; ppo::workspace_len(&shape, 256, chunks as usize)];
+        let opt = adam::Adam::new(adam::Config::TORCH, &mut m, &mut v).map_err(|e| err(&e))?;
+        let mut learner =
+            ppo::Learner::new(cfg, shape, heads, opt, &mut work).map_err(|e| err(&e))?;
+        let mut indices = vec![0u32; n];
+        let mut shuffle = Rng::from_seed(3);
+        let mut runner = Threads::new(threads);
+        let (ns, calls) = time_calls(min_time, || {
+            let r = &rollout;
+            if threads == 0 {
+                learner.update(&mut params, r, &mut indices, &mut shuffle, 0.0)
+            } else {
+                learner.update_with(&mut params, r, &mut indices, &mut shuffle, 0.0, &mut runner)
+            }
             .unwrap();
-    });
-    Ok(Figure {
-        name: "ppo update, 1 epoch of 2,048 samples (minibatch 256)".into(),
-        value: n as f64 / (ns * 1e-9),
-        unit: "samples/s",
-        note: format!(
-            "{calls} updates, {:.2} ms each; pen 12-128-128-7, 8 minibatches of forward, loss, backward and an Adam step",
-            ns / 1e6
-        ),
-    })
+        });
+        if threads == 0 {
+            baseline = ns;
+        }
+        let samples_per_s = n as f64 / (ns * 1e-9);
+        out.push(Figure {
+            name: format!(
+                "ppo update, 1 epoch of 2,048 samples (minibatch 256), {chunks} chunk{} on {} thread{}",
+                if chunks == 1 { "" } else { "s" },
+                threads.max(1),
+                if threads > 1 { "s" } else { "" },
+            ),
+            value: samples_per_s,
+            unit: "samples/s",
+            note: if threads == 0 {
+                format!(
+                    "{calls} updates, {:.2} ms each; pen 12-128-128-7, 8 minibatches of forward, loss, backward and an Adam step (baseline)",
+                    ns / 1e6
+                )
+            } else {
+                format!(
+                    "{calls} updates, {:.2} ms each; {:.2}x the baseline (exec::Threads, {} spawn{} per minibatch)",
+                    ns / 1e6,
+                    baseline / ns,
+                    threads - 1,
+                    if threads == 2 { "" } else { "s" },
+                )
+            },
+        });
+    }
+    Ok(out)
 }
 
 /// Which systems a benchmark run measures.

@@ -9,12 +9,14 @@
 //! | module | what it holds |
 //! |---|---|
 //! | [`checkpoint`] | versioned, checksummed checkpoint files (magic, kind, version, FNV-1a), written atomically |
+//! | [`exec`] | a thread runner for the core's data-parallel learner chunks (same bits for any number of threads) |
 //! | [`fsutil`] | atomic writes, run folders that refuse to overwrite |
 //! | [`grid`] | Grid Soccer: run configurations (JSON), agents by name, the Q-learning run format and driver, the DP solve |
 //! | [`pen`] | Pen Football: agents by name, matches and recorded games, `.slpt` trajectories, drill runs |
 //! | [`pitch`] | the pitch: Metrica loaders, demonstration extraction, demonstration sets (`.sldm`), the shot-rate grid, feature expectations |
 
 pub mod checkpoint;
+pub mod exec;
 pub mod fsutil;
 pub mod grid;
 pub mod pen;

@@ -340,6 +340,7 @@ impl RunConfig {
             clip_value: self.clip_value,
             max_grad_norm: self.max_grad_norm,
             target_kl: self.target_kl,
+            chunks: 1,
         };
         Ok(Resolved {
             env,
@@ -733,7 +734,8 @@ pub fn drive(
     let cfg = state.config.clone();
     let shape = r.shape;
     let mut buf = Buffers::new(&cfg, &shape);
-    let mut work = vec![0.0f32; ppo::workspace_len(&shape, cfg.minibatch as usize)];
+    let mut work =
+        vec![0.0f32; ppo::workspace_len(&shape, cfg.minibatch as usize, r.ppo.chunks as usize)];
     let t0 = Instant::now();
     let per = cfg.copies as usize;
     let samples_per_worker = per * cfg.horizon as usize;
@@ -1011,8 +1013,13 @@ fn drive_reinforce(
         lr: cfg.lr(),
         chunk: 256,
         max_grad_norm: cfg.max_grad_norm,
+        chunks: 1,
     };
-    let mut work = vec![0.0f32; reinforce::workspace_len(&shape, rcfg.chunk as usize, cap)];
+    let mut work =
+        vec![
+            0.0f32;
+            reinforce::workspace_len(&shape, rcfg.chunk as usize, cap, rcfg.chunks as usize)
+        ];
     let t0 = Instant::now();
     let mut done_here = 0u64;
     while !state.done() && max_updates.is_none_or(|m| done_here < m) {
