@@ -10,12 +10,14 @@
 //! | [`ppo`] | PPO-clip over an MLP with factored heads and a value output | Schulman et al. (2017) |
 //! | [`feudal`] | PPO for the feudal network: worker and manager in one loss | Schulman et al. (2017); Vezhnevets et al. (2017) |
 //! | [`reinforce`] | REINFORCE as Pen Football's reference ran it (no baseline) | Williams (1992) |
+//! | [`par`] | data-parallel chunk jobs behind a runner the host implements (no threads in the core) | — |
 //!
 //! Every rule is plain `f32` arithmetic in a fixed order over caller storage.
 
 pub mod adam;
 pub mod feudal;
 pub mod gae;
+pub mod par;
 pub mod policy_iteration;
 pub mod ppo;
 pub mod q;
