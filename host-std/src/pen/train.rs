@@ -18,10 +18,12 @@
 //! `checkpoint_every` updates the caller is handed the state to save.
 
 use crate::clip;
+use crate::exec::Threads;
 use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use soccerlab_core::learn::adam::{self, Adam};
 use soccerlab_core::learn::gae::{self, Truncation};
+use soccerlab_core::learn::par::Runner;
 use soccerlab_core::learn::ppo;
 use soccerlab_core::pen::{self, env::MatchResult, reward::Reward};
 use soccerlab_core::play;
@@ -113,6 +115,10 @@ pub struct RunConfig {
     pub epochs: u32,
     /// PPO minibatch size.
     pub minibatch: u32,
+    /// Logical chunks each minibatch's gradient is cut into (computed in parallel, summed
+    /// in chunk order: the result depends on this number, never on the threads; 1 is the
+    /// reference's arithmetic).
+    pub chunks: u32,
     /// Adam learning rate (default: the algorithm's reference, 3e-4 for PPO, 1e-4 for
     /// REINFORCE).
     pub lr: Option<f32>,
@@ -180,6 +186,7 @@ impl Default for RunConfig {
             horizon: 16,
             epochs: 10,
             minibatch: 256,
+            chunks: 2,
             lr: None,
             lr_end: None,
             clip: 0.2,
@@ -352,7 +359,7 @@ impl RunConfig {
             clip_value: self.clip_value,
             max_grad_norm: self.max_grad_norm,
             target_kl: self.target_kl,
-            chunks: 1,
+            chunks: self.chunks,
         };
         Ok(Resolved {
             env,
@@ -657,8 +664,8 @@ struct Job<'a> {
     error: Option<String>,
 }
 
-/// Runs `jobs` on `threads` threads (worker `w` on thread `w % threads`); the results are
-/// in the jobs themselves, in worker order.
+/// Runs every worker's job (its rollout, then GAE) on `threads` threads
+/// ([`crate::exec::Threads`]); the results are in the jobs, in worker order.
 fn run_jobs(
     jobs: &mut [Job<'_>],
     threads: usize,
@@ -695,25 +702,7 @@ fn run_jobs(
             .map(|e| e.to_string()),
         };
     };
-    let threads = threads.clamp(1, jobs.len().max(1));
-    if threads == 1 {
-        jobs.iter_mut().for_each(work);
-        return;
-    }
-    // Deal the jobs out round-robin: thread t runs workers t, t + threads, ...
-    let mut lanes: Vec<Vec<&mut Job<'_>>> = (0..threads).map(|_| Vec::new()).collect();
-    for (w, job) in jobs.iter_mut().enumerate() {
-        lanes[w % threads].push(job);
-    }
-    std::thread::scope(|s| {
-        for lane in lanes {
-            s.spawn(move || {
-                for job in lane {
-                    work(job);
-                }
-            });
-        }
-    });
+    Threads::new(threads).run(jobs, work);
 }
 
 /// What stopped a run early.
@@ -867,12 +856,13 @@ pub fn drive(
             let mut params = state.params.clone();
             let mut shuffle = state.shuffle.clone();
             let s = learner
-                .update(
+                .update_with(
                     &mut params,
                     &rollout,
                     &mut buf.indices,
                     &mut shuffle,
                     progress,
+                    &mut Threads::new(threads),
                 )
                 .map_err(|e| Diverged {
                     update: state.updates + 1,
@@ -1031,7 +1021,7 @@ fn drive_reinforce(
         lr: cfg.lr(),
         chunk: 256,
         max_grad_norm: cfg.max_grad_norm,
-        chunks: 1,
+        chunks: cfg.chunks,
     };
     let mut work =
         vec![
@@ -1093,10 +1083,12 @@ fn drive_reinforce(
                 actions: &a[..n * tp::HEADS],
                 rewards: &rw[..n],
             };
-            let s = learner.update(&mut params, &ep).map_err(|e| Diverged {
-                update: state.updates + 1,
-                reason: e.to_string(),
-            })?;
+            let s = learner
+                .update_with(&mut params, &ep, &mut Threads::new(threads))
+                .map_err(|e| Diverged {
+                    update: state.updates + 1,
+                    reason: e.to_string(),
+                })?;
             state.adam = learner.adam().state();
             state.params = params;
             s
