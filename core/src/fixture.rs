@@ -10,10 +10,13 @@
 //!
 //! Training scenarios (`*-train-*`) store one record per game instead of per step:
 //! `actions = [result (0 win, 1 loss, 2 draw), steps]`, `rewards = [epsilon bits, summed
-//! reward bits]`, `digest` = FNV-1a of the Q-table after the game.
+//! reward bits]`, `digest` = FNV-1a of the Q-table after the game. The Pen Football PPO
+//! scenario stores one record per update (its fields are documented at
+//! `Scenario::train_pen_ppo`).
 
 use crate::env::{Env, MAX_AGENTS};
 use crate::grid::{self, Config, Homes, Ownership, Preset};
+use crate::learn::par::{Runner, Sequential};
 use crate::pen::{self, drill::Drill};
 use crate::pitch;
 use crate::policy::{Seats, Versus, grid::HandCoded, pen::Bot};
@@ -51,6 +54,9 @@ enum Kind {
     },
     /// Train a Q-learner against the hand-coded agent.
     TrainVsHandCoded { cfg: Config },
+    /// Train a small Pen Football PPO agent against `atul` on both sides
+    /// ([`crate::train::pen::update`]): one record per update.
+    TrainPenPpo,
     /// Step a Pen Football environment whose blue is a built-in bot (the versus wrapper);
     /// red chooses from the script.
     PenVersus {
@@ -273,6 +279,14 @@ pub const SCENARIOS: &[Scenario] = &[
         kind: Kind::TrainVsHandCoded { cfg: paper(0.5) },
     },
     Scenario {
+        name: "pen-default-train-ppo-vs-atul",
+        env: "pen",
+        about: "default preset, PPO (12-16-16-7, 2 workers x 2 copies x 16 steps, minibatch 32 in 2 chunks, 2 epochs, every option on) against atul on both sides, 6 updates",
+        seed: 15,
+        length: 6,
+        kind: Kind::TrainPenPpo,
+    },
+    Scenario {
         name: "pen-classic-2p-schedule-a",
         env: "pen",
         about: "classic preset, two players, scripted schedule A of the reference (section 17): no kicks, no goals",
@@ -465,7 +479,7 @@ impl Scenario {
     pub fn env(&self) -> Option<AnyEnv> {
         match self.kind {
             Kind::Play { cfg, .. } => grid::Env::new(cfg).ok().map(Into::into),
-            Kind::TrainVsHandCoded { .. } => None,
+            Kind::TrainVsHandCoded { .. } | Kind::TrainPenPpo => None,
             Kind::PenVersus { cfg, bot, .. } => pen_versus(cfg, bot).map(Into::into),
             Kind::PenPlay { cfg, .. } => pen::Env::new(cfg).ok().map(Into::into),
             Kind::PitchPlay { cfg, .. } => pitch::Env::new(cfg).ok().map(Into::into),
@@ -476,7 +490,7 @@ impl Scenario {
     pub fn render_every(&self) -> u32 {
         match self.kind {
             Kind::Play { every, .. } => every,
-            Kind::TrainVsHandCoded { .. } => 0,
+            Kind::TrainVsHandCoded { .. } | Kind::TrainPenPpo => 0,
             Kind::PenVersus { every, .. } => every,
             Kind::PenPlay { every, .. } => every,
             Kind::PitchPlay { every, .. } => every,
@@ -489,10 +503,24 @@ impl Scenario {
     pub fn generate(
         &self,
         table: &mut [f32],
+        sink: impl FnMut(Record<'_>),
+        on_render: impl FnMut(u32, &dyn Env),
+    ) {
+        self.generate_with(table, sink, on_render, &mut Sequential)
+    }
+
+    /// [`Scenario::generate`] with the training scenarios' data-parallel jobs on `runner`
+    /// (the records are the same for any runner: the conformance crate checks it with
+    /// threads).
+    pub fn generate_with<R: Runner>(
+        &self,
+        table: &mut [f32],
         mut sink: impl FnMut(Record<'_>),
         mut on_render: impl FnMut(u32, &dyn Env),
+        runner: &mut R,
     ) {
         match self.kind {
+            Kind::TrainPenPpo => self.train_pen_ppo(&mut sink, runner),
             Kind::Play {
                 cfg,
                 left,
@@ -661,11 +689,21 @@ impl Scenario {
 
     /// Plays the scenario again and compares it with a stored fixture file.
     pub fn check(&self, bytes: &[u8], table: &mut [f32]) -> Result<(), Mismatch> {
+        self.check_with(bytes, table, &mut Sequential)
+    }
+
+    /// [`Scenario::check`] with the training scenarios' jobs on `runner`.
+    pub fn check_with<R: Runner>(
+        &self,
+        bytes: &[u8],
+        table: &mut [f32],
+        runner: &mut R,
+    ) -> Result<(), Mismatch> {
         let (header, mut rest) = trace::read_header(bytes).map_err(Mismatch::Decode)?;
         let mut result = Ok(());
         let mut index = 0u32;
         let mut expected_header: Option<Header> = None;
-        self.generate(
+        self.generate_with(
             table,
             |rec| {
                 if result.is_err() {
@@ -686,6 +724,7 @@ impl Scenario {
                 }
             },
             |_, _| {},
+            runner,
         );
         result?;
         match expected_header {
@@ -704,6 +743,160 @@ impl Scenario {
             return Err(Mismatch::Decode(DecodeError::TrailingBytes));
         }
         Ok(())
+    }
+}
+
+impl Scenario {
+    /// The Pen Football PPO training scenario: one record per update with
+    /// `actions = [games, wins as red, wins as blue, draws, losses]`, `rewards` = the bits of
+    /// the update's policy loss, value loss, entropy, approximate KL, clip fraction and
+    /// gradient norm, `digest` = FNV-1a of the parameters after the update (the header's
+    /// initial digest: after initialisation).
+    fn train_pen_ppo<R: Runner>(&self, sink: &mut impl FnMut(Record<'_>), runner: &mut R) {
+        use crate::learn::{adam, gae, ppo};
+        use crate::policy::{dist::Heads, mlp};
+        use crate::train::pen::{self as tp, Arena, Opponent, Sides, Tally};
+        const WORKERS: usize = 2;
+        const COPIES: usize = 2;
+        const HORIZON: usize = 16;
+        const N: usize = WORKERS * COPIES * HORIZON;
+        const PARAMS: usize = (12 + 1) * 16 + (16 + 1) * 16 + (16 + 1) * 7;
+        const WORK: usize = 6144;
+        const SCRATCH: usize = 512;
+        let Ok(shape) = mlp::Shape::new(12, &[16, 16], 7) else {
+            return;
+        };
+        let cfg = ppo::Config {
+            epochs: 2,
+            minibatch: 32,
+            chunks: 2,
+            normalize_advantages: true,
+            max_grad_norm: Some(0.5),
+            lr_end: Some(0.0),
+            clip_value: Some(0.2),
+            ..ppo::Config::PEN
+        };
+        if shape.param_count() != PARAMS
+            || ppo::workspace_len(&shape, 32, 2) > WORK
+            || WORKERS * tp::scratch_len(&shape, COPIES) > SCRATCH
+        {
+            return;
+        }
+        let mut params = [0.0f32; PARAMS];
+        if mlp::init(
+            &shape,
+            &mut params,
+            &mut Rng::stream(self.seed, 0, Purpose::INIT),
+        )
+        .is_err()
+        {
+            return;
+        }
+        let mut env_cfg = pen::env::Config::two_player(pen::Preset::Default);
+        env_cfg.start_jitter = 1.0;
+        let Ok(env) = pen::Env::new(env_cfg) else {
+            return;
+        };
+        let mut arenas: [Arena; WORKERS * COPIES] = core::array::from_fn(|k| {
+            Arena::new(
+                env.clone(),
+                crate::rng::copy_root(self.seed, k as u64),
+                Sides::Both.learner(k % COPIES),
+                Bot::Atul,
+            )
+        });
+        let (mut m, mut v) = ([0.0f32; PARAMS], [0.0f32; PARAMS]);
+        let mut work = [0.0f32; WORK];
+        let Ok(adam) = adam::Adam::new(adam::Config::TORCH, &mut m, &mut v) else {
+            return;
+        };
+        let Ok(mut learner) = ppo::Learner::new(cfg, shape, Heads::PEN, adam, &mut work) else {
+            return;
+        };
+        let settings = tp::Settings {
+            shape,
+            ppo: cfg,
+            gae: gae::Config {
+                truncation: gae::Truncation::Bootstrap,
+                ..gae::Config::PEN
+            },
+            reward_scale: 0.01,
+            copies: COPIES,
+        };
+        let mut shuffle = Rng::stream(self.seed, 0, Purpose::EXPLORE);
+        let (mut obs, mut actions) = ([0.0f32; N * 12], [0u32; N * 3]);
+        let (mut logp, mut values, mut rewards) = ([0.0f32; N], [0.0f32; N], [0.0f32; N]);
+        let (mut terminated, mut truncated) = ([0u8; N], [0u8; N]);
+        let (mut final_values, mut last_values) = ([0.0f32; N], [0.0f32; WORKERS * COPIES]);
+        let (mut adv, mut ret) = ([0.0f32; N], [0.0f32; N]);
+        let (mut scratch, mut indices) = ([0.0f32; SCRATCH], [0u32; N]);
+        sink(Record::Header(self.header(trace::digest_f32s(&params))));
+        for t in 0..self.length {
+            let mut storage = tp::Storage {
+                obs: &mut obs,
+                actions: &mut actions,
+                logp: &mut logp,
+                values: &mut values,
+                rewards: &mut rewards,
+                terminated: &mut terminated,
+                truncated: &mut truncated,
+                final_values: &mut final_values,
+                last_values: &mut last_values,
+                advantages: &mut adv,
+                returns: &mut ret,
+                scratch: &mut scratch,
+                indices: &mut indices,
+            };
+            let mut tallies = [Tally::default(); WORKERS];
+            let opponents = [Opponent::Bot; WORKERS];
+            let progress = t as f32 / self.length as f32;
+            let Ok(s) = tp::update(
+                &settings,
+                &mut learner,
+                &mut params,
+                &mut shuffle,
+                &mut arenas,
+                &opponents,
+                &mut storage,
+                &mut tallies,
+                progress,
+                runner,
+            ) else {
+                return;
+            };
+            let mut all = Tally::default();
+            for x in &tallies {
+                all.add(x);
+            }
+            let n16 = |x: u32| x.min(u16::MAX as u32) as u16;
+            let rec = StepRecord {
+                t,
+                actions: [
+                    n16(all.games()),
+                    n16(all.wins[0]),
+                    n16(all.wins[1]),
+                    n16(all.draws[0] + all.draws[1]),
+                    n16(all.losses[0] + all.losses[1]),
+                ]
+                .into_iter()
+                .collect(),
+                rewards: [
+                    s.policy_loss,
+                    s.value_loss,
+                    s.entropy,
+                    s.approx_kl,
+                    s.clip_fraction,
+                    s.grad_norm,
+                ]
+                .iter()
+                .map(|x| x.to_bits())
+                .collect(),
+                status: 0,
+                digest: trace::digest_f32s(&params),
+                reset_seed: 0,
+            };
+            sink(Record::Step(&rec));
+        }
     }
 }
 

@@ -78,9 +78,13 @@ pub fn generate(s: &Scenario) -> Result<(Vec<u8>, String)> {
     )
     .unwrap();
     writeln!(text, "# regenerate: soccerlab fixtures bless").unwrap();
-    let training = s.name.contains("-train-");
+    let ppo = s.name.contains("-train-ppo");
+    let training = s.name.contains("-train-") && !ppo;
     if training {
         writeln!(text, "# one record per game: result (0 win, 1 loss, 2 draw), steps, epsilon, summed reward, Q-table digest").unwrap();
+    }
+    if ppo {
+        writeln!(text, "# one record per update: games, wins as red, wins as blue, draws, losses; policy loss, value loss, entropy, approx KL, clip fraction, grad norm; parameters digest").unwrap();
     }
     let mut render_iter = renders.into_iter().peekable();
     for r in &records {
@@ -93,7 +97,23 @@ pub fn generate(s: &Scenario) -> Result<(Vec<u8>, String)> {
                 writeln!(text, "    {line}").unwrap();
             }
         }
-        if training {
+        if ppo {
+            let f: Vec<String> = r
+                .rewards
+                .iter()
+                .map(|b| format!("{:?}", f32::from_bits(*b)))
+                .collect();
+            let a: Vec<String> = r.actions.iter().map(|a| a.to_string()).collect();
+            writeln!(
+                text,
+                "update {:>3} games [{}] stats [{}] params {:016x}",
+                r.t + 1,
+                a.join(" "),
+                f.join(" "),
+                r.digest
+            )
+            .unwrap();
+        } else if training {
             writeln!(
                 text,
                 "game {:>4} result {} steps {:>3} epsilon {:?} reward {:?} q {:016x}",

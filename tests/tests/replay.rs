@@ -88,3 +88,43 @@ fn scenario_environments_start_where_their_fixtures_do() {
         assert_eq!(env.digest(), header.initial_digest, "{name}");
     }
 }
+
+/// A runner on two OS threads (the host crates' `exec::Threads` does the same; the
+/// conformance crate depends on the core alone).
+#[cfg(not(target_os = "wasi"))]
+struct TwoThreads;
+
+#[cfg(not(target_os = "wasi"))]
+impl soccerlab_core::learn::par::Runner for TwoThreads {
+    fn run<J: Send, F: Fn(&mut J) + Sync>(&mut self, jobs: &mut [J], f: F) {
+        let mid = jobs.len() / 2;
+        let (a, b) = jobs.split_at_mut(mid);
+        let f = &f;
+        std::thread::scope(|s| {
+            // The second half first, on the spawned thread: the order of work never matters.
+            s.spawn(move || b.iter_mut().rev().for_each(f));
+            a.iter_mut().for_each(f);
+        });
+    }
+}
+
+/// The training fixtures replay bit for bit with their data-parallel jobs (rollout
+/// workers, gradient chunks) on two threads, in another order: the contract that a run's
+/// result never depends on the threads. (wasm32-wasip1 has no threads; the other targets
+/// run it.)
+#[cfg(not(target_os = "wasi"))]
+#[test]
+fn training_fixtures_replay_with_two_threads() {
+    let mut scratch = table();
+    let mut checked = 0;
+    for (name, bytes) in FIXTURES {
+        let s = fixture::find(name).unwrap();
+        if !name.contains("-train-ppo") {
+            continue;
+        }
+        s.check_with(bytes, &mut scratch, &mut TwoThreads)
+            .unwrap_or_else(|e| panic!("{name} with two threads: {e}"));
+        checked += 1;
+    }
+    assert!(checked >= 1, "no training fixture with parallel jobs");
+}

@@ -534,3 +534,272 @@ pub fn play_episode(
     }
     Ok(t)
 }
+
+/// Every buffer of one update: `workers × copies × horizon` samples, laid out worker after
+/// worker (each worker's part time-major), plus the scratch the workers and the learner use.
+/// The caller allocates it once ([`Storage::lens`] gives every length).
+#[derive(Debug)]
+pub struct Storage<'a> {
+    /// The learner's observations.
+    pub obs: &'a mut [f32],
+    /// Its actions, per head.
+    pub actions: &'a mut [u32],
+    /// Their log-probabilities.
+    pub logp: &'a mut [f32],
+    /// The values.
+    pub values: &'a mut [f32],
+    /// The rewards (scaled by the run's reward scale before GAE).
+    pub rewards: &'a mut [f32],
+    /// Terminal flags.
+    pub terminated: &'a mut [u8],
+    /// Truncation flags.
+    pub truncated: &'a mut [u8],
+    /// Values of final observations at truncated steps.
+    pub final_values: &'a mut [f32],
+    /// Values after each copy's last step (`workers × copies`).
+    pub last_values: &'a mut [f32],
+    /// Advantages.
+    pub advantages: &'a mut [f32],
+    /// Value targets.
+    pub returns: &'a mut [f32],
+    /// The workers' scratch ([`scratch_len`] each).
+    pub scratch: &'a mut [f32],
+    /// The learner's minibatch indices (one per sample).
+    pub indices: &'a mut [u32],
+}
+
+/// The lengths of a [`Storage`]'s slices, in field order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Lens {
+    /// Samples per update.
+    pub samples: usize,
+    /// Copies in all.
+    pub copies: usize,
+    /// Scratch values in all.
+    pub scratch: usize,
+}
+
+impl Storage<'_> {
+    /// The lengths for `workers` workers of `copies` copies stepping `horizon` times.
+    pub fn lens(shape: &Shape, workers: usize, copies: usize, horizon: usize) -> Lens {
+        Lens {
+            samples: workers * copies * horizon,
+            copies: workers * copies,
+            scratch: workers * scratch_len(shape, copies),
+        }
+    }
+}
+
+/// The settings of one update.
+#[derive(Clone, Copy, Debug)]
+pub struct Settings {
+    /// The network.
+    pub shape: Shape,
+    /// PPO.
+    pub ppo: crate::learn::ppo::Config,
+    /// GAE.
+    pub gae: gae::Config,
+    /// Rewards are multiplied by this before GAE.
+    pub reward_scale: f32,
+    /// Copies per worker.
+    pub copies: usize,
+}
+
+/// Why an update failed. A rollout or GAE failure changes no parameter; a learner failure
+/// stops before its minibatch's step, but earlier minibatches' steps stand (a caller that
+/// must keep its last good state updates a copy).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum UpdateError {
+    /// A worker's rollout failed (worker index, error).
+    Rollout(u32, RolloutError),
+    /// A worker's GAE failed.
+    Gae(u32, gae::Error),
+    /// The learner refused or diverged.
+    Learner(crate::learn::ppo::Error),
+    /// The storage does not fit the settings.
+    Length,
+}
+
+impl core::fmt::Display for UpdateError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            UpdateError::Rollout(w, e) => write!(f, "worker {w}: {e}"),
+            UpdateError::Gae(w, e) => write!(f, "worker {w}: advantages: {e}"),
+            UpdateError::Learner(e) => e.fmt(f),
+            UpdateError::Length => f.write_str("update storage does not fit its settings"),
+        }
+    }
+}
+
+/// One worker's job in [`update`].
+struct Job<'a> {
+    arenas: &'a mut [Arena],
+    rollout: Rollout<'a>,
+    advantages: &'a mut [f32],
+    returns: &'a mut [f32],
+    scratch: &'a mut [f32],
+    opponent: Opponent<'a>,
+    tally: Tally,
+    error: Option<UpdateError>,
+}
+
+/// One PPO update: every worker (worker `w` against `opponents[w]`, its arenas
+/// `arenas[w * copies..]`) collects its rollout and GAE as a job on `runner`, then the
+/// learner updates `params` over the merged rollout (its minibatch chunks on `runner` too).
+/// The workers' tallies are written into `tallies` in worker order. The result depends on
+/// the settings and the worker count, never on the runner.
+#[allow(clippy::too_many_arguments)]
+pub fn update<R: crate::learn::par::Runner>(
+    settings: &Settings,
+    learner: &mut crate::learn::ppo::Learner<'_>,
+    params: &mut [f32],
+    shuffle: &mut Rng,
+    arenas: &mut [Arena],
+    opponents: &[Opponent<'_>],
+    storage: &mut Storage<'_>,
+    tallies: &mut [Tally],
+    progress: f32,
+    runner: &mut R,
+) -> Result<crate::learn::ppo::Stats, UpdateError> {
+    let workers = opponents.len();
+    let per = settings.copies;
+    let shape = &settings.shape;
+    if workers == 0 || per == 0 || arenas.len() != workers * per || tallies.len() != workers {
+        return Err(UpdateError::Length);
+    }
+    let n = storage.logp.len();
+    if !n.is_multiple_of(workers * per) {
+        return Err(UpdateError::Length);
+    }
+    let spw = n / workers;
+    let scr = scratch_len(shape, per);
+    let lens_ok = storage.obs.len() == n * OBS
+        && storage.actions.len() == n * HEADS
+        && [
+            storage.values.len(),
+            storage.rewards.len(),
+            storage.final_values.len(),
+            storage.advantages.len(),
+            storage.returns.len(),
+            storage.terminated.len(),
+            storage.truncated.len(),
+            storage.indices.len(),
+        ]
+        .iter()
+        .all(|&l| l == n)
+        && storage.last_values.len() == workers * per
+        && storage.scratch.len() >= workers * scr;
+    if !lens_ok {
+        return Err(UpdateError::Length);
+    }
+    {
+        let p: &[f32] = params;
+        // Every buffer cut into the workers' parts: one job per worker, on the stack.
+        let mut jobs: heapless::Vec<Job<'_>, MAX_JOBS> = heapless::Vec::new();
+        let mut a = arenas.chunks_mut(per);
+        let mut o = storage.obs.chunks_mut(spw * OBS);
+        let mut ac = storage.actions.chunks_mut(spw * HEADS);
+        let mut lp = storage.logp.chunks_mut(spw);
+        let mut va = storage.values.chunks_mut(spw);
+        let mut rw = storage.rewards.chunks_mut(spw);
+        let mut te = storage.terminated.chunks_mut(spw);
+        let mut tr = storage.truncated.chunks_mut(spw);
+        let mut fv = storage.final_values.chunks_mut(spw);
+        let mut lv = storage.last_values.chunks_mut(per);
+        let mut ad = storage.advantages.chunks_mut(spw);
+        let mut re = storage.returns.chunks_mut(spw);
+        let mut sc = storage.scratch.chunks_mut(scr);
+        for &opponent in opponents {
+            let (Some(arenas), Some(obs), Some(actions), Some(logp), Some(values)) =
+                (a.next(), o.next(), ac.next(), lp.next(), va.next())
+            else {
+                return Err(UpdateError::Length);
+            };
+            let (Some(rewards), Some(terminated), Some(truncated), Some(final_values)) =
+                (rw.next(), te.next(), tr.next(), fv.next())
+            else {
+                return Err(UpdateError::Length);
+            };
+            let (Some(last_values), Some(advantages), Some(returns), Some(scratch)) =
+                (lv.next(), ad.next(), re.next(), sc.next())
+            else {
+                return Err(UpdateError::Length);
+            };
+            let job = Job {
+                arenas,
+                rollout: Rollout {
+                    obs,
+                    actions,
+                    logp,
+                    values,
+                    rewards,
+                    terminated,
+                    truncated,
+                    final_values,
+                    last_values,
+                },
+                advantages,
+                returns,
+                scratch,
+                opponent,
+                tally: Tally::default(),
+                error: None,
+            };
+            if jobs.push(job).is_err() {
+                return Err(UpdateError::Length);
+            }
+        }
+        let scale = settings.reward_scale;
+        let gae_cfg = settings.gae;
+        runner.run(&mut jobs, |job: &mut Job<'_>| {
+            if let Err(e) = collect(
+                shape,
+                p,
+                job.opponent,
+                job.arenas,
+                &mut job.rollout,
+                job.scratch,
+                &mut job.tally,
+            ) {
+                job.error = Some(UpdateError::Rollout(0, e));
+                return;
+            }
+            if scale != 1.0 {
+                for x in job.rollout.rewards.iter_mut() {
+                    *x *= scale;
+                }
+            }
+            if let Err(e) = advantages(
+                &gae_cfg,
+                &job.rollout,
+                job.arenas.len(),
+                job.advantages,
+                job.returns,
+            ) {
+                job.error = Some(UpdateError::Gae(0, e));
+            }
+        });
+        for (w, (job, t)) in jobs.iter().zip(tallies.iter_mut()).enumerate() {
+            match job.error {
+                Some(UpdateError::Rollout(_, e)) => return Err(UpdateError::Rollout(w as u32, e)),
+                Some(UpdateError::Gae(_, e)) => return Err(UpdateError::Gae(w as u32, e)),
+                Some(e) => return Err(e),
+                None => *t = job.tally,
+            }
+        }
+    }
+    let rollout = crate::learn::ppo::Rollout {
+        obs: storage.obs,
+        actions: storage.actions,
+        logp: storage.logp,
+        values: storage.values,
+        advantages: storage.advantages,
+        returns: storage.returns,
+    };
+    learner
+        .update_with(params, &rollout, storage.indices, shuffle, progress, runner)
+        .map_err(UpdateError::Learner)
+}
+
+/// The most logical workers of one [`update`] (its jobs live on the stack).
+pub const MAX_JOBS: usize = 256;

@@ -23,7 +23,6 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use soccerlab_core::learn::adam::{self, Adam};
 use soccerlab_core::learn::gae::{self, Truncation};
-use soccerlab_core::learn::par::Runner;
 use soccerlab_core::learn::ppo;
 use soccerlab_core::pen::{self, env::MatchResult, reward::Reward};
 use soccerlab_core::play;
@@ -652,57 +651,24 @@ impl Buffers {
     }
 }
 
-/// One worker's job: its copies, its part of every buffer, its opponent.
-struct Job<'a> {
-    copies: &'a mut [Arena],
-    rollout: tp::Rollout<'a>,
-    advantages: &'a mut [f32],
-    returns: &'a mut [f32],
-    scratch: &'a mut [f32],
-    opponent: Opponent<'a>,
-    tally: Tally,
-    error: Option<String>,
-}
-
-/// Runs every worker's job (its rollout, then GAE) on `threads` threads
-/// ([`crate::exec::Threads`]); the results are in the jobs, in worker order.
-fn run_jobs(
-    jobs: &mut [Job<'_>],
-    threads: usize,
-    shape: &Shape,
-    params: &[f32],
-    gae: &gae::Config,
-    reward_scale: f32,
-) {
-    let work = |job: &mut Job<'_>| {
-        let r = tp::collect(
-            shape,
-            params,
-            job.opponent,
-            job.copies,
-            &mut job.rollout,
-            job.scratch,
-            &mut job.tally,
-        );
-        if reward_scale != 1.0 {
-            for x in job.rollout.rewards.iter_mut() {
-                *x *= reward_scale;
-            }
+impl Buffers {
+    fn storage(&mut self) -> tp::Storage<'_> {
+        tp::Storage {
+            obs: &mut self.obs,
+            actions: &mut self.actions,
+            logp: &mut self.logp,
+            values: &mut self.values,
+            rewards: &mut self.rewards,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            final_values: &mut self.final_values,
+            last_values: &mut self.last_values,
+            advantages: &mut self.advantages,
+            returns: &mut self.returns,
+            scratch: &mut self.scratch,
+            indices: &mut self.indices,
         }
-        job.error = match r {
-            Err(e) => Some(e.to_string()),
-            Ok(()) => tp::advantages(
-                gae,
-                &job.rollout,
-                job.copies.len(),
-                job.advantages,
-                job.returns,
-            )
-            .err()
-            .map(|e| e.to_string()),
-        };
-    };
-    Threads::new(threads).run(jobs, work);
+    }
 }
 
 /// What stopped a run early.
@@ -744,82 +710,78 @@ pub fn drive(
     let mut work =
         vec![0.0f32; ppo::workspace_len(&shape, cfg.minibatch as usize, r.ppo.chunks as usize)];
     let t0 = Instant::now();
-    let per = cfg.copies as usize;
-    let samples_per_worker = per * cfg.horizon as usize;
-    let scratch_per = tp::scratch_len(&shape, per);
+    let settings = tp::Settings {
+        shape,
+        ppo: r.ppo,
+        gae: r.gae,
+        reward_scale: cfg.reward_scale,
+        copies: cfg.copies as usize,
+    };
+    let mut runner = Threads::new(threads);
     let mut done_here = 0u64;
     while !state.done() && max_updates.is_none_or(|m| done_here < m) {
         // 1. Opponents, drawn in worker order from the league's stream.
         let choices: Vec<Choice> = (0..cfg.workers).map(|_| draw_opponent(state, &r)).collect();
         let mut counts = [0u32; 3];
-        // 2. Rollouts.
-        let mut tallies = Vec::with_capacity(cfg.workers as usize);
-        {
-            let params = &state.params;
-            let snapshots = &state.pool.snapshots;
-            let mut jobs: Vec<Job<'_>> = Vec::with_capacity(cfg.workers as usize);
-            let mut copies = state.copies.chunks_mut(per);
-            let mut obs_c = buf.obs.chunks_mut(samples_per_worker * tp::OBS);
-            let mut act_c = buf.actions.chunks_mut(samples_per_worker * tp::HEADS);
-            let mut logp_c = buf.logp.chunks_mut(samples_per_worker);
-            let mut val_c = buf.values.chunks_mut(samples_per_worker);
-            let mut rew_c = buf.rewards.chunks_mut(samples_per_worker);
-            let mut term_c = buf.terminated.chunks_mut(samples_per_worker);
-            let mut trunc_c = buf.truncated.chunks_mut(samples_per_worker);
-            let mut fin_c = buf.final_values.chunks_mut(samples_per_worker);
-            let mut last_c = buf.last_values.chunks_mut(per);
-            let mut adv_c = buf.advantages.chunks_mut(samples_per_worker);
-            let mut ret_c = buf.returns.chunks_mut(samples_per_worker);
-            let mut scr_c = buf.scratch.chunks_mut(scratch_per);
-            for choice in &choices {
-                let opponent = match *choice {
-                    Choice::SelfPlay => {
-                        counts[1] += 1;
-                        Opponent::Net(params)
-                    }
-                    Choice::Slot(k) => {
-                        counts[0] += 1;
-                        Opponent::Net(&snapshots[k])
-                    }
-                    Choice::Empty => {
-                        counts[2] += 1;
-                        Opponent::Bot
-                    }
-                };
-                let next = || anyhow!("internal: rollout buffers too small");
-                jobs.push(Job {
-                    copies: copies.next().ok_or_else(next)?,
-                    rollout: tp::Rollout {
-                        obs: obs_c.next().ok_or_else(next)?,
-                        actions: act_c.next().ok_or_else(next)?,
-                        logp: logp_c.next().ok_or_else(next)?,
-                        values: val_c.next().ok_or_else(next)?,
-                        rewards: rew_c.next().ok_or_else(next)?,
-                        terminated: term_c.next().ok_or_else(next)?,
-                        truncated: trunc_c.next().ok_or_else(next)?,
-                        final_values: fin_c.next().ok_or_else(next)?,
-                        last_values: last_c.next().ok_or_else(next)?,
-                    },
-                    advantages: adv_c.next().ok_or_else(next)?,
-                    returns: ret_c.next().ok_or_else(next)?,
-                    scratch: scr_c.next().ok_or_else(next)?,
-                    opponent,
-                    tally: Tally::default(),
-                    error: None,
-                });
-            }
-            run_jobs(&mut jobs, threads, &shape, params, &r.gae, cfg.reward_scale);
-            for job in &jobs {
-                if let Some(e) = &job.error {
-                    return Err(Diverged {
-                        update: state.updates + 1,
-                        reason: e.clone(),
-                    }
-                    .into());
-                }
-                tallies.push(job.tally);
-            }
+        for c in &choices {
+            counts[match c {
+                Choice::Slot(_) => 0,
+                Choice::SelfPlay => 1,
+                Choice::Empty => 2,
+            }] += 1;
         }
+        // 2. Rollouts and the update, in the core. The update works on copies of the
+        // parameters, moments and shuffle stream, so that a diverged update leaves the state
+        // as it was (the last checkpoint stays the run's last good point).
+        let progress = (state.steps as f64 / cfg.steps as f64) as f32;
+        let mut tallies = vec![Tally::default(); cfg.workers as usize];
+        let mut params = state.params.clone();
+        let mut shuffle = state.shuffle.clone();
+        let (mut m, mut v) = (state.adam_m.clone(), state.adam_v.clone());
+        let (stats, adam_state) = {
+            let opponents: Vec<Opponent<'_>> = choices
+                .iter()
+                .map(|c| match *c {
+                    Choice::SelfPlay => Opponent::Net(&state.params),
+                    Choice::Slot(k) => Opponent::Net(&state.pool.snapshots[k]),
+                    Choice::Empty => Opponent::Bot,
+                })
+                .collect();
+            let adam = Adam::resume(adam::Config::TORCH, state.adam, &mut m, &mut v)
+                .map_err(|e| anyhow!("{e}"))?;
+            let mut learner = ppo::Learner::new(r.ppo, shape, Heads::PEN, adam, &mut work)
+                .map_err(|e| anyhow!("{e}"))?;
+            let mut storage = buf.storage();
+            let stats = tp::update(
+                &settings,
+                &mut learner,
+                &mut params,
+                &mut shuffle,
+                &mut state.copies,
+                &opponents,
+                &mut storage,
+                &mut tallies,
+                progress,
+                &mut runner,
+            )
+            .map_err(|e| Diverged {
+                update: state.updates + 1,
+                reason: e.to_string(),
+            })?;
+            (stats, learner.adam().state())
+        };
+        if params.iter().any(|x| !x.is_finite()) {
+            return Err(Diverged {
+                update: state.updates + 1,
+                reason: "the parameters became NaN or infinite".into(),
+            }
+            .into());
+        }
+        state.params = params;
+        state.shuffle = shuffle;
+        state.adam_m = m;
+        state.adam_v = v;
+        state.adam = adam_state;
         let mut tally = Tally::default();
         for t in &tallies {
             tally.add(t);
@@ -831,56 +793,6 @@ pub fn drive(
                 record(state, &r, k, t);
             }
         }
-        // 3. The update.
-        let progress = (state.steps as f64 / cfg.steps as f64) as f32;
-        let stats = {
-            let adam = Adam::resume(
-                adam::Config::TORCH,
-                state.adam,
-                &mut state.adam_m,
-                &mut state.adam_v,
-            )
-            .map_err(|e| anyhow!("{e}"))?;
-            let mut learner = ppo::Learner::new(r.ppo, shape, Heads::PEN, adam, &mut work)
-                .map_err(|e| anyhow!("{e}"))?;
-            let rollout = ppo::Rollout {
-                obs: &buf.obs,
-                actions: &buf.actions,
-                logp: &buf.logp,
-                values: &buf.values,
-                advantages: &buf.advantages,
-                returns: &buf.returns,
-            };
-            // The update works on copies, so that a diverged update leaves the state as
-            // it was (the last checkpoint stays the run's last good point).
-            let mut params = state.params.clone();
-            let mut shuffle = state.shuffle.clone();
-            let s = learner
-                .update_with(
-                    &mut params,
-                    &rollout,
-                    &mut buf.indices,
-                    &mut shuffle,
-                    progress,
-                    &mut Threads::new(threads),
-                )
-                .map_err(|e| Diverged {
-                    update: state.updates + 1,
-                    reason: e.to_string(),
-                })?;
-            if params.iter().any(|v| !v.is_finite()) {
-                return Err(Diverged {
-                    update: state.updates + 1,
-                    reason: "the parameters became NaN or infinite".into(),
-                }
-                .into());
-            }
-            let adam_state = learner.adam().state();
-            state.params = params;
-            state.shuffle = shuffle;
-            state.adam = adam_state;
-            s
-        };
         state.updates += 1;
         state.steps += cfg.samples();
         done_here += 1;
