@@ -23,7 +23,7 @@ pub enum PenCommand {
         #[arg(long, default_value = "runs/pen-demo")]
         out: PathBuf,
         /// Environment steps to train for.
-        #[arg(long, default_value_t = 2_457_600)]
+        #[arg(long, default_value_t = 1_228_800)]
         steps: u64,
         /// Worker threads (0: one per core; results do not depend on it).
         #[arg(long, default_value_t = 0)]
@@ -177,7 +177,7 @@ pub enum PenCommand {
 }
 
 /// `pen train`'s arguments: a JSON configuration (`--config`) and flags over it.
-#[derive(clap::Args)]
+#[derive(clap::Args, PartialEq)]
 pub struct TrainArgs {
     /// Run folder.
     #[arg(long, default_value = "runs/pen")]
@@ -185,6 +185,11 @@ pub struct TrainArgs {
     /// JSON run configuration (every key optional; flags override it).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// The defaults under --config and the flags: reference (the original's PPO) or tuned
+    /// (advantage normalisation, gradient clipping, a decaying learning rate, rewards x 0.01,
+    /// jittered kick-offs).
+    #[arg(long, default_value = "reference")]
+    recipe: String,
     /// Continue the run in --out from its last checkpoint.
     #[arg(long, conflicts_with = "force")]
     resume: bool,
@@ -254,12 +259,51 @@ pub struct TrainArgs {
 }
 
 impl TrainArgs {
+    /// Every run flag unset (to compare against: `--resume` takes none of them).
+    fn unset() -> TrainArgs {
+        TrainArgs {
+            out: PathBuf::new(),
+            config: None,
+            recipe: "reference".into(),
+            resume: false,
+            force: false,
+            algo: None,
+            league: None,
+            opponent: None,
+            reward: None,
+            preset: None,
+            steps: None,
+            workers: None,
+            copies: None,
+            horizon: None,
+            hidden: None,
+            epochs: None,
+            minibatch: None,
+            lr: None,
+            ent_coef: None,
+            seed: None,
+            eval_every: None,
+            eval_games: None,
+            save_every: 0,
+            threads: 0,
+            quiet: false,
+        }
+    }
+
     /// The configuration: the JSON file's (or the defaults), then the flags.
     fn config(&self) -> Result<soccerlab_std::pen::train::RunConfig> {
         use soccerlab_std::pen::train::{LeagueKind, RunConfig};
-        let mut c = match &self.config {
-            Some(p) => RunConfig::from_file(p)?,
-            None => RunConfig::default(),
+        let mut c = match (&self.config, self.recipe.as_str()) {
+            (Some(p), "reference") => RunConfig::from_file(p)?,
+            (Some(_), _) => {
+                bail!("--recipe applies without --config (a JSON file sets its own values)")
+            }
+            (None, "reference") => RunConfig::default(),
+            (None, "tuned") => RunConfig::tuned(),
+            (None, r) => bail!(
+                "unknown recipe {:?} (known: reference, tuned)",
+                soccerlab_std::clip(r)
+            ),
         };
         if let Some(a) = &self.algo {
             c.algo = match a.as_str() {
@@ -358,6 +402,23 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
                 a.threads
             };
             let cfg = if a.resume {
+                // The run's configuration is its checkpoint's: a flag that would change it is
+                // refused rather than silently ignored.
+                let a2 = TrainArgs {
+                    out: a.out.clone(),
+                    resume: false,
+                    force: false,
+                    save_every: a.save_every,
+                    threads: a.threads,
+                    quiet: a.quiet,
+                    recipe: "reference".into(),
+                    ..TrainArgs::unset()
+                };
+                if a2 != *a.as_ref() {
+                    bail!(
+                        "--resume continues the run with its own configuration; drop the other run flags"
+                    );
+                }
                 soccerlab_std::pen::train::RunConfig::default()
             } else {
                 a.config()?

@@ -18,19 +18,15 @@ use soccerlab_std::pen::trajectory::Mode;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The demo's training configuration: soccerlab's PPO with the options that make it steady
-/// (per-minibatch advantage normalisation, gradient-norm clipping at 0.5, a learning rate
-/// decaying linearly to 0), against atul on both sides.
+/// The demo's training configuration: the tuned recipe ([`RunConfig::tuned`]) against atul
+/// on both sides.
 pub fn config(steps: u64) -> RunConfig {
     RunConfig {
         steps,
-        normalize_advantages: true,
-        max_grad_norm: Some(0.5),
-        lr_end: Some(0.0),
         league: LeagueKind::None,
         eval_every: 20,
         eval_games: 32,
-        ..RunConfig::default()
+        ..RunConfig::tuned()
     }
 }
 

@@ -211,6 +211,25 @@ impl Default for RunConfig {
     }
 }
 
+impl RunConfig {
+    /// The tuned recipe: the reference's PPO with the options that make it learn steadily
+    /// here — per-minibatch advantage normalisation, gradient-norm clipping at 0.5, a
+    /// learning rate decaying linearly to 0, rewards scaled by 0.01 (the score reward's ±100
+    /// otherwise makes the value loss dwarf the policy's), and training from jittered
+    /// kick-offs (so the varied starts of the evaluations are learned from). Measured
+    /// against the reference's settings in the README.
+    pub fn tuned() -> RunConfig {
+        RunConfig {
+            normalize_advantages: true,
+            max_grad_norm: Some(0.5),
+            lr_end: Some(0.0),
+            reward_scale: 0.01,
+            train_jitter: 1.0,
+            ..RunConfig::default()
+        }
+    }
+}
+
 /// A run configuration resolved against the core: everything checked.
 #[derive(Clone, Debug)]
 pub struct Resolved {
