@@ -9,13 +9,25 @@
 //! | [`gae`] | generalised advantage estimation, truncation bootstrapped or cut | Schulman et al. (2016) |
 //! | [`ppo`] | PPO-clip over an MLP with factored heads and a value output | Schulman et al. (2017) |
 //! | [`reinforce`] | REINFORCE as Pen Football's reference ran it (no baseline) | Williams (1992) |
+//! | [`replay`] | prioritized experience replay (proportional; `f64` sum/min trees) and uniform replay | Schaul et al. (2016) |
+//! | [`nstep`] | n-step returns per stream, termination vs truncation | Sutton and Barto (2018) §7.1 |
+//! | [`dqn`] | DQN and Double DQN over an MLP Q-network, Huber/MSE, PER weights, extra-loss hook | Mnih et al. (2015); van Hasselt et al. (2016) |
+//! | [`dqaas`] | DQAAS's supervised cross-entropy and L2 terms | Fujii et al. (2023/2024) |
+//! | [`dtw`] | dynamic time warping and DQAAS's per-step alignment | Sakoe and Chiba (1978) |
+//! | [`irl`] | projection-method apprenticeship learning | Abbeel and Ng (2004) |
 //!
 //! Every rule is plain `f32` arithmetic in a fixed order over caller storage.
 
 pub mod adam;
+pub mod dqaas;
+pub mod dqn;
+pub mod dtw;
 pub mod gae;
+pub mod irl;
+pub mod nstep;
 pub mod policy_iteration;
 pub mod ppo;
 pub mod q;
 pub mod reinforce;
+pub mod replay;
 pub mod schedule;
