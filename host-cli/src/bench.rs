@@ -505,6 +505,129 @@ fn ppo_figure(min_time: Duration) -> Result<Figure> {
     })
 }
 
+/// The DQN figures: one learner update at the seed paper's batch of 500 on the pitch
+/// Q-network 61 → 256 → 256 → 12 (Double DQN and plain DQN, Huber, Adam, synthetic
+/// transitions), with GFLOP/s counting 2 flops per multiply-add over the forward of the
+/// online network on s, the forward of the online (Double DQN only) and target networks on
+/// s′ and the backward (weight gradients of every layer, activation gradients of every
+/// layer but the first); and a 100,000-slot prioritized replay (α = 0.6): sampling a
+/// stratified batch of 500 with importance weights, and updating 500 priorities. Times
+/// are the fastest of 40 windows ([`time_calls`]).
+pub fn dqn_figures(min_time: Duration) -> Result<Vec<Figure>> {
+    use soccerlab_core::learn::{adam, dqn, replay};
+    use soccerlab_core::policy::mlp;
+    let err = |e: &dyn std::fmt::Display| anyhow!("{e}");
+    let mut out = Vec::new();
+    let shape = mlp::Shape::new(61, &[256, 256], 12).map_err(|e| err(&e))?;
+    let (n_in, n_out) = (61usize, 12u32);
+    let b = dqn::PAPER.batch as usize;
+    let count = shape.param_count();
+    let mut params = vec![0f32; count];
+    mlp::init(&shape, &mut params, &mut Rng::from_seed(1)).map_err(|e| err(&e))?;
+    let mut target = vec![0f32; count];
+    mlp::init(&shape, &mut target, &mut Rng::from_seed(2)).map_err(|e| err(&e))?;
+    let mut rng = Rng::from_seed(3);
+    let mut uniform = |n: usize, lo: f32, hi: f32| -> Vec<f32> {
+        (0..n).map(|_| lo + (hi - lo) * rng.unit_f32()).collect()
+    };
+    let obs = uniform(b * n_in, -1.0, 1.0);
+    let next_obs = uniform(b * n_in, -1.0, 1.0);
+    let rewards = uniform(b, -1.0, 1.0);
+    let weights = uniform(b, 0.5, 1.0);
+    let mut rng = Rng::from_seed(4);
+    let actions: Vec<u32> = (0..b).map(|_| rng.below(n_out)).collect();
+    let done: Vec<u8> = (0..b).map(|i| (i % 10 == 9) as u8).collect();
+    let discounts = vec![(0..16).fold(1.0f32, |g, _| g * 0.99); b];
+    let batch = dqn::Batch {
+        obs: &obs,
+        actions: &actions,
+        rewards: &rewards,
+        next_obs: &next_obs,
+        done: &done,
+        discounts: &discounts,
+    };
+    let macs = shape.macs() as f64;
+    let first = (n_in * shape.width(1)) as f64;
+    for (label, double) in [("Double DQN", true), ("DQN", false)] {
+        let cfg = dqn::Config {
+            double,
+            ..dqn::Config::PAPER
+        };
+        let (mut m, mut v) = (vec![0f32; count], vec![0f32; count]);
+        let mut work = vec![0f32; dqn::workspace_len(&shape, b)];
+        let opt = adam::Adam::new(adam::Config::TORCH, &mut m, &mut v).map_err(|e| err(&e))?;
+        let mut learner = dqn::Learner::new(cfg, shape, opt, &mut work).map_err(|e| err(&e))?;
+        let mut p = params.clone();
+        let mut td = vec![0f32; b];
+        let (ns, calls) = time_calls(min_time, || {
+            learner
+                .update(
+                    &mut p,
+                    &target,
+                    &batch,
+                    &weights,
+                    &mut td,
+                    &mut dqn::NoExtra,
+                )
+                .unwrap();
+            black_box(&td);
+        });
+        let forwards = if double { 3.0 } else { 2.0 };
+        let gflops = 2.0 * (forwards * macs + 2.0 * macs - first) * b as f64 / ns;
+        out.push(Figure {
+            name: format!("{label} update, batch {b} (pitch Q 61-256-256-12)"),
+            value: 1e9 / ns,
+            unit: "updates/s",
+            note: format!(
+                "{calls} updates, {:.2} ms each; {gflops:.2} GFLOP/s ({} forwards + backward, Huber, Adam)",
+                ns / 1e6,
+                forwards as u32
+            ),
+        });
+    }
+
+    let cap = 100_000usize;
+    let (mut sum, mut min) = (
+        vec![0f64; replay::tree_len(cap)],
+        vec![0f64; replay::tree_len(cap)],
+    );
+    let mut per = replay::Prioritized::new(replay::Config::SCHAUL, cap, 0, &mut sum, &mut min)
+        .map_err(|e| err(&e))?;
+    let all: Vec<u32> = (0..cap).map(|_| per.push()).collect();
+    let mut rng = Rng::from_seed(5);
+    let td: Vec<f32> = (0..cap).map(|_| 2.0 * rng.unit_f32()).collect();
+    per.update(&all, &td).map_err(|e| err(&e))?;
+    let (mut idx, mut w) = (vec![0u32; b], vec![0f32; b]);
+    let (ns, calls) = time_calls(min_time, || {
+        per.sample(&mut rng, 0.4, &mut idx, &mut w).unwrap();
+        black_box(&w);
+    });
+    out.push(Figure {
+        name: format!("PER sample, batch {b} of {cap}"),
+        value: ns / 1e3,
+        unit: "us/batch",
+        note: format!(
+            "{calls} batches; {:.2} M samples/s (stratified, weights with beta 0.4)",
+            b as f64 / ns * 1e3
+        ),
+    });
+    let new_td: Vec<f32> = (0..b).map(|_| 2.0 * rng.unit_f32()).collect();
+    let (ns, calls) = time_calls(min_time, || {
+        per.update(&idx, &new_td).unwrap();
+        black_box(per.total());
+    });
+    out.push(Figure {
+        name: format!("PER priority update, {b} of {cap}"),
+        value: ns / 1e3,
+        unit: "us/batch",
+        note: format!(
+            "{calls} batches; {:.2} M priorities/s ((|d| + eps)^alpha, 17 levels recomputed)",
+            b as f64 / ns * 1e3
+        ),
+    });
+    Ok(out)
+}
+
 /// Which systems a benchmark run measures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Systems {
@@ -518,6 +641,9 @@ pub enum Systems {
     Pitch,
     /// The MLP (forward, backward) and the PPO update of the core.
     Mlp,
+    /// DQN: learner updates at the paper's batch, prioritized replay sampling and
+    /// priority updates.
+    Dqn,
 }
 
 /// Runs every benchmark and returns the figures.
@@ -539,6 +665,9 @@ pub fn run(which: Systems, min_time: Duration, games: u64) -> Result<Vec<Figure>
     }
     if matches!(which, Systems::All | Systems::Mlp) {
         out.extend(mlp_figures(min_time)?);
+    }
+    if matches!(which, Systems::All | Systems::Dqn) {
+        out.extend(dqn_figures(min_time)?);
     }
     Ok(out)
 }
