@@ -28,6 +28,7 @@
 //! `∂/∂q_j += (λ₁/b) · (e_j / s − [j = a])`.
 
 use crate::learn::dqn::{Config as DqnConfig, Extra, L2, L2Scale, NO_EXPERT};
+use crate::learn::dtw::{self, Cost};
 use crate::math;
 use crate::policy::mlp::MAX_WIDTH;
 use core::fmt;
@@ -93,6 +94,61 @@ impl fmt::Display for Error {
             }
         }
     }
+}
+
+/// Why an alignment was refused (nothing was written).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AlignError {
+    /// The DTW alignment refused the sequences or the scratch.
+    Dtw(dtw::Error),
+    /// `demo_actions` does not hold one action per demonstration state, or `out` one per
+    /// agent state.
+    Length,
+}
+
+impl fmt::Display for AlignError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            AlignError::Dtw(e) => write!(f, "DTW: {e}"),
+            AlignError::Length => write!(
+                f,
+                "one demonstration action per demonstration state and one output per agent state needed"
+            ),
+        }
+    }
+}
+
+/// The adaptive action supervision of an agent's episode: `out[t] =
+/// demo_actions[argmin_j W_{t,j}]` for each of the `T` agent states, `W` the DTW
+/// accumulated cost between `agent` (`T × dim`) and `demo` (`T′ × dim`) with `scratch` of
+/// `2·T′` values ([`dtw::align`]); `out` doubles as the alignment's storage. Returns the DTW
+/// distance. Store `out[t]` as the expert action of the agent's transition `t`.
+///
+/// ```
+/// use soccerlab_core::learn::{dqaas::aligned_actions, dtw::Cost};
+/// let (mut scratch, mut out) = ([0.0; 6], [0u32; 4]);
+/// let agent = [0.0, 0.0, 1.0, 2.0];
+/// let demo = [0.0, 1.0, 2.0];
+/// aligned_actions(&agent, &demo, &[7, 8, 9], 1, Cost::Euclidean, &mut scratch, &mut out).unwrap();
+/// assert_eq!(out, [7, 7, 8, 9]);
+/// ```
+pub fn aligned_actions(
+    agent: &[f32],
+    demo: &[f32],
+    demo_actions: &[u32],
+    dim: usize,
+    cost: Cost,
+    scratch: &mut [f32],
+    out: &mut [u32],
+) -> Result<f32, AlignError> {
+    if dim == 0 || demo_actions.len() * dim != demo.len() || out.len() * dim != agent.len() {
+        return Err(AlignError::Length);
+    }
+    let d = dtw::align(agent, demo, dim, cost, scratch, out).map_err(AlignError::Dtw)?;
+    for o in out.iter_mut() {
+        *o = demo_actions[*o as usize];
+    }
+    Ok(d)
 }
 
 /// `−log softmax(q)[action]` (module docs' arithmetic); `action < q.len()`.

@@ -232,6 +232,8 @@ pub enum Buffer {
     Weights,
     /// The TD errors written back.
     TdErrors,
+    /// The targets written by [`Learner::targets`].
+    Targets,
     /// The expert actions.
     Expert,
     /// The workspace.
@@ -328,6 +330,15 @@ pub struct NoExtra;
 impl Extra for NoExtra {
     fn add(&mut self, _: &[f32], _: usize, _: &mut [f32]) -> Option<f32> {
         Some(0.0)
+    }
+}
+
+/// Two terms, `A` first: the sum of their values (`None` if either refuses).
+impl<A: Extra, B: Extra> Extra for (A, B) {
+    fn add(&mut self, q: &[f32], actions: usize, d_q: &mut [f32]) -> Option<f32> {
+        let a = self.0.add(q, actions, d_q)?;
+        let b = self.1.add(q, actions, d_q)?;
+        Some(a + b)
     }
 }
 
@@ -740,7 +751,7 @@ impl<'a> Learner<'a> {
         let b = self.check(params, target, batch)?;
         if out.len() != b {
             return Err(Error::Length {
-                buffer: Buffer::Rewards,
+                buffer: Buffer::Targets,
                 needed: b as u64,
                 got: out.len() as u64,
             });
@@ -835,8 +846,7 @@ impl<'a> Learner<'a> {
         }
         let (shape, cfg) = (self.shape, self.config);
         let a_n = shape.outputs as usize;
-        let p = split(self.work, &shape, cfg.batch as usize, b);
-        let mut p = p;
+        let mut p = split(self.work, &shape, cfg.batch as usize, b);
         let mean_target = compute_targets(&shape, &cfg, params, target, batch, &mut p)?;
         mlp::forward(&shape, params, batch.obs, b, p.acts, p.q).map_err(Error::Shape)?;
         if p.q.iter().any(|v| !v.is_finite()) {

@@ -324,6 +324,60 @@ fn the_dqaas_terms_match_finite_differences() {
 }
 
 #[test]
+fn extra_terms_compose_and_dtw_supplies_the_expert_actions() {
+    // An agent's 5 states against a 4-state demonstration (1-D): DTW picks the expert
+    // action of each agent step; those are the batch's supervised actions.
+    let agent = [0.0f32, 0.1, 0.9, 1.1, 3.0];
+    let demo = [0.0f32, 1.0, 2.0, 3.0];
+    let (mut scratch, mut expert) = ([0.0f32; 8], [0u32; 5]);
+    let d = dqaas::aligned_actions(
+        &agent,
+        &demo,
+        &[0, 1, 2, 3],
+        1,
+        crate::learn::dtw::Cost::Euclidean,
+        &mut scratch,
+        &mut expert,
+    )
+    .unwrap();
+    assert_eq!(expert, [0, 0, 1, 1, 3]);
+    assert!(d > 0.0);
+    assert_eq!(
+        dqaas::aligned_actions(
+            &agent,
+            &demo,
+            &[0, 1],
+            1,
+            crate::learn::dtw::Cost::Euclidean,
+            &mut scratch,
+            &mut expert
+        ),
+        Err(dqaas::AlignError::Length)
+    );
+    // (A, B) adds both terms' gradients and values; a closure is a term too.
+    let q: Vec<f32> = (0..20).map(|i| (i as f32 * 0.37).sin()).collect();
+    let mut alone = vec![0.0f32; 20];
+    let la = Supervision::new(0.5, 4, &expert)
+        .unwrap()
+        .add(&q, 4, &mut alone)
+        .unwrap();
+    let mut both = vec![0.0f32; 20];
+    let mut pair = (
+        Supervision::new(0.5, 4, &expert).unwrap(),
+        |_: &[f32], _: usize, d: &mut [f32]| -> Option<f32> {
+            d[0] += 1.0;
+            Some(2.0)
+        },
+    );
+    let lb = pair.add(&q, 4, &mut both).unwrap();
+    assert_eq!(lb, la + 2.0);
+    assert_eq!(both[0], alone[0] + 1.0);
+    assert_eq!(both[1..], alone[1..]);
+    // A batch of another size is refused.
+    assert_eq!(pair.add(&q[..16], 4, &mut both[..16]), None);
+}
+
+#[test]
 fn double_and_plain_dqn_targets_on_a_hand_example() {
     // A linear 2 → 2 network: Q(x) = Wᵀx + b, weights input-major w[i·2 + o].
     // Online on s′ = (1, 0): Q = (1, 2) → a* = 1. Target on s′: Q = (5, 3).

@@ -531,6 +531,48 @@ mod tests {
     }
 
     #[test]
+    fn feature_expectations_of_the_pitch_feed_the_iteration() {
+        // μ_E and μ(0) as pitch::features computes them (4 attackers × 26 features,
+        // flattened): k = 104.
+        use crate::pitch::ATTACKERS;
+        use crate::pitch::features::{self, Discounted, Expectations, FEATURES};
+        let mut rng = crate::rng::Rng::from_seed(6);
+        let mut mean = |bias: f32| {
+            let mut e = Expectations::new();
+            for _ in 0..3 {
+                let mut d = Discounted::new(features::GAMMA);
+                for _ in 0..10 {
+                    let phi: [[f32; FEATURES]; ATTACKERS] =
+                        core::array::from_fn(|_| core::array::from_fn(|_| bias * rng.unit_f32()));
+                    d.push_features(&phi);
+                }
+                e.add(&d);
+            }
+            e.mean()
+        };
+        let (expert, random) = (mean(1.0), mean(0.5));
+        let k = ATTACKERS * FEATURES;
+        let mut o = Owned::new(k, 4);
+        let p = Projection::start(
+            Config {
+                epsilon: 0.1,
+                max_iters: 4,
+            },
+            expert.as_flattened(),
+            random.as_flattened(),
+            o.history(),
+        )
+        .unwrap();
+        assert_eq!(p.w().len(), 104);
+        assert!(p.t() > 0.1);
+        // wᵀφ of a state's features is its learned reward.
+        let phi = [0.5f32; 104];
+        let r = reward(p.w(), &phi);
+        let direct: f32 = p.w().iter().map(|w| w * 0.5).sum();
+        assert!((r - direct).abs() < 1e-4);
+    }
+
+    #[test]
     fn bad_inputs_are_refused() {
         let mut o = Owned::new(2, 3);
         let cfg = Config {

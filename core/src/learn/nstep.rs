@@ -104,6 +104,12 @@ pub enum Error {
         /// The stream.
         stream: u32,
     },
+    /// A resumed stream's cursors do not fit `n` (its oldest slot at or past `n`, or `n`
+    /// or more pending steps: a ring never keeps `n` between calls).
+    Cursors {
+        /// The stream.
+        stream: u32,
+    },
     /// A reward or observation value is NaN or infinite.
     NonFinite {
         /// The slice (`Rewards` for the reward).
@@ -126,6 +132,7 @@ impl fmt::Display for Error {
                 got,
             } => write!(f, "{buffer:?} slice holds {got} values, {needed} needed"),
             Error::BadStream { stream } => write!(f, "no stream {stream}"),
+            Error::Cursors { stream } => write!(f, "stream {stream}: cursors do not fit n"),
             Error::NonFinite { buffer, index } => {
                 write!(f, "{buffer:?}[{index}] is NaN or infinite")
             }
@@ -240,15 +247,13 @@ impl<'a> NStep<'a> {
             }
         }
         let n = config.n;
-        if storage
+        if let Some(stream) = storage
             .cursors
             .chunks_exact(2)
-            .any(|c| c[0] >= n || c[1] > n)
+            .position(|c| c[0] >= n || c[1] >= n)
         {
-            return Err(Error::Length {
-                buffer: Buffer::Cursors,
-                needed: n as u64,
-                got: u64::MAX,
+            return Err(Error::Cursors {
+                stream: stream as u32,
             });
         }
         Ok(NStep { config, s: storage })
@@ -633,6 +638,13 @@ mod tests {
             })
         ));
         assert_eq!(ns.pending(0), 0);
+        // A checkpoint whose cursors cannot come from a ring of n = 2.
+        let mut o3 = Owned::new(&cfg);
+        o3.cursors[3] = 2;
+        assert_eq!(
+            NStep::resume(cfg, o3.storage()).err(),
+            Some(Error::Cursors { stream: 1 })
+        );
         let bad = Config { gamma: 1.5, ..cfg };
         let mut o2 = Owned::new(&cfg);
         assert_eq!(NStep::new(bad, o2.storage()).err(), Some(Error::Config));

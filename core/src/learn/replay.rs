@@ -112,7 +112,7 @@ pub enum Error {
         /// The capacity.
         capacity: u64,
     },
-    /// α, ε or ε_demo is negative or not finite.
+    /// α is not in `[0, 1]`, or ε or ε_demo is negative or not finite.
     Config,
     /// β is not in `[0, 1]`.
     Beta(f32),
@@ -152,7 +152,10 @@ impl fmt::Display for Error {
                 f,
                 "{keep} kept slots leave none to cycle in a replay of {capacity}"
             ),
-            Error::Config => write!(f, "replay needs finite alpha, eps and eps_demo >= 0"),
+            Error::Config => write!(
+                f,
+                "replay needs alpha in [0, 1] and finite eps, eps_demo >= 0"
+            ),
             Error::Beta(b) => write!(f, "importance exponent beta {b} is not in [0, 1]"),
             Error::Length {
                 buffer,
@@ -173,7 +176,7 @@ impl fmt::Display for Error {
 /// The priority exponent and offsets.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config {
-    /// α: 0 is uniform, 1 fully proportional.
+    /// α ∈ [0, 1]: 0 is uniform, 1 fully proportional.
     pub alpha: f32,
     /// ε added to `|δ|`, so that no transition gets priority 0 (with ε = 0 and α > 0 an
     /// update with `δ = 0` is refused, [`Error::BadPriority`]).
@@ -202,20 +205,26 @@ impl Config {
     /// Checks the values (see [`Error::Config`]).
     pub fn validate(&self) -> Result<(), Error> {
         let ok = |v: f32| v.is_finite() && v >= 0.0;
-        if !(ok(self.alpha) && ok(self.eps) && ok(self.eps_demo)) {
+        if !(ok(self.alpha) && self.alpha <= 1.0 && ok(self.eps) && ok(self.eps_demo)) {
             return Err(Error::Config);
         }
         Ok(())
     }
 
-    /// `(|δ| + ε (+ ε_demo if demo))^α` in `f64` (`libm::pow`; the sum rounded once in
-    /// `f64`). `pow(x, 0) = 1` for every `x`.
-    pub fn priority(&self, td_abs: f32, demo: bool) -> f64 {
+    /// `|δ| + ε (+ ε_demo if demo)` in `f64`, each addition rounded once.
+    fn base(&self, td_abs: f32, demo: bool) -> f64 {
         let mut x = td_abs as f64 + self.eps as f64;
         if demo {
             x += self.eps_demo as f64;
         }
-        libm::pow(x, self.alpha as f64)
+        x
+    }
+
+    /// `(|δ| + ε (+ ε_demo if demo))^α` in `f64` (`libm::pow`; the sums rounded once each
+    /// in `f64`). `pow(x, 0) = 1` for every `x`. For a finite `|δ|` and α ∈ [0, 1] the
+    /// result is finite, and positive unless the base is 0 with α > 0.
+    pub fn priority(&self, td_abs: f32, demo: bool) -> f64 {
+        libm::pow(self.base(td_abs, demo), self.alpha as f64)
     }
 }
 
@@ -574,8 +583,10 @@ impl<'a> Prioritized<'a> {
             if i as usize >= self.ring.len() {
                 return Err(Error::BadIndex { index: i });
             }
-            let p = self.config.priority(math_abs(d), i < keep);
-            if !(d.is_finite() && p.is_finite() && p > 0.0) {
+            // The priority is then finite and positive (see `Config::priority`): no
+            // `pow` in the check.
+            let x = self.config.base(math_abs(d), i < keep);
+            if !(d.is_finite() && (x > 0.0 || self.config.alpha == 0.0)) {
                 return Err(Error::BadPriority { at: at as u32 });
             }
         }
@@ -1011,6 +1022,14 @@ mod tests {
         };
         assert_eq!(
             Prioritized::new(bad, 4, 0, &mut s, &mut m).err(),
+            Some(Error::Config)
+        );
+        let steep = Config {
+            alpha: 1.5,
+            ..Config::SCHAUL
+        };
+        assert_eq!(
+            Prioritized::new(steep, 4, 0, &mut s, &mut m).err(),
             Some(Error::Config)
         );
         let mut per = Prioritized::new(Config::SCHAUL, 4, 0, &mut s, &mut m).unwrap();
