@@ -136,15 +136,18 @@ mod tests {
     use super::*;
     use crate::fixture::SCENARIOS;
 
-    /// Every scenario but the training one is an environment of its own system, and the
+    /// Every scenario but the training ones (`*-train-*`) is an environment of its own system, and the
     /// enum dispatches to it (the same digest as the environment built directly). That it
     /// starts where its fixture does is checked by the conformance crate, which holds the
     /// fixture files.
     #[test]
     fn scenario_environments_dispatch_to_their_system() {
         let mut n = 0;
+        let mut training = 0;
         for s in SCENARIOS {
             let Some(mut env) = s.env() else {
+                assert!(s.name.contains("-train-"), "{} has no environment", s.name);
+                training += 1;
                 continue;
             };
             assert!(s.name.starts_with(env.system()), "{}", s.name);
@@ -159,6 +162,7 @@ mod tests {
             assert_eq!(twin.digest(), d, "{}", s.name);
             n += 1;
         }
-        assert_eq!(n, SCENARIOS.len() - 1, "all but the training scenario");
+        assert!(training >= 1 && n >= 1);
+        assert_eq!(n + training, SCENARIOS.len());
     }
 }

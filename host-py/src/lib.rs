@@ -87,15 +87,13 @@ fn check_actions(env: &Envs, actions: &[i64], out: &mut [u32]) -> PyResult<()> {
 }
 
 fn grid_homes(name: &str) -> PyResult<grid::Homes> {
-    match name {
-        "gss" => Ok(grid::Homes::Gss),
-        "hc" => Ok(grid::Homes::HandCoded),
-        "random" => Ok(grid::Homes::RandomClient),
-        _ => Err(value_error(format!(
-            "unknown home set {:?} (known: gss, hc, random)",
-            clip(name)
-        ))),
-    }
+    grid::Homes::from_name(name).ok_or_else(|| {
+        value_error(format!(
+            "unknown home set {:?} (known: {})",
+            clip(name),
+            grid::Homes::NAMES.join(", ")
+        ))
+    })
 }
 
 fn pen_preset(name: &str) -> PyResult<pen::Preset> {

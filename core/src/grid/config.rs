@@ -169,6 +169,26 @@ pub enum Homes {
 }
 
 impl Homes {
+    /// The named home sets (every variant but [`Homes::Cells`]), for help texts.
+    pub const NAMES: [&'static str; 3] = ["gss", "hc", "random"];
+
+    /// `gss`, `hc` (the hand-coded client's), `random` (the random client's), or `cells`.
+    pub const fn name(&self) -> &'static str {
+        match self {
+            Homes::Gss => "gss",
+            Homes::HandCoded => "hc",
+            Homes::RandomClient => "random",
+            Homes::Cells(_) => "cells",
+        }
+    }
+
+    /// The named home set of a name in [`Homes::NAMES`].
+    pub fn from_name(name: &str) -> Option<Homes> {
+        [Homes::Gss, Homes::HandCoded, Homes::RandomClient]
+            .into_iter()
+            .find(|h| h.name() == name)
+    }
+
     /// The home a team's player `unum` (1-based) asks for, if any.
     const fn requested(&self, unum: usize, rows: i8) -> Option<Cell> {
         match self {

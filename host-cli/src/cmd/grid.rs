@@ -6,7 +6,7 @@ use crate::grid::config::{EncodingKind, OpponentKind, Overrides, RunConfig};
 use crate::{checkpoint, grid};
 use anyhow::{Context, Result, anyhow};
 use clap::{Args, Subcommand};
-use soccerlab_core::grid::{Config, Ownership, dp};
+use soccerlab_core::grid::{Config, Homes, Ownership, dp};
 use soccerlab_std::clip;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
@@ -54,6 +54,12 @@ pub enum GridCommand {
         /// Right agent.
         #[arg(long, default_value = "random", value_parser = clipping(Spec::from_str))]
         right: Spec,
+        /// Home cells of the left and the right team, `LEFT,RIGHT` or one for both: gss
+        /// (GSS's defaults), hc (the hand-coded client's), random (the random client's), or
+        /// agent (the homes each agent's GSS client sends; a learned policy keeps the
+        /// rules' homes).
+        #[arg(long, default_value = "agent", value_parser = clipping(parse_homes))]
+        homes: TeamHomes,
         /// Games.
         #[arg(long, default_value_t = 1)]
         games: u32,
@@ -67,6 +73,31 @@ pub enum GridCommand {
         #[arg(long)]
         quiet: bool,
     },
+}
+
+/// `--homes` of `grid play`: each team's home set, `None` for the one its agent brings.
+type TeamHomes = [Option<Homes>; 2];
+
+/// `LEFT,RIGHT` or one name for both (`--homes` help).
+fn parse_homes(s: &str) -> Result<TeamHomes, String> {
+    let one = |name: &str| -> Result<Option<Homes>, String> {
+        if name == "agent" {
+            return Ok(None);
+        }
+        Homes::from_name(name).map(Some).ok_or_else(|| {
+            format!(
+                "unknown home set {name:?} (known: agent, {})",
+                Homes::NAMES.join(", ")
+            )
+        })
+    };
+    match s.split_once(',') {
+        Some((l, r)) => Ok([one(l)?, one(r)?]),
+        None => {
+            let h = one(s)?;
+            Ok([h, h])
+        }
+    }
 }
 
 /// The rules of a game: a preset and changes to it.
@@ -306,7 +337,8 @@ pub fn run(cmd: GridCommand, ui: Ui) -> Result<()> {
             }
             if eval_games > 0 {
                 for opp in [Spec::Random, Spec::HandCoded] {
-                    let t = grid::play::play(cfg, &Spec::Dp, &opp, eval_games, 1, false, 0)?;
+                    let t =
+                        grid::play::play(cfg, [None; 2], &Spec::Dp, &opp, eval_games, 1, false, 0)?;
                     println!(
                         "dp vs {:<6}: won {}, lost {}, drawn {} of {eval_games} ({:.1} steps/game)",
                         if opp == Spec::Random { "random" } else { "hc" },
@@ -323,13 +355,14 @@ pub fn run(cmd: GridCommand, ui: Ui) -> Result<()> {
             rules,
             left,
             right,
+            homes,
             games,
             seed,
             delay_ms,
             quiet,
         } => {
             let cfg = rules.config()?;
-            let t = grid::play::play(cfg, &left, &right, games, seed, !quiet, delay_ms)?;
+            let t = grid::play::play(cfg, homes, &left, &right, games, seed, !quiet, delay_ms)?;
             println!(
                 "left won {}, right won {}, drawn {} of {games} games; {:.1} steps per game",
                 t.left,

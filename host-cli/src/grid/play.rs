@@ -3,7 +3,7 @@
 use super::agents::{Loaded, Spec};
 use anyhow::{Result, anyhow};
 use soccerlab_core::Env;
-use soccerlab_core::grid::{self, Config, Side};
+use soccerlab_core::grid::{self, Config, Homes, Side};
 use soccerlab_core::policy::{self, Policy};
 
 /// Match tallies.
@@ -21,10 +21,13 @@ pub struct Tally {
 
 /// Plays a match of `games` games (the conceding side kicks off the next one, the field's
 /// random stream runs on); with `show`, renders every step and sleeps `delay_ms`. Each
-/// team is played by its agent, which brings its GSS client's home cells, and draws from
-/// its own stream (`policy::stream(seed, 0)` left, `(seed, 1)` right).
+/// team stands on `homes[team]` when given, else on the home cells its agent's GSS client
+/// sends (else the rules'), and its agent draws from its own stream
+/// (`policy::stream(seed, 0)` left, `(seed, 1)` right).
+#[allow(clippy::too_many_arguments)]
 pub fn play(
     cfg: Config,
+    homes: [Option<Homes>; 2],
     left: &Spec,
     right: &Spec,
     games: u32,
@@ -37,7 +40,7 @@ pub fn play(
     let (mut lp, mut rp) = (l.agent(), r.agent());
     let mut cfg = cfg;
     for (team, p) in [(0, &lp), (1, &rp)] {
-        if let Some(h) = p.homes() {
+        if let Some(h) = homes[team].or(p.homes()) {
             cfg.homes[team] = h;
         }
     }
