@@ -57,6 +57,9 @@ enum Kind {
     /// Train a small Pen Football PPO agent against `atul` on both sides
     /// ([`crate::train::pen::update`]): one record per update.
     TrainPenPpo,
+    /// Train a small feudal manager/worker policy against `atul` on both sides
+    /// ([`crate::train::pen::feudal::update`]): one record per update.
+    TrainPenFeudal,
     /// Step a Pen Football environment whose blue is a built-in bot (the versus wrapper);
     /// red chooses from the script.
     PenVersus {
@@ -287,6 +290,14 @@ pub const SCENARIOS: &[Scenario] = &[
         kind: Kind::TrainPenPpo,
     },
     Scenario {
+        name: "pen-default-train-feudal-vs-atul",
+        env: "pen",
+        about: "default preset, feudal PPO (12 obs, goals of 4, hidden 16, window 10; 2 workers x 2 copies x 16 steps, minibatch 32, 2 epochs, advantage normalisation, value and gradient clipping, lr to 0) against atul on both sides, 6 updates",
+        seed: 16,
+        length: 6,
+        kind: Kind::TrainPenFeudal,
+    },
+    Scenario {
         name: "pen-classic-2p-schedule-a",
         env: "pen",
         about: "classic preset, two players, scripted schedule A of the reference (section 17): no kicks, no goals",
@@ -479,7 +490,7 @@ impl Scenario {
     pub fn env(&self) -> Option<AnyEnv> {
         match self.kind {
             Kind::Play { cfg, .. } => grid::Env::new(cfg).ok().map(Into::into),
-            Kind::TrainVsHandCoded { .. } | Kind::TrainPenPpo => None,
+            Kind::TrainVsHandCoded { .. } | Kind::TrainPenPpo | Kind::TrainPenFeudal => None,
             Kind::PenVersus { cfg, bot, .. } => pen_versus(cfg, bot).map(Into::into),
             Kind::PenPlay { cfg, .. } => pen::Env::new(cfg).ok().map(Into::into),
             Kind::PitchPlay { cfg, .. } => pitch::Env::new(cfg).ok().map(Into::into),
@@ -490,7 +501,7 @@ impl Scenario {
     pub fn render_every(&self) -> u32 {
         match self.kind {
             Kind::Play { every, .. } => every,
-            Kind::TrainVsHandCoded { .. } | Kind::TrainPenPpo => 0,
+            Kind::TrainVsHandCoded { .. } | Kind::TrainPenPpo | Kind::TrainPenFeudal => 0,
             Kind::PenVersus { every, .. } => every,
             Kind::PenPlay { every, .. } => every,
             Kind::PitchPlay { every, .. } => every,
@@ -521,6 +532,7 @@ impl Scenario {
     ) {
         match self.kind {
             Kind::TrainPenPpo => self.train_pen_ppo(&mut sink, runner),
+            Kind::TrainPenFeudal => self.train_pen_feudal(&mut sink, runner),
             Kind::Play {
                 cfg,
                 left,
@@ -887,6 +899,186 @@ impl Scenario {
                     s.approx_kl,
                     s.clip_fraction,
                     s.grad_norm,
+                ]
+                .iter()
+                .map(|x| x.to_bits())
+                .collect(),
+                status: 0,
+                digest: trace::digest_f32s(&params),
+                reset_seed: 0,
+            };
+            sink(Record::Step(&rec));
+        }
+    }
+}
+
+impl Scenario {
+    /// The feudal training scenario: one record per update with `actions` as in
+    /// `train_pen_ppo`, `rewards` = the bits of the worker's policy loss, value loss and
+    /// entropy, the manager's policy loss, value loss and entropy, the summed approximate
+    /// KL, the gradient norm and the mean intrinsic reward, `digest` = FNV-1a of the
+    /// parameters after the update.
+    fn train_pen_feudal<R: Runner>(&self, sink: &mut impl FnMut(Record<'_>), runner: &mut R) {
+        use crate::learn::{adam, feudal as lf, gae, ppo};
+        use crate::policy::feudal;
+        use crate::train::pen::feudal::{self as tf, Memory};
+        use crate::train::pen::{self as tp, Arena, Opponent, Sides, Tally};
+        const WORKERS: usize = 2;
+        const COPIES: usize = 2;
+        const HORIZON: usize = 16;
+        const G: usize = 4;
+        const N: usize = WORKERS * COPIES * HORIZON;
+        const PARAMS: usize = 1_460;
+        const WORK: usize = 16_384;
+        const SCRATCH: usize = 1_024;
+        let Ok(shape) = feudal::Shape::new(12, G as u16, 16, 10) else {
+            return;
+        };
+        let cfg = lf::Config {
+            ppo: ppo::Config {
+                epochs: 2,
+                minibatch: 32,
+                normalize_advantages: true,
+                max_grad_norm: Some(0.5),
+                lr_end: Some(0.0),
+                clip_value: Some(0.2),
+                ..ppo::Config::PEN
+            },
+            ..lf::Config::PEN
+        };
+        if shape.param_count() != PARAMS
+            || lf::workspace_len(&shape, 32) > WORK
+            || WORKERS * tf::scratch_len(&shape, COPIES) > SCRATCH
+        {
+            return;
+        }
+        let mut params = [0.0f32; PARAMS];
+        if feudal::init(
+            &shape,
+            &mut params,
+            &mut Rng::stream(self.seed, 0, Purpose::INIT),
+        )
+        .is_err()
+        {
+            return;
+        }
+        let mut env_cfg = pen::env::Config::two_player(pen::Preset::Default);
+        env_cfg.start_jitter = 1.0;
+        let Ok(env) = pen::Env::new(env_cfg) else {
+            return;
+        };
+        let mut arenas: [Arena; WORKERS * COPIES] = core::array::from_fn(|k| {
+            Arena::new(
+                env.clone(),
+                crate::rng::copy_root(self.seed, k as u64),
+                Sides::Both.learner(k % COPIES),
+                Bot::Atul,
+            )
+        });
+        let mut memory = [Memory::new(&shape); WORKERS * COPIES];
+        let (mut m, mut v) = ([0.0f32; PARAMS], [0.0f32; PARAMS]);
+        let mut work = [0.0f32; WORK];
+        let Ok(adam) = adam::Adam::new(adam::Config::TORCH, &mut m, &mut v) else {
+            return;
+        };
+        let Ok(mut learner) = lf::Learner::new(cfg, shape, adam, &mut work) else {
+            return;
+        };
+        let settings = tf::Settings {
+            shape,
+            ppo: cfg,
+            gae: gae::Config {
+                truncation: gae::Truncation::Bootstrap,
+                ..gae::Config::PEN
+            },
+            reward_scale: 0.01,
+            copies: COPIES,
+        };
+        let mut shuffle = Rng::stream(self.seed, 0, Purpose::EXPLORE);
+        let (mut obs, mut actions) = ([0.0f32; N * 12], [0u32; N * 3]);
+        let (mut logp, mut values, mut rewards) = ([0.0f32; N], [0.0f32; N], [0.0f32; N]);
+        let (mut terminated, mut truncated) = ([0u8; N], [0u8; N]);
+        let (mut final_values, mut last_values) = ([0.0f32; N], [0.0f32; WORKERS * COPIES]);
+        let (mut adv, mut ret) = ([0.0f32; N], [0.0f32; N]);
+        let (mut scratch, mut indices) = ([0.0f32; SCRATCH], [0u32; N]);
+        let (mut goals, mut slices) = ([0.0f32; N * G], [0.0f32; N * G]);
+        let (mut slice_logp, mut m_values, mut m_final) = ([0.0f32; N], [0.0f32; N], [0.0f32; N]);
+        let mut m_last = [0.0f32; WORKERS * COPIES];
+        let (mut intrinsic, mut m_adv, mut m_ret) = ([0.0f32; N], [0.0f32; N], [0.0f32; N]);
+        sink(Record::Header(self.header(trace::digest_f32s(&params))));
+        for t in 0..self.length {
+            let mut storage = tp::Storage {
+                obs: &mut obs,
+                actions: &mut actions,
+                logp: &mut logp,
+                values: &mut values,
+                rewards: &mut rewards,
+                terminated: &mut terminated,
+                truncated: &mut truncated,
+                final_values: &mut final_values,
+                last_values: &mut last_values,
+                advantages: &mut adv,
+                returns: &mut ret,
+                scratch: &mut scratch[..WORKERS * tf::scratch_len(&shape, COPIES)],
+                indices: &mut indices,
+            };
+            let mut extra = tf::ExtraStorage {
+                goals: &mut goals,
+                slices: &mut slices,
+                slice_logp: &mut slice_logp,
+                manager_values: &mut m_values,
+                manager_final_values: &mut m_final,
+                manager_last_values: &mut m_last,
+                intrinsic: &mut intrinsic,
+                manager_advantages: &mut m_adv,
+                manager_returns: &mut m_ret,
+            };
+            let mut tallies = [Tally::default(); WORKERS];
+            let opponents = [Opponent::Bot; WORKERS];
+            let progress = t as f32 / self.length as f32;
+            let Ok(s) = tf::update(
+                &settings,
+                &mut learner,
+                &mut params,
+                &mut shuffle,
+                &mut arenas,
+                &mut memory,
+                &opponents,
+                &mut storage,
+                &mut extra,
+                &mut tallies,
+                progress,
+                runner,
+            ) else {
+                return;
+            };
+            let mut all = Tally::default();
+            for x in &tallies {
+                all.add(x);
+            }
+            let n16 = |x: u32| x.min(u16::MAX as u32) as u16;
+            let l = s.learner;
+            let rec = StepRecord {
+                t,
+                actions: [
+                    n16(all.games()),
+                    n16(all.wins[0]),
+                    n16(all.wins[1]),
+                    n16(all.draws[0] + all.draws[1]),
+                    n16(all.losses[0] + all.losses[1]),
+                ]
+                .into_iter()
+                .collect(),
+                rewards: [
+                    l.worker.policy,
+                    l.worker.value,
+                    l.worker.entropy,
+                    l.manager.policy,
+                    l.manager.value,
+                    l.manager.entropy,
+                    l.worker.approx_kl + l.manager.approx_kl,
+                    l.grad_norm,
+                    s.intrinsic,
                 ]
                 .iter()
                 .map(|x| x.to_bits())

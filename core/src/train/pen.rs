@@ -32,6 +32,8 @@ use crate::policy::mlp::{self, Shape};
 use crate::policy::{self, Policy, pen::Bot};
 use crate::rng::{Rng, copy_root};
 
+pub mod feudal;
+
 /// Observation length.
 pub const OBS: usize = pen::env::OBS_LEN;
 /// Network outputs: three 2-way heads (left, right, jump), then the value.
@@ -67,9 +69,13 @@ impl Sides {
 pub enum Opponent<'a> {
     /// A built-in bot; every copy has its own ([`Arena`]), on its seat's stream.
     Bot,
-    /// A network of the learner's shape, sampling from its seat's stream: a league
-    /// snapshot, or the learner's own parameters for self-play.
+    /// An MLP of the learner's shape, sampling from its seat's stream: a league
+    /// snapshot, or the learner's own parameters for self-play (an MLP learner's only).
     Net(&'a [f32]),
+    /// A feudal network of the learner's shape ([`feudal`]: a feudal learner's only),
+    /// sampling from its seat's stream with its goal state in the copy's
+    /// [`feudal::Memory`].
+    Feudal(&'a [f32]),
 }
 
 /// One environment copy of a worker and the state of its two players: an arena.
@@ -306,7 +312,8 @@ pub enum RolloutError {
     /// A buffer does not hold `horizon × copies` samples (or `copies` last values, or the
     /// scratch [`scratch_len`] values).
     Length,
-    /// The network's shape is not Pen Football's (12 inputs, 7 outputs).
+    /// The network's shape is not Pen Football's (12 inputs, 7 outputs; a feudal one 12
+    /// observations), or the opponent is a network of another kind than the learner's.
     Shape,
     /// An observation or a network output is NaN or infinite (diverged parameters).
     NonFinite,
@@ -319,7 +326,7 @@ impl core::fmt::Display for RolloutError {
         match self {
             RolloutError::Length => f.write_str("rollout buffers do not fit the rollout's size"),
             RolloutError::Shape => {
-                f.write_str("the network is not a Pen Football policy (12 inputs, 7 outputs)")
+                f.write_str("the network is not a Pen Football policy (12 inputs, 7 outputs; 12 observations for a feudal one), or the opponent network is not of the learner's kind")
             }
             RolloutError::NonFinite => {
                 f.write_str("a network output or observation is not finite (diverged parameters)")
@@ -346,7 +353,10 @@ pub fn collect(
     tally: &mut Tally,
 ) -> Result<(), RolloutError> {
     let e = copies.len();
-    if shape.inputs as usize != OBS || shape.outputs as usize != OUTPUTS {
+    if shape.inputs as usize != OBS
+        || shape.outputs as usize != OUTPUTS
+        || matches!(opponent, Opponent::Feudal(_))
+    {
         return Err(RolloutError::Shape);
     }
     let n = rollout.samples();
@@ -411,6 +421,7 @@ pub fn collect(
                 Opponent::Net(_) => {
                     copy.opponent_action(Some(&opp_out[c * OUTPUTS..c * OUTPUTS + 6]))?
                 }
+                Opponent::Feudal(_) => return Err(RolloutError::Shape),
             };
             let mut fo = [0.0f32; OBS];
             let (r, status) = copy.advance(a, theirs, tally, &mut fo)?;
@@ -525,6 +536,7 @@ pub fn play_episode(
                 mlp::forward_one(shape, p, &oo, &mut po).map_err(|_| RolloutError::Shape)?;
                 arena.opponent_action(Some(&po[..6]))?
             }
+            Opponent::Feudal(_) => return Err(RolloutError::Shape),
         };
         actions[t * HEADS..(t + 1) * HEADS].copy_from_slice(&a);
         let mut fo = [0.0f32; OBS];
@@ -616,6 +628,8 @@ pub enum UpdateError {
     Gae(u32, gae::Error),
     /// The learner refused or diverged.
     Learner(crate::learn::ppo::Error),
+    /// The feudal learner refused or diverged ([`feudal::update`]).
+    Feudal(crate::learn::feudal::Error),
     /// The storage does not fit the settings.
     Length,
 }
@@ -626,6 +640,7 @@ impl core::fmt::Display for UpdateError {
             UpdateError::Rollout(w, e) => write!(f, "worker {w}: {e}"),
             UpdateError::Gae(w, e) => write!(f, "worker {w}: advantages: {e}"),
             UpdateError::Learner(e) => e.fmt(f),
+            UpdateError::Feudal(e) => e.fmt(f),
             UpdateError::Length => f.write_str("update storage does not fit its settings"),
         }
     }
@@ -667,80 +682,21 @@ pub fn update<R: crate::learn::par::Runner>(
     if workers == 0 || per == 0 || arenas.len() != workers * per || tallies.len() != workers {
         return Err(UpdateError::Length);
     }
-    let n = storage.logp.len();
-    if !n.is_multiple_of(workers * per) {
-        return Err(UpdateError::Length);
-    }
-    let spw = n / workers;
     let scr = scratch_len(shape, per);
-    let lens_ok = storage.obs.len() == n * OBS
-        && storage.actions.len() == n * HEADS
-        && [
-            storage.values.len(),
-            storage.rewards.len(),
-            storage.final_values.len(),
-            storage.advantages.len(),
-            storage.returns.len(),
-            storage.terminated.len(),
-            storage.truncated.len(),
-            storage.indices.len(),
-        ]
-        .iter()
-        .all(|&l| l == n)
-        && storage.last_values.len() == workers * per
-        && storage.scratch.len() >= workers * scr;
-    if !lens_ok {
-        return Err(UpdateError::Length);
-    }
+    check_storage(storage, workers, per, scr)?;
     {
         let p: &[f32] = params;
         // Every buffer cut into the workers' parts: one job per worker, on the stack.
+        let mut parts: heapless::Vec<Part<'_>, MAX_JOBS> = heapless::Vec::new();
+        split_parts(storage, workers, per, scr, &mut parts)?;
         let mut jobs: heapless::Vec<Job<'_>, MAX_JOBS> = heapless::Vec::new();
-        let mut a = arenas.chunks_mut(per);
-        let mut o = storage.obs.chunks_mut(spw * OBS);
-        let mut ac = storage.actions.chunks_mut(spw * HEADS);
-        let mut lp = storage.logp.chunks_mut(spw);
-        let mut va = storage.values.chunks_mut(spw);
-        let mut rw = storage.rewards.chunks_mut(spw);
-        let mut te = storage.terminated.chunks_mut(spw);
-        let mut tr = storage.truncated.chunks_mut(spw);
-        let mut fv = storage.final_values.chunks_mut(spw);
-        let mut lv = storage.last_values.chunks_mut(per);
-        let mut ad = storage.advantages.chunks_mut(spw);
-        let mut re = storage.returns.chunks_mut(spw);
-        let mut sc = storage.scratch.chunks_mut(scr);
-        for &opponent in opponents {
-            let (Some(arenas), Some(obs), Some(actions), Some(logp), Some(values)) =
-                (a.next(), o.next(), ac.next(), lp.next(), va.next())
-            else {
-                return Err(UpdateError::Length);
-            };
-            let (Some(rewards), Some(terminated), Some(truncated), Some(final_values)) =
-                (rw.next(), te.next(), tr.next(), fv.next())
-            else {
-                return Err(UpdateError::Length);
-            };
-            let (Some(last_values), Some(advantages), Some(returns), Some(scratch)) =
-                (lv.next(), ad.next(), re.next(), sc.next())
-            else {
-                return Err(UpdateError::Length);
-            };
+        for ((arenas, &opponent), part) in arenas.chunks_mut(per).zip(opponents).zip(parts) {
             let job = Job {
                 arenas,
-                rollout: Rollout {
-                    obs,
-                    actions,
-                    logp,
-                    values,
-                    rewards,
-                    terminated,
-                    truncated,
-                    final_values,
-                    last_values,
-                },
-                advantages,
-                returns,
-                scratch,
+                rollout: part.rollout,
+                advantages: part.advantages,
+                returns: part.returns,
+                scratch: part.scratch,
                 opponent,
                 tally: Tally::default(),
                 error: None,
@@ -799,6 +755,111 @@ pub fn update<R: crate::learn::par::Runner>(
     learner
         .update_with(params, &rollout, storage.indices, shuffle, progress, runner)
         .map_err(UpdateError::Learner)
+}
+
+/// One worker's part of a [`Storage`].
+pub(crate) struct Part<'a> {
+    pub(crate) rollout: Rollout<'a>,
+    pub(crate) advantages: &'a mut [f32],
+    pub(crate) returns: &'a mut [f32],
+    pub(crate) scratch: &'a mut [f32],
+}
+
+/// Checks that `storage` holds `workers × per × horizon` samples for some horizon and
+/// `scr` scratch values per worker; returns the sample count.
+pub(crate) fn check_storage(
+    storage: &Storage<'_>,
+    workers: usize,
+    per: usize,
+    scr: usize,
+) -> Result<usize, UpdateError> {
+    let n = storage.logp.len();
+    if workers == 0 || per == 0 || !n.is_multiple_of(workers * per) {
+        return Err(UpdateError::Length);
+    }
+    let lens_ok = storage.obs.len() == n * OBS
+        && storage.actions.len() == n * HEADS
+        && [
+            storage.values.len(),
+            storage.rewards.len(),
+            storage.final_values.len(),
+            storage.advantages.len(),
+            storage.returns.len(),
+            storage.terminated.len(),
+            storage.truncated.len(),
+            storage.indices.len(),
+        ]
+        .iter()
+        .all(|&l| l == n)
+        && storage.last_values.len() == workers * per
+        && storage.scratch.len() >= workers * scr;
+    if lens_ok {
+        Ok(n)
+    } else {
+        Err(UpdateError::Length)
+    }
+}
+
+/// Cuts a checked [`Storage`] into the parts of `workers` workers of `per` copies
+/// (worker after worker), `scr` scratch values each.
+pub(crate) fn split_parts<'a>(
+    storage: &'a mut Storage<'_>,
+    workers: usize,
+    per: usize,
+    scr: usize,
+    out: &mut heapless::Vec<Part<'a>, MAX_JOBS>,
+) -> Result<(), UpdateError> {
+    let n = check_storage(storage, workers, per, scr)?;
+    let spw = n / workers;
+    let mut o = storage.obs.chunks_mut(spw * OBS);
+    let mut ac = storage.actions.chunks_mut(spw * HEADS);
+    let mut lp = storage.logp.chunks_mut(spw);
+    let mut va = storage.values.chunks_mut(spw);
+    let mut rw = storage.rewards.chunks_mut(spw);
+    let mut te = storage.terminated.chunks_mut(spw);
+    let mut tr = storage.truncated.chunks_mut(spw);
+    let mut fv = storage.final_values.chunks_mut(spw);
+    let mut lv = storage.last_values.chunks_mut(per);
+    let mut ad = storage.advantages.chunks_mut(spw);
+    let mut re = storage.returns.chunks_mut(spw);
+    let mut sc = storage.scratch.chunks_mut(scr);
+    for _ in 0..workers {
+        let (Some(obs), Some(actions), Some(logp), Some(values)) =
+            (o.next(), ac.next(), lp.next(), va.next())
+        else {
+            return Err(UpdateError::Length);
+        };
+        let (Some(rewards), Some(terminated), Some(truncated), Some(final_values)) =
+            (rw.next(), te.next(), tr.next(), fv.next())
+        else {
+            return Err(UpdateError::Length);
+        };
+        let (Some(last_values), Some(advantages), Some(returns), Some(scratch)) =
+            (lv.next(), ad.next(), re.next(), sc.next())
+        else {
+            return Err(UpdateError::Length);
+        };
+        let part = Part {
+            rollout: Rollout {
+                obs,
+                actions,
+                logp,
+                values,
+                rewards,
+                terminated,
+                truncated,
+                final_values,
+                last_values,
+            },
+            advantages,
+            returns,
+            scratch,
+        };
+        if out.push(part).is_err() {
+            return Err(UpdateError::Length);
+        }
+    }
+    Ok(())
 }
 
 /// The most logical workers of one [`update`] (its jobs live on the stack).
