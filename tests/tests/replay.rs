@@ -119,7 +119,7 @@ fn training_fixtures_replay_with_two_threads() {
     let mut checked = 0;
     for (name, bytes) in FIXTURES {
         let s = fixture::find(name).unwrap();
-        if !name.contains("-train-ppo") {
+        if !(name.contains("-train-ppo") || name.contains("-train-feudal")) {
             continue;
         }
         s.check_with(bytes, &mut scratch, &mut TwoThreads)
