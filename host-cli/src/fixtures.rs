@@ -78,12 +78,15 @@ pub fn generate(s: &Scenario) -> Result<(Vec<u8>, String)> {
     )
     .unwrap();
     writeln!(text, "# regenerate: soccerlab fixtures bless").unwrap();
-    let ppo = s.name.contains("-train-ppo");
+    let feudal = s.name.contains("-train-feudal");
+    let ppo = s.name.contains("-train-ppo") || feudal;
     let training = s.name.contains("-train-") && !ppo;
     if training {
         writeln!(text, "# one record per game: result (0 win, 1 loss, 2 draw), steps, epsilon, summed reward, Q-table digest").unwrap();
     }
-    if ppo {
+    if feudal {
+        writeln!(text, "# one record per update: games, wins as red, wins as blue, draws, losses; worker policy loss, value loss, entropy, manager policy loss, value loss, entropy, approx KL (both levels), grad norm, mean intrinsic reward; parameters digest").unwrap();
+    } else if ppo {
         writeln!(text, "# one record per update: games, wins as red, wins as blue, draws, losses; policy loss, value loss, entropy, approx KL, clip fraction, grad norm; parameters digest").unwrap();
     }
     let mut render_iter = renders.into_iter().peekable();

@@ -1,7 +1,8 @@
 //! Pen Football agents named on the command line (and in Python): the bots `dummy`,
 //! `random`, `atul`, and trained policies `net:FILE` (greedy: the most likely action of
-//! every head) and `sample:FILE` (sampling from the policy) for a `.slpol` file
-//! ([`super::policy`]) or a run folder (its `policy.slpol`).
+//! every head; for a feudal policy also the manager's mean goal) and `sample:FILE`
+//! (sampling from the policy) for a `.slpol` file ([`super::policy`]: an MLP or a feudal
+//! network) or a run folder (its `policy.slpol`).
 //!
 //! Every agent acts on its own observation (§8: itself first, attacking toward +x) and
 //! returns an action in its own frame, `0..8`: bit 0 left, bit 1 right, bit 2 jump — the
@@ -14,6 +15,7 @@ use crate::clip;
 use anyhow::Result;
 use soccerlab_core::env::Env;
 use soccerlab_core::policy::Policy;
+use soccerlab_core::policy::feudal::Feudal;
 use soccerlab_core::policy::net::{Mode, Net};
 use soccerlab_core::policy::pen::Bot;
 use soccerlab_core::rng::Rng;
@@ -64,7 +66,7 @@ impl Spec {
                 let file = policy_path(path);
                 let p = PolicyFile::load(&file)?;
                 let mode = if *sample { Mode::Sample } else { Mode::Greedy };
-                Agent::Net(Box::new(p.net(&file.display().to_string(), mode)?))
+                p.agent(&file.display().to_string(), mode)?
             }
         })
     }
@@ -120,8 +122,10 @@ impl std::str::FromStr for Spec {
 pub enum Agent {
     /// A built-in bot.
     Bot(Bot),
-    /// A trained network.
+    /// A trained MLP.
     Net(Box<Net<Vec<f32>>>),
+    /// A trained feudal manager/worker network (its goal window restarts every game).
+    Feudal(Box<Feudal<Vec<f32>>>),
 }
 
 impl<E: Env + ?Sized> Policy<E> for Agent {
@@ -129,6 +133,7 @@ impl<E: Env + ?Sized> Policy<E> for Agent {
         match self {
             Agent::Bot(b) => b.act(env, agent),
             Agent::Net(n) => n.act(env, agent),
+            Agent::Feudal(n) => n.act(env, agent),
         }
     }
 
@@ -136,6 +141,7 @@ impl<E: Env + ?Sized> Policy<E> for Agent {
         match self {
             Agent::Bot(b) => Policy::<E>::reset(b, rng),
             Agent::Net(n) => Policy::<E>::reset(n.as_mut(), rng),
+            Agent::Feudal(n) => Policy::<E>::reset(n.as_mut(), rng),
         }
     }
 
@@ -143,6 +149,7 @@ impl<E: Env + ?Sized> Policy<E> for Agent {
         match self {
             Agent::Bot(b) => Policy::<E>::rng(b),
             Agent::Net(n) => Policy::<E>::rng(n.as_ref()),
+            Agent::Feudal(n) => Policy::<E>::rng(n.as_ref()),
         }
     }
 }

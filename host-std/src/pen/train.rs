@@ -22,17 +22,20 @@ use crate::exec::Threads;
 use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use soccerlab_core::learn::adam::{self, Adam};
+use soccerlab_core::learn::feudal as lf;
 use soccerlab_core::learn::gae::{self, Truncation};
 use soccerlab_core::learn::ppo;
 use soccerlab_core::pen::{self, env::MatchResult, reward::Reward};
 use soccerlab_core::play;
 use soccerlab_core::policy::dist::Heads;
+use soccerlab_core::policy::feudal;
 use soccerlab_core::policy::mlp::{self, Shape};
 use soccerlab_core::policy::net::{Mode, Net};
 use soccerlab_core::policy::pen::Bot;
 use soccerlab_core::rating::Score;
 use soccerlab_core::rating::league::{Choice, Entry, League, Sampling};
 use soccerlab_core::rng::{Purpose, Rng};
+use soccerlab_core::train::pen::feudal as tpf;
 use soccerlab_core::train::pen::{self as tp, Arena, Opponent, Sides, Tally};
 use std::time::Instant;
 
@@ -59,6 +62,68 @@ pub enum Algo {
     Reinforce,
 }
 
+/// The learner's network.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PolicyKind {
+    /// The shared-trunk MLP with three 2-way heads and a value head (`hidden`).
+    Mlp,
+    /// The feudal manager/worker network of §13 (`feudal`), trained by PPO on both levels.
+    Feudal,
+}
+
+/// The feudal network and its manager's loss weights (used with `policy: feudal`). The
+/// defaults are the reference's `FeudalMarkovPolicy()` (§13).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeudalConfig {
+    /// Hidden width of every sub-network (the reference: 128).
+    pub hidden: u16,
+    /// Goal dimension (the reference: 16).
+    pub goal: u16,
+    /// Goal window in ticks (the reference: 10).
+    pub horizon: u16,
+    /// Average the window as the reference implementation does (zero-filled, always
+    /// divided by the window length) instead of over the slices held.
+    pub window_mean: bool,
+    /// Weight of the manager's value loss (the reference: 0.5).
+    pub manager_vf_coef: f32,
+    /// Weight of the manager's entropy bonus (the reference: 0.01).
+    pub manager_ent_coef: f32,
+}
+
+impl Default for FeudalConfig {
+    fn default() -> Self {
+        FeudalConfig {
+            hidden: 128,
+            goal: 16,
+            horizon: 10,
+            window_mean: false,
+            manager_vf_coef: 0.5,
+            manager_ent_coef: 0.01,
+        }
+    }
+}
+
+impl FeudalConfig {
+    /// The network's shape.
+    pub fn shape(&self) -> Result<feudal::Shape> {
+        let mut s = feudal::Shape::new(tp::OBS as u16, self.goal, self.hidden, self.horizon)
+            .map_err(|e| {
+                anyhow!(
+                    "feudal network (hidden {}, goal {}, horizon {}): {e}",
+                    self.hidden,
+                    self.goal,
+                    self.horizon
+                )
+            })?;
+        if self.window_mean {
+            s.average = feudal::GoalMean::Window;
+        }
+        Ok(s)
+    }
+}
+
 /// How opponents are chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -79,6 +144,10 @@ pub enum LeagueKind {
 pub struct RunConfig {
     /// The algorithm.
     pub algo: Algo,
+    /// The learner's network: `mlp` (default) or `feudal` (PPO only).
+    pub policy: PolicyKind,
+    /// The feudal network's settings (with `policy: feudal` only).
+    pub feudal: FeudalConfig,
     /// Physics preset: `default` (fair ties) or `classic`.
     pub preset: String,
     /// Reward: `score`, `misc`, `v1` or `paper` (100·S + 10·K + 0.1·M − 1·J).
@@ -116,7 +185,8 @@ pub struct RunConfig {
     pub minibatch: u32,
     /// Logical chunks each minibatch's gradient is cut into (computed in parallel, summed
     /// in chunk order: the result depends on this number, never on the threads; 1 is the
-    /// reference's arithmetic).
+    /// reference's arithmetic). The MLP's only: the feudal learner computes a minibatch's
+    /// gradient in one piece.
     pub chunks: u32,
     /// Adam learning rate (default: the algorithm's reference, 3e-4 for PPO, 1e-4 for
     /// REINFORCE).
@@ -169,6 +239,8 @@ impl Default for RunConfig {
     fn default() -> Self {
         RunConfig {
             algo: Algo::Ppo,
+            policy: PolicyKind::Mlp,
+            feudal: FeudalConfig::default(),
             preset: "default".into(),
             reward: "score".into(),
             hidden: vec![128, 128],
@@ -235,8 +307,10 @@ impl RunConfig {
 pub struct Resolved {
     /// The training environment (two-player).
     pub env: pen::env::Config,
-    /// The network.
+    /// The MLP (with `policy: mlp`; unused otherwise).
     pub shape: Shape,
+    /// The feudal network and its learner's settings (with `policy: feudal`).
+    pub feudal: Option<(feudal::Shape, lf::Config)>,
     /// PPO's settings.
     pub ppo: ppo::Config,
     /// GAE's settings.
@@ -288,6 +362,29 @@ impl RunConfig {
         env.validate().map_err(|e| anyhow!("{e}"))?;
         let shape = Shape::new(tp::OBS as u16, &self.hidden, tp::OUTPUTS as u16)
             .map_err(|e| anyhow!("hidden layers {:?}: {e}", self.hidden))?;
+        let feudal_shape = match self.policy {
+            PolicyKind::Mlp => {
+                if self.feudal != FeudalConfig::default() {
+                    bail!(
+                        "feudal settings are given for an mlp policy; set policy to feudal or drop them"
+                    );
+                }
+                None
+            }
+            PolicyKind::Feudal => {
+                if self.algo != Algo::Ppo {
+                    bail!(
+                        "the feudal policy trains by PPO only (as the reference does); drop --algo reinforce"
+                    );
+                }
+                if !(self.feudal.manager_vf_coef.is_finite()
+                    && self.feudal.manager_ent_coef.is_finite())
+                {
+                    bail!("the manager's loss weights must be finite numbers");
+                }
+                Some(self.feudal.shape()?)
+            }
+        };
         let sides = match self.sides.as_str() {
             "both" => Sides::Both,
             "red" => Sides::Red,
@@ -382,6 +479,16 @@ impl RunConfig {
         Ok(Resolved {
             env,
             shape,
+            feudal: feudal_shape.map(|s| {
+                (
+                    s,
+                    lf::Config {
+                        ppo,
+                        manager_vf_coef: self.feudal.manager_vf_coef,
+                        manager_ent_coef: self.feudal.manager_ent_coef,
+                    },
+                )
+            }),
             ppo,
             gae: gae::Config {
                 gamma: self.gamma,
@@ -391,6 +498,47 @@ impl RunConfig {
             sides,
             bot,
             sampling,
+        })
+    }
+}
+
+impl Resolved {
+    /// The learner's parameter count.
+    pub fn param_count(&self) -> usize {
+        match &self.feudal {
+            Some((fs, _)) => fs.param_count(),
+            None => self.shape.param_count(),
+        }
+    }
+
+    /// The learner's network, for messages: `12-128-128-7` or `feudal 12/16/128/10`.
+    pub fn network_name(&self) -> String {
+        match &self.feudal {
+            Some((fs, _)) => format!(
+                "feudal (obs {}, goal {}, hidden {}, horizon {})",
+                fs.obs, fs.goal, fs.hidden, fs.horizon
+            ),
+            None => {
+                let w: Vec<String> = (0..=self.shape.layers())
+                    .map(|k| self.shape.width(k).to_string())
+                    .collect();
+                w.join("-")
+            }
+        }
+    }
+
+    /// The learner as a policy acting with `mode` over `params` (checked against its
+    /// network).
+    pub fn agent(&self, params: &[f32], mode: Mode) -> Result<super::agents::Agent> {
+        use super::agents::Agent;
+        Ok(match &self.feudal {
+            Some((fs, _)) => Agent::Feudal(Box::new(
+                feudal::Feudal::new(*fs, params.to_vec(), mode).map_err(|e| anyhow!("{e}"))?,
+            )),
+            None => Agent::Net(Box::new(
+                Net::new(self.shape, Heads::PEN, params.to_vec(), mode)
+                    .map_err(|e| anyhow!("{e}"))?,
+            )),
         })
     }
 }
@@ -432,6 +580,15 @@ pub struct Row {
     pub grad_norm: f32,
     /// Learning rate.
     pub lr: f32,
+    /// The feudal manager's policy loss (0 for an MLP; the fields above are then the
+    /// worker's, `approx_kl` the sum of both levels').
+    pub manager_policy_loss: f32,
+    /// The feudal manager's value loss.
+    pub manager_value_loss: f32,
+    /// The feudal manager's entropy (summed over the goal dimensions).
+    pub manager_entropy: f32,
+    /// The feudal worker's mean intrinsic reward (unscaled).
+    pub intrinsic: f32,
 }
 
 /// An evaluation against the baseline bot.
@@ -505,6 +662,8 @@ pub struct RunState {
     pub rows: Vec<Row>,
     /// Evaluations.
     pub evals: Vec<Eval>,
+    /// A feudal learner's goal windows, one per copy in copy order (empty for an MLP).
+    pub memory: Vec<tpf::Memory>,
 }
 
 impl RunState {
@@ -512,14 +671,15 @@ impl RunState {
     /// the stream `(seed, 0, INIT)`), every copy rooted by the seed rule.
     pub fn new(config: &RunConfig) -> Result<RunState> {
         let r = config.resolve()?;
-        let n = r.shape.param_count();
+        let n = r.param_count();
         let mut params = vec![0.0f32; n];
-        mlp::init(
-            &r.shape,
-            &mut params,
-            &mut Rng::stream(config.seed, 0, Purpose::INIT),
-        )
-        .map_err(|e| anyhow!("{e}"))?;
+        let mut init_rng = Rng::stream(config.seed, 0, Purpose::INIT);
+        match &r.feudal {
+            None => mlp::init(&r.shape, &mut params, &mut init_rng).map_err(|e| anyhow!("{e}"))?,
+            Some((fs, _)) => {
+                feudal::init(fs, &mut params, &mut init_rng).map_err(|e| anyhow!("{e}"))?
+            }
+        }
         let env = pen::Env::new(r.env).map_err(|e| anyhow!("{e}"))?;
         let per = config.copies as usize;
         let mut copies = Vec::with_capacity(config.workers as usize * per);
@@ -558,6 +718,10 @@ impl RunState {
             steps: 0,
             rows: Vec::new(),
             evals: Vec::new(),
+            memory: match &r.feudal {
+                Some((fs, _)) => vec![tpf::Memory::new(fs); config.workers as usize * per],
+                None => Vec::new(),
+            },
         })
     }
 
@@ -565,11 +729,11 @@ impl RunState {
     /// checkpoint that decodes but cannot belong to its run is refused with the reason.
     pub fn validate(&self) -> Result<Resolved> {
         let r = self.config.resolve()?;
-        let n = r.shape.param_count();
+        let n = r.param_count();
         if self.params.len() != n || self.adam_m.len() != n || self.adam_v.len() != n {
             bail!(
-                "the checkpoint's parameters do not fit its network ({:?} needs {n} values)",
-                self.config.hidden
+                "the checkpoint's parameters do not fit its network ({} needs {n} values)",
+                r.network_name()
             );
         }
         if self.params.iter().any(|v| !v.is_finite()) {
@@ -581,6 +745,13 @@ impl RunState {
                 "the checkpoint holds {} environment copies, its configuration {want}",
                 self.copies.len()
             );
+        }
+        let memory_ok = match &r.feudal {
+            None => self.memory.is_empty(),
+            Some((fs, _)) => self.memory.len() == want && self.memory.iter().all(|m| m.fits(fs)),
+        };
+        if !memory_ok {
+            bail!("the checkpoint's goal windows do not fit its feudal network and copies");
         }
         if !self.shuffle.is_valid()
             || !self.league_rng.is_valid()
@@ -646,12 +817,21 @@ struct Buffers {
     returns: Vec<f32>,
     scratch: Vec<f32>,
     indices: Vec<u32>,
+    /// A feudal learner's: goals, slices (`n × G` each), then slice log-densities, manager
+    /// values, manager final values, intrinsic rewards, manager advantages and returns (`n`
+    /// each), then manager last values (one per copy).
+    feudal: Option<[Vec<f32>; 9]>,
 }
 
 impl Buffers {
-    fn new(cfg: &RunConfig, shape: &Shape) -> Buffers {
+    fn new(cfg: &RunConfig, r: &Resolved) -> Buffers {
         let n = cfg.samples() as usize;
         let copies = cfg.copies as usize;
+        let w = cfg.workers as usize;
+        let scratch = match &r.feudal {
+            None => tp::scratch_len(&r.shape, copies),
+            Some((fs, _)) => tpf::scratch_len(fs, copies),
+        };
         Buffers {
             obs: vec![0.0; n * tp::OBS],
             actions: vec![0; n * tp::HEADS],
@@ -661,18 +841,38 @@ impl Buffers {
             terminated: vec![0; n],
             truncated: vec![0; n],
             final_values: vec![0.0; n],
-            last_values: vec![0.0; cfg.workers as usize * copies],
+            last_values: vec![0.0; w * copies],
             advantages: vec![0.0; n],
             returns: vec![0.0; n],
-            scratch: vec![0.0; cfg.workers as usize * tp::scratch_len(shape, copies)],
+            scratch: vec![0.0; w * scratch],
             indices: vec![0; n],
+            feudal: r.feudal.as_ref().map(|(fs, _)| {
+                let g = fs.goal as usize;
+                let mut b: [Vec<f32>; 9] = std::array::from_fn(|_| vec![0.0; n]);
+                b[0] = vec![0.0; n * g];
+                b[1] = vec![0.0; n * g];
+                b[8] = vec![0.0; w * copies];
+                b
+            }),
         }
     }
-}
 
-impl Buffers {
-    fn storage(&mut self) -> tp::Storage<'_> {
-        tp::Storage {
+    fn storage(&mut self) -> (tp::Storage<'_>, Option<tpf::ExtraStorage<'_>>) {
+        let extra = self.feudal.as_mut().map(|b| {
+            let [goals, slices, sl, mv, mf, ir, ma, mr, ml] = b;
+            tpf::ExtraStorage {
+                goals,
+                slices,
+                slice_logp: sl,
+                manager_values: mv,
+                manager_final_values: mf,
+                manager_last_values: ml,
+                intrinsic: ir,
+                manager_advantages: ma,
+                manager_returns: mr,
+            }
+        });
+        let storage = tp::Storage {
             obs: &mut self.obs,
             actions: &mut self.actions,
             logp: &mut self.logp,
@@ -686,7 +886,8 @@ impl Buffers {
             returns: &mut self.returns,
             scratch: &mut self.scratch,
             indices: &mut self.indices,
-        }
+        };
+        (storage, extra)
     }
 }
 
@@ -725,9 +926,13 @@ pub fn drive(
     }
     let cfg = state.config.clone();
     let shape = r.shape;
-    let mut buf = Buffers::new(&cfg, &shape);
-    let mut work =
-        vec![0.0f32; ppo::workspace_len(&shape, cfg.minibatch as usize, r.ppo.chunks as usize)];
+    let mut buf = Buffers::new(&cfg, &r);
+    let mut work = match &r.feudal {
+        None => {
+            vec![0.0f32; ppo::workspace_len(&shape, cfg.minibatch as usize, r.ppo.chunks as usize)]
+        }
+        Some((fs, _)) => vec![0.0f32; lf::workspace_len(fs, cfg.minibatch as usize)],
+    };
     let t0 = Instant::now();
     let settings = tp::Settings {
         shape,
@@ -757,37 +962,106 @@ pub fn drive(
         let mut params = state.params.clone();
         let mut shuffle = state.shuffle.clone();
         let (mut m, mut v) = (state.adam_m.clone(), state.adam_v.clone());
+        let diverged = |e: tp::UpdateError| Diverged {
+            update: state.updates + 1,
+            reason: e.to_string(),
+        };
         let (stats, adam_state) = {
+            // A network opponent is of the learner's kind (league snapshots, self-play).
+            let feudal_learner = r.feudal.is_some();
+            fn net(p: &[f32], feudal: bool) -> Opponent<'_> {
+                if feudal {
+                    Opponent::Feudal(p)
+                } else {
+                    Opponent::Net(p)
+                }
+            }
             let opponents: Vec<Opponent<'_>> = choices
                 .iter()
                 .map(|c| match *c {
-                    Choice::SelfPlay => Opponent::Net(&state.params),
-                    Choice::Slot(k) => Opponent::Net(&state.pool.snapshots[k]),
+                    Choice::SelfPlay => net(&state.params, feudal_learner),
+                    Choice::Slot(k) => net(&state.pool.snapshots[k], feudal_learner),
                     Choice::Empty => Opponent::Bot,
                 })
                 .collect();
             let adam = Adam::resume(adam::Config::TORCH, state.adam, &mut m, &mut v)
                 .map_err(|e| anyhow!("{e}"))?;
-            let mut learner = ppo::Learner::new(r.ppo, shape, Heads::PEN, adam, &mut work)
-                .map_err(|e| anyhow!("{e}"))?;
-            let mut storage = buf.storage();
-            let stats = tp::update(
-                &settings,
-                &mut learner,
-                &mut params,
-                &mut shuffle,
-                &mut state.copies,
-                &opponents,
-                &mut storage,
-                &mut tallies,
-                progress,
-                &mut runner,
-            )
-            .map_err(|e| Diverged {
-                update: state.updates + 1,
-                reason: e.to_string(),
-            })?;
-            (stats, learner.adam().state())
+            let (mut storage, mut extra) = buf.storage();
+            match &r.feudal {
+                None => {
+                    let mut learner = ppo::Learner::new(r.ppo, shape, Heads::PEN, adam, &mut work)
+                        .map_err(|e| anyhow!("{e}"))?;
+                    let s = tp::update(
+                        &settings,
+                        &mut learner,
+                        &mut params,
+                        &mut shuffle,
+                        &mut state.copies,
+                        &opponents,
+                        &mut storage,
+                        &mut tallies,
+                        progress,
+                        &mut runner,
+                    )
+                    .map_err(diverged)?;
+                    let row = Row {
+                        policy_loss: s.policy_loss,
+                        value_loss: s.value_loss,
+                        entropy: s.entropy,
+                        approx_kl: s.approx_kl,
+                        clip_fraction: s.clip_fraction,
+                        grad_norm: s.grad_norm,
+                        lr: s.lr,
+                        ..Row::default()
+                    };
+                    (row, learner.adam().state())
+                }
+                Some((fs, fcfg)) => {
+                    let mut learner = lf::Learner::new(*fcfg, *fs, adam, &mut work)
+                        .map_err(|e| anyhow!("{e}"))?;
+                    let fsettings = tpf::Settings {
+                        shape: *fs,
+                        ppo: *fcfg,
+                        gae: r.gae,
+                        reward_scale: cfg.reward_scale,
+                        copies: cfg.copies as usize,
+                    };
+                    let Some(extra) = extra.as_mut() else {
+                        bail!("feudal buffers missing (a bug)");
+                    };
+                    let s = tpf::update(
+                        &fsettings,
+                        &mut learner,
+                        &mut params,
+                        &mut shuffle,
+                        &mut state.copies,
+                        &mut state.memory,
+                        &opponents,
+                        &mut storage,
+                        extra,
+                        &mut tallies,
+                        progress,
+                        &mut runner,
+                    )
+                    .map_err(diverged)?;
+                    let l = &s.learner;
+                    let row = Row {
+                        policy_loss: l.worker.policy,
+                        value_loss: l.worker.value,
+                        entropy: l.worker.entropy,
+                        approx_kl: l.worker.approx_kl + l.manager.approx_kl,
+                        clip_fraction: l.worker.clip_fraction,
+                        grad_norm: l.grad_norm,
+                        lr: l.lr,
+                        manager_policy_loss: l.manager.policy,
+                        manager_value_loss: l.manager.value,
+                        manager_entropy: l.manager.entropy,
+                        intrinsic: s.intrinsic,
+                        ..Row::default()
+                    };
+                    (row, learner.adam().state())
+                }
+            }
         };
         if params.iter().any(|x| !x.is_finite()) {
             return Err(Diverged {
@@ -835,13 +1109,7 @@ pub fn drive(
                 0.0
             },
             opponents: counts,
-            policy_loss: stats.policy_loss,
-            value_loss: stats.value_loss,
-            entropy: stats.entropy,
-            approx_kl: stats.approx_kl,
-            clip_fraction: stats.clip_fraction,
-            grad_norm: stats.grad_norm,
-            lr: stats.lr,
+            ..stats
         });
         // 4. Snapshots into the league.
         maybe_snapshot(state, &r, cfg.samples());
@@ -1094,7 +1362,7 @@ pub fn evaluate(
         let side = k % 2;
         let seed = soccerlab_core::rng::episode_seed(root, (k % (2 * per_side as usize)) as u64);
         let mut env = pen::Env::new(env_cfg).map_err(|e| anyhow!("{e}"))?;
-        let mut net = Net::new(r.shape, Heads::PEN, params, mode).map_err(|e| anyhow!("{e}"))?;
+        let mut net = r.agent(params, mode)?;
         let mut bot = r.bot.clone();
         let g = if side == 0 {
             play::pen_game(&mut env, &mut net, &mut bot, seed, |_, _| {})
@@ -1151,4 +1419,209 @@ pub fn evaluate(
         }
     }
     Ok(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small_feudal() -> RunConfig {
+        RunConfig {
+            policy: PolicyKind::Feudal,
+            feudal: FeudalConfig {
+                hidden: 16,
+                goal: 4,
+                horizon: 5,
+                ..FeudalConfig::default()
+            },
+            workers: 3,
+            copies: 2,
+            horizon: 16,
+            minibatch: 32,
+            epochs: 2,
+            steps: 96 * 4,
+            max_ticks: 60,
+            train_jitter: 1.0,
+            eval_every: 2,
+            eval_games: 4,
+            checkpoint_every: 1,
+            normalize_advantages: true,
+            reward_scale: 0.01,
+            ..RunConfig::default()
+        }
+    }
+
+    fn bits(v: &[f32]) -> Vec<u32> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    fn a_feudal_run_is_the_same_on_one_and_two_threads_and_resumes_bit_for_bit() {
+        let cfg = small_feudal();
+        let mut one = RunState::new(&cfg).unwrap();
+        drive(&mut one, 1, None, &mut Silent).unwrap();
+        let mut two = RunState::new(&cfg).unwrap();
+        drive(&mut two, 2, None, &mut Silent).unwrap();
+        assert!(one.done() && one.updates == 4);
+        assert_eq!(bits(&one.params), bits(&two.params));
+        assert_eq!(one.rows, two.rows);
+        assert_eq!(one.evals, two.evals);
+        assert_eq!(one.memory, two.memory);
+        assert!(one.rows.iter().all(|r| r.manager_entropy != 0.0));
+        assert!(one.rows.iter().any(|r| r.intrinsic != 0.0));
+        assert!(one.rows.iter().map(|r| r.games).sum::<u32>() > 0);
+        // Stopped after 1 update, saved, loaded and continued: the same run.
+        let mut part = RunState::new(&cfg).unwrap();
+        drive(&mut part, 2, Some(1), &mut Silent).unwrap();
+        assert_eq!(part.updates, 1);
+        let bytes = crate::checkpoint::encode(KIND, &part).unwrap();
+        let mut back: RunState = crate::checkpoint::decode(&bytes, KIND, "state").unwrap();
+        back.validate().unwrap();
+        drive(&mut back, 1, None, &mut Silent).unwrap();
+        assert_eq!(bits(&back.params), bits(&one.params));
+        assert_eq!(back.rows, one.rows);
+        assert_eq!(back.memory, one.memory);
+        // The goal windows are part of the state: a checkpoint without them is refused.
+        let mut broken = part.clone();
+        broken.memory.pop();
+        let e = broken.validate().unwrap_err().to_string();
+        assert!(e.contains("goal windows"), "{e}");
+    }
+
+    #[test]
+    fn a_feudal_league_plays_its_own_snapshots() {
+        let cfg = RunConfig {
+            league: LeagueKind::Recent,
+            pool: 2,
+            snapshot_every: 96,
+            eval_games: 0,
+            ..small_feudal()
+        };
+        let mut s = RunState::new(&cfg).unwrap();
+        drive(&mut s, 2, None, &mut Silent).unwrap();
+        assert_eq!(s.pool.len, 2);
+        let vs_league: u32 = s.rows.iter().map(|r| r.opponents[0] + r.opponents[1]).sum();
+        assert!(vs_league > 0, "{:?}", s.rows);
+    }
+
+    #[test]
+    fn meaningless_feudal_combinations_are_refused() {
+        let e = RunConfig {
+            algo: Algo::Reinforce,
+            ..small_feudal()
+        }
+        .resolve()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("PPO only"), "{e}");
+        let e = RunConfig {
+            feudal: FeudalConfig {
+                goal: 4,
+                ..FeudalConfig::default()
+            },
+            ..RunConfig::default()
+        }
+        .resolve()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("mlp policy"), "{e}");
+        let e = RunConfig {
+            feudal: FeudalConfig {
+                goal: 100,
+                ..FeudalConfig::default()
+            },
+            ..small_feudal()
+        }
+        .resolve()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("goal 100"), "{e}");
+    }
+
+    #[test]
+    fn feudal_policy_files_round_trip_and_bad_ones_are_named() {
+        use super::super::policy::{Kind, PolicyFile};
+        let cfg = small_feudal();
+        let s = RunState::new(&cfg).unwrap();
+        let p = PolicyFile::of_run(&s);
+        assert_eq!(p.kind, "feudal");
+        assert_eq!(p.hidden, vec![16, 4, 5, 0]);
+        let dir = std::env::temp_dir().join(format!("soccerlab-fint-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("f.slpol");
+        p.save(&f).unwrap();
+        let back = PolicyFile::load(&f).unwrap();
+        assert_eq!(back, p);
+        assert!(matches!(back.validate("f"), Ok(Kind::Feudal(sh)) if sh.goal == 4));
+        // An agent that plays: the same actions as the learner's own policy.
+        let mut a = back.agent("f", Mode::Greedy).unwrap();
+        let r = cfg.resolve().unwrap();
+        let mut b = r.agent(&s.params, Mode::Greedy).unwrap();
+        let mut env = pen::Env::new(r.env).unwrap();
+        use soccerlab_core::env::Env as _;
+        use soccerlab_core::policy::Policy as _;
+        env.reset(3);
+        for _ in 0..50 {
+            let x = a.act(&env, 0);
+            assert_eq!(x, b.act(&env, 0));
+            let mut rw = [0.0; 2];
+            env.step(&[x, 0], &mut rw).unwrap();
+        }
+        // Wrong sizes, a NaN, an unknown kind: refused, naming the file and the problem.
+        for (bad, want) in [
+            (
+                PolicyFile {
+                    hidden: vec![16, 4, 5],
+                    ..p.clone()
+                },
+                "4 sizes",
+            ),
+            (
+                PolicyFile {
+                    hidden: vec![16, 4, 5, 7],
+                    ..p.clone()
+                },
+                "goal mean 7",
+            ),
+            (
+                PolicyFile {
+                    hidden: vec![16, 5, 5, 0],
+                    ..p.clone()
+                },
+                "parameters",
+            ),
+            (
+                PolicyFile {
+                    params: {
+                        let mut v = p.params.clone();
+                        v[7] = f32::NAN;
+                        v
+                    },
+                    ..p.clone()
+                },
+                "NaN",
+            ),
+            (
+                PolicyFile {
+                    kind: "lstm".into(),
+                    ..p.clone()
+                },
+                "mlp and feudal",
+            ),
+        ] {
+            bad.save(&f).unwrap();
+            let e = format!("{:#}", PolicyFile::load(&f).unwrap_err());
+            assert!(e.contains(want) && e.contains("f.slpol"), "{e}");
+        }
+        // An MLP file (the format MLP files always had) still loads, as an MLP.
+        let m = PolicyFile::of_run(&RunState::new(&RunConfig::default()).unwrap());
+        m.save(&f).unwrap();
+        let back = PolicyFile::load(&f).unwrap();
+        assert!(matches!(back.validate("m"), Ok(Kind::Mlp(_))));
+        assert!(matches!(
+            back.agent("m", Mode::Sample).unwrap(),
+            super::super::agents::Agent::Net(_)
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
