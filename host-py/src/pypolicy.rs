@@ -5,26 +5,51 @@
 //!   observation or a batch (NumPy): greedy, or sampling from a seeded stream. A batch goes
 //!   through the core's batched forward pass, whose rows have the same bits as one
 //!   observation at a time, so `act_batch` and `act` agree, and both agree with the CLI.
+//!   A feudal policy (`kind == "feudal"`) keeps its goal window between calls: `act` steps
+//!   one window, `act_batch` one window per row (fresh ones when the batch size changes);
+//!   `reset()` empties them at an episode start, as the CLI's agent does every game.
 //! - [`PyElo`] (`soccerlab.Elo`) and [`elo_expected`]: the core's Elo table.
 
 use crate::value_error;
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use soccerlab_core::policy::dist::Heads;
+use soccerlab_core::policy::feudal::{self, Goals, Outputs};
 use soccerlab_core::policy::mlp;
 use soccerlab_core::policy::net::Mode;
 use soccerlab_core::rating::{Elo, Score};
 use soccerlab_core::rng::Rng;
 use soccerlab_std::pen::agents::policy_path;
-use soccerlab_std::pen::policy::PolicyFile;
+use soccerlab_std::pen::policy::{Kind, PolicyFile};
 
 /// A trained Pen Football policy (Python: `soccerlab.Policy`).
 #[pyclass(name = "Policy", module = "soccerlab._core")]
 pub struct PyPolicy {
     file: PolicyFile,
-    shape: mlp::Shape,
+    net: Net,
     mode: Mode,
     rng: Rng,
+}
+
+/// The network of a policy file.
+enum Net {
+    Mlp(mlp::Shape),
+    Feudal {
+        shape: feudal::Shape,
+        /// `act`'s window.
+        one: Box<Goals>,
+        /// `act_batch`'s windows, one per row.
+        rows: Vec<Goals>,
+    },
+}
+
+impl Net {
+    fn inputs(&self) -> usize {
+        match self {
+            Net::Mlp(s) => s.inputs as usize,
+            Net::Feudal { shape, .. } => shape.obs as usize,
+        }
+    }
 }
 
 fn obs_row(obs: &[f32], inputs: usize) -> PyResult<()> {
@@ -76,16 +101,38 @@ impl PyPolicy {
         };
         let p = policy_path(&path);
         let file = PolicyFile::load(&p).map_err(|e| value_error(format!("{e:#}")))?;
-        let shape = file.shape().map_err(|e| value_error(format!("{e:#}")))?;
+        let net = match file.validate(&p.display().to_string()) {
+            Ok(Kind::Mlp(s)) => Net::Mlp(s),
+            Ok(Kind::Feudal(shape)) => Net::Feudal {
+                shape,
+                one: Box::new(Goals::new(&shape)),
+                rows: Vec::new(),
+            },
+            Err(e) => return Err(value_error(format!("{e:#}"))),
+        };
         Ok(PyPolicy {
             file,
-            shape,
+            net,
             mode,
             rng: Rng::from_seed(seed),
         })
     }
 
-    /// Hidden layer widths.
+    /// The network kind: "mlp" or "feudal".
+    #[getter]
+    fn kind(&self) -> String {
+        self.file.kind.clone()
+    }
+
+    /// Empties a feudal policy's goal windows (an episode start); nothing for an MLP.
+    fn reset(&mut self) {
+        if let Net::Feudal { one, rows, .. } = &mut self.net {
+            one.reset();
+            rows.iter_mut().for_each(Goals::reset);
+        }
+    }
+
+    /// Hidden layer widths (a feudal policy: `[hidden, goal, horizon, mean]`).
     #[getter]
     fn hidden(&self) -> Vec<u16> {
         self.file.hidden.clone()
@@ -103,28 +150,53 @@ impl PyPolicy {
     }
 
     /// The network's outputs for one observation (12 values): 6 logits (left, right, jump;
-    /// two each), then the value.
+    /// two each), then the value. A feudal policy: the perception state `s` (G), the
+    /// manager's mean and value (G + 1), the worker's `U`, biases and value (6G + 7); its
+    /// logits also need the goal.
     fn outputs<'py>(
         &self,
         py: Python<'py>,
         obs: PyReadonlyArray1<'py, f32>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let o = obs.as_slice().map_err(value_error)?;
-        obs_row(o, self.shape.inputs as usize)?;
-        let mut out = vec![0.0f32; self.shape.outputs as usize];
-        mlp::forward_one(&self.shape, &self.file.params, o, &mut out).map_err(value_error)?;
-        Ok(PyArray1::from_vec(py, out))
+        obs_row(o, self.net.inputs())?;
+        match &self.net {
+            Net::Mlp(shape) => {
+                let mut out = vec![0.0f32; shape.outputs as usize];
+                mlp::forward_one(shape, &self.file.params, o, &mut out).map_err(value_error)?;
+                Ok(PyArray1::from_vec(py, out))
+            }
+            Net::Feudal { shape, .. } => {
+                let mut out = vec![0.0f32; shape.outputs_len(1)];
+                let mut work = vec![0.0f32; shape.workspace_len(1)];
+                feudal::forward(shape, &self.file.params, o, 1, &mut work, &mut out)
+                    .map_err(value_error)?;
+                Ok(PyArray1::from_vec(py, out))
+            }
+        }
     }
 
     /// The action (0..8: left | right << 1 | jump << 2, in the agent's own frame) for one
     /// observation.
     fn act(&mut self, obs: PyReadonlyArray1<'_, f32>) -> PyResult<u32> {
         let o = obs.as_slice().map_err(value_error)?;
-        obs_row(o, self.shape.inputs as usize)?;
-        let mut out = [0.0f32; mlp::MAX_WIDTH];
-        let out = &mut out[..self.shape.outputs as usize];
-        mlp::forward_one(&self.shape, &self.file.params, o, out).map_err(value_error)?;
-        self.choose(out)
+        obs_row(o, self.net.inputs())?;
+        match &mut self.net {
+            Net::Mlp(shape) => {
+                let mut out = [0.0f32; mlp::MAX_WIDTH];
+                let out = &mut out[..shape.outputs as usize];
+                mlp::forward_one(shape, &self.file.params, o, out).map_err(value_error)?;
+                self.choose(out)
+            }
+            Net::Feudal { shape, one, .. } => {
+                let mut out = feudal::One::new(shape);
+                feudal::forward_one(shape, &self.file.params, o, &mut out).map_err(value_error)?;
+                let ls = feudal::log_std(shape, &self.file.params).map_err(value_error)?;
+                let c = feudal::act(ls, out.row(), one, self.mode, &mut self.rng)
+                    .map_err(value_error)?;
+                Ok(c.action())
+            }
+        }
     }
 
     /// Actions for a batch of observations `(n, 12)`: one batched forward pass.
@@ -137,10 +209,10 @@ impl PyPolicy {
             return Err(value_error("observations must be a 2-d array"));
         };
         let (n, k) = (*n, *k);
-        if k != self.shape.inputs as usize {
+        if k != self.net.inputs() {
             return Err(value_error(format!(
                 "observations hold {k} values each, the policy reads {}",
-                self.shape.inputs
+                self.net.inputs()
             )));
         }
         let flat: Vec<f32> = obs.as_array().iter().copied().collect();
@@ -148,11 +220,32 @@ impl PyPolicy {
             obs_row(&flat[r * k..(r + 1) * k], k)
                 .map_err(|e| value_error(format!("row {r}: {e}")))?;
         }
-        let outs = self.shape.outputs as usize;
+        let shape = match &mut self.net {
+            Net::Mlp(s) => *s,
+            Net::Feudal { shape, rows, .. } => {
+                let mut out = vec![0.0f32; shape.outputs_len(n)];
+                let mut work = vec![0.0f32; shape.workspace_len(n)];
+                feudal::forward(shape, &self.file.params, &flat, n, &mut work, &mut out)
+                    .map_err(value_error)?;
+                let view = Outputs::new(shape, n, &out).map_err(value_error)?;
+                let ls = feudal::log_std(shape, &self.file.params).map_err(value_error)?;
+                if rows.len() != n {
+                    *rows = vec![Goals::new(shape); n];
+                }
+                let mut acts = Vec::with_capacity(n);
+                for (r, g) in rows.iter_mut().enumerate() {
+                    let c = feudal::act(ls, view.row(r), g, self.mode, &mut self.rng)
+                        .map_err(value_error)?;
+                    acts.push(c.action());
+                }
+                return Ok(PyArray1::from_vec(py, acts));
+            }
+        };
+        let outs = shape.outputs as usize;
         let mut out = vec![0.0f32; n * outs];
-        let mut work = vec![0.0f32; self.shape.workspace_len(n)];
+        let mut work = vec![0.0f32; shape.workspace_len(n)];
         mlp::forward(
-            &self.shape,
+            &shape,
             &self.file.params,
             &flat,
             n,
@@ -168,10 +261,16 @@ impl PyPolicy {
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "Policy(mlp 12-{:?}-7, {} steps, {:?})",
-            self.file.hidden, self.file.steps, self.mode
-        )
+        match &self.net {
+            Net::Mlp(_) => format!(
+                "Policy(mlp 12-{:?}-7, {} steps, {:?})",
+                self.file.hidden, self.file.steps, self.mode
+            ),
+            Net::Feudal { shape, .. } => format!(
+                "Policy(feudal goal {} hidden {} window {}, {} steps, {:?})",
+                shape.goal, shape.hidden, shape.horizon, self.file.steps, self.mode
+            ),
+        }
     }
 }
 

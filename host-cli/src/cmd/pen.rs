@@ -13,8 +13,9 @@ use std::str::FromStr;
 /// The `pen` subcommands.
 #[derive(Subcommand)]
 pub enum PenCommand {
-    /// Train an agent with PPO into a run folder (progress bar with steps/s and the win rate
-    /// against the baseline bot; --resume continues a killed run bit for bit).
+    /// Train an agent with PPO (an MLP, or --policy feudal) into a run folder (progress bar
+    /// with steps/s and the win rate against the baseline bot; --resume continues a killed
+    /// run bit for bit).
     Train(Box<TrainArgs>),
     /// Train an agent from scratch on the embedded defaults (a few minutes), then show it
     /// against the baseline bot: match tallies on both sides and a GIF of a game on each.
@@ -199,6 +200,17 @@ pub struct TrainArgs {
     /// Algorithm: ppo or reinforce.
     #[arg(long)]
     algo: Option<String>,
+    /// The learner's network: mlp (--hidden) or feudal (the manager/worker network of the
+    /// reference's §13, trained by PPO on both levels: --hidden takes its one width,
+    /// default 128; --goal-dim 16; --goal-horizon 10).
+    #[arg(long)]
+    policy: Option<String>,
+    /// Feudal: the goal dimension (1..=32).
+    #[arg(long)]
+    goal_dim: Option<u16>,
+    /// Feudal: the goal window in ticks (1..=16).
+    #[arg(long)]
+    goal_horizon: Option<u16>,
     /// League: none (the baseline bot), recent (last-C uniform), pfsp (prioritized).
     #[arg(long)]
     league: Option<String>,
@@ -223,7 +235,8 @@ pub struct TrainArgs {
     /// Steps per copy per rollout.
     #[arg(long)]
     horizon: Option<u32>,
-    /// Hidden layer widths, comma-separated (e.g. 128,128).
+    /// Hidden layer widths, comma-separated (e.g. 128,128); feudal: one width, every
+    /// sub-network's.
     #[arg(long, value_delimiter = ',')]
     hidden: Option<Vec<u16>>,
     /// PPO epochs per update.
@@ -268,6 +281,9 @@ impl TrainArgs {
             resume: false,
             force: false,
             algo: None,
+            policy: None,
+            goal_dim: None,
+            goal_horizon: None,
             league: None,
             opponent: None,
             reward: None,
@@ -292,7 +308,7 @@ impl TrainArgs {
 
     /// The configuration: the JSON file's (or the defaults), then the flags.
     fn config(&self) -> Result<soccerlab_std::pen::train::RunConfig> {
-        use soccerlab_std::pen::train::{LeagueKind, RunConfig};
+        use soccerlab_std::pen::train::{LeagueKind, PolicyKind, RunConfig};
         let mut c = match (&self.config, self.recipe.as_str()) {
             (Some(p), "reference") => RunConfig::from_file(p)?,
             (Some(_), _) => {
@@ -332,8 +348,41 @@ impl TrainArgs {
         macro_rules! set {
             ($($f:ident),*) => {$(if let Some(v) = &self.$f { c.$f = v.clone(); })*};
         }
+        if let Some(p) = &self.policy {
+            c.policy = match p.as_str() {
+                "mlp" => PolicyKind::Mlp,
+                "feudal" => PolicyKind::Feudal,
+                _ => bail!(
+                    "unknown policy {:?} (known: mlp, feudal)",
+                    soccerlab_std::clip(p)
+                ),
+            };
+        }
+        let feudal = c.policy == PolicyKind::Feudal;
+        if !feudal && (self.goal_dim.is_some() || self.goal_horizon.is_some()) {
+            bail!("--goal-dim and --goal-horizon set the feudal network; add --policy feudal");
+        }
+        if let Some(g) = self.goal_dim {
+            c.feudal.goal = g;
+        }
+        if let Some(h) = self.goal_horizon {
+            c.feudal.horizon = h;
+        }
+        if feudal && let Some(h) = &self.hidden {
+            match h[..] {
+                [w] => c.feudal.hidden = w,
+                _ => bail!(
+                    "the feudal network has one hidden width (every sub-network's), --hidden gave {}",
+                    h.len()
+                ),
+            }
+        }
+        let hidden = if feudal { &None } else { &self.hidden };
+        if let Some(h) = hidden {
+            c.hidden = h.clone();
+        }
         set!(
-            opponent, reward, preset, steps, workers, copies, horizon, hidden, epochs, minibatch,
+            opponent, reward, preset, steps, workers, copies, horizon, epochs, minibatch,
             ent_coef, seed, eval_every, eval_games
         );
         c.resolve()?;

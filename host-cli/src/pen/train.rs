@@ -166,12 +166,12 @@ pub fn train_to_folder(
 /// `metrics.csv` and `evals.csv` from the state.
 pub fn write_tables(dir: &Path, s: &RunState) -> Result<()> {
     let mut m = String::from(
-        "update,steps,games,wins_red,wins_blue,draws_red,draws_blue,losses_red,losses_blue,mean_ticks,mean_return,vs_snapshot,vs_self,vs_bot,policy_loss,value_loss,entropy,approx_kl,clip_fraction,grad_norm,lr\n",
+        "update,steps,games,wins_red,wins_blue,draws_red,draws_blue,losses_red,losses_blue,mean_ticks,mean_return,vs_snapshot,vs_self,vs_bot,policy_loss,value_loss,entropy,approx_kl,clip_fraction,grad_norm,lr,manager_policy_loss,manager_value_loss,manager_entropy,intrinsic\n",
     );
     for r in &s.rows {
         let _ = writeln!(
             m,
-            "{},{},{},{},{},{},{},{},{},{:.2},{:.4},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.4},{:.6},{:.3e}",
+            "{},{},{},{},{},{},{},{},{},{:.2},{:.4},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.4},{:.6},{:.3e},{:.6},{:.6},{:.6},{:.6}",
             r.update,
             r.steps,
             r.games,
@@ -192,7 +192,11 @@ pub fn write_tables(dir: &Path, s: &RunState) -> Result<()> {
             r.approx_kl,
             r.clip_fraction,
             r.grad_norm,
-            r.lr
+            r.lr,
+            r.manager_policy_loss,
+            r.manager_value_loss,
+            r.manager_entropy,
+            r.intrinsic
         );
     }
     fsutil::write_text(&dir.join("metrics.csv"), &m)?;
@@ -306,12 +310,27 @@ pub fn write_outputs(
 /// The report.
 pub fn report(s: &RunState, wall: std::time::Duration, steps_here: u64) -> String {
     let c = &s.config;
-    let net = c
-        .hidden
-        .iter()
-        .map(|h| h.to_string())
-        .collect::<Vec<_>>()
-        .join("-");
+    let net = match c.policy {
+        train::PolicyKind::Mlp => format!(
+            "12-{}-7",
+            c.hidden
+                .iter()
+                .map(|h| h.to_string())
+                .collect::<Vec<_>>()
+                .join("-")
+        ),
+        train::PolicyKind::Feudal => format!(
+            "feudal (goal {}, hidden {}, window {}{})",
+            c.feudal.goal,
+            c.feudal.hidden,
+            c.feudal.horizon,
+            if c.feudal.window_mean {
+                ", zero-filled mean"
+            } else {
+                ""
+            }
+        ),
+    };
     let batch = match c.algo {
         train::Algo::Ppo => format!(
             "{} workers x {} copies x {} steps = {} samples per update",
@@ -326,7 +345,7 @@ pub fn report(s: &RunState, wall: std::time::Duration, steps_here: u64) -> Strin
         ),
     };
     let mut r = format!(
-        "# Pen Football training run\n\n{:?} on the {} preset, {} reward, network 12-{net}-7, league {:?} (opponent {}), learner on {} sides; {batch}; {} updates, {} steps, seed {}.\n\n",
+        "# Pen Football training run\n\n{:?} on the {} preset, {} reward, network {net}, league {:?} (opponent {}), learner on {} sides; {batch}; {} updates, {} steps, seed {}.\n\n",
         c.algo, c.preset, c.reward, c.league, c.opponent, c.sides, s.updates, s.steps, c.seed
     );
     let secs = wall.as_secs_f64();
