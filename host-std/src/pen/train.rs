@@ -59,6 +59,16 @@ pub enum Algo {
     Reinforce,
 }
 
+impl Algo {
+    /// The name used on the command line and in config files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algo::Ppo => "ppo",
+            Algo::Reinforce => "reinforce",
+        }
+    }
+}
+
 /// How opponents are chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -69,6 +79,17 @@ pub enum LeagueKind {
     Recent,
     /// Prioritized fictitious self-play over the pool, weight max(1e-3, (1 − x)^p).
     Pfsp,
+}
+
+impl LeagueKind {
+    /// The name used on the command line and in config files.
+    pub fn name(self) -> &'static str {
+        match self {
+            LeagueKind::None => "none",
+            LeagueKind::Recent => "recent",
+            LeagueKind::Pfsp => "pfsp",
+        }
+    }
 }
 
 /// Everything that defines a training run. Every field has a default; a JSON file or flags
