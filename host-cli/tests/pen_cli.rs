@@ -288,3 +288,61 @@ fn drills_run_and_bad_drill_names_or_parameters_are_named() {
         &["wizard"],
     );
 }
+
+#[test]
+fn training_on_drills_plays_red_alone_and_refuses_what_does_not_apply() {
+    let dir = scratch("drills");
+    let run = dir.join("run");
+    let small = [
+        "--steps",
+        "4096",
+        "--hidden",
+        "8",
+        "--workers",
+        "2",
+        "--copies",
+        "4",
+        "--horizon",
+        "64",
+        "--eval-every",
+        "0",
+        "--eval-games",
+        "2",
+        "--quiet",
+    ];
+    let mut args = vec!["pen", "train", "--drills", "curriculum", "--out", s(&run)];
+    args.extend(small);
+    succeeds(&args);
+    let report = std::fs::read_to_string(run.join("report.md")).unwrap();
+    assert!(report.contains("trained on drills: curriculum"), "{report}");
+    let cfg = std::fs::read_to_string(run.join("config.json")).unwrap();
+    assert!(cfg.contains("\"drills\": \"curriculum\""), "{cfg}");
+    // 4,096 steps of curriculum episodes (each a few hundred ticks at most) finish games,
+    // all of them as red.
+    let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let header: Vec<&str> = metrics.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (games, blue) = metrics.lines().skip(1).fold((0u64, 0u64), |(g, b), line| {
+        let v: Vec<&str> = line.split(',').collect();
+        let n = |name: &str| v[col(name)].parse::<u64>().unwrap();
+        (
+            g + n("games"),
+            b + n("wins_blue") + n("draws_blue") + n("losses_blue"),
+        )
+    });
+    assert!(games > 0 && blue == 0, "games {games}, blue {blue}");
+
+    let other = dir.join("other");
+    for (extra, needle) in [
+        (
+            &["--drills", "curriculum", "--league", "pfsp"][..],
+            "a league does not apply",
+        ),
+        (&["--drills", "alien"][..], "unknown drill"),
+    ] {
+        let mut a = vec!["pen", "train", "--out", s(&other)];
+        a.extend(extra);
+        a.extend(small);
+        fails_with(&a, &[needle]);
+    }
+}

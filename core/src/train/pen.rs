@@ -88,12 +88,15 @@ pub struct Arena {
 }
 
 impl Arena {
-    /// A copy of `env` (a two-player environment) rooted at `root`, the learner on agent
-    /// `learner` (0 or 1), `bot` the built-in opponent.
+    /// A copy of `env` rooted at `root`, the learner on agent `learner` (0 or 1), `bot` the
+    /// built-in opponent. `env` is two-player, or a drill or the curriculum: those have one
+    /// agent, red, so the learner plays red whatever `learner` says and there is no
+    /// opponent (the drill's own rules play the ball).
     pub fn new(env: pen::Env, root: u64, learner: u8, bot: Bot) -> Arena {
+        let solo = env.agents() == 1;
         let mut c = Arena {
             slot: Slot::new(env),
-            learner: learner & 1,
+            learner: if solo { 0 } else { learner & 1 },
             learner_rng: Rng::from_seed(0),
             opponent_rng: Rng::from_seed(0),
             bot,
@@ -129,9 +132,18 @@ impl Arena {
         Ok(([a[0], a[1], a[2]], logp))
     }
 
+    /// Whether the copy is a one-agent environment (a drill or the curriculum), with no
+    /// opponent.
+    pub fn is_solo(&self) -> bool {
+        self.slot.env.agents() == 1
+    }
+
     /// The opponent's action: its bot's, or sampled from a network's `logits` (6 values)
-    /// from its seat's stream.
+    /// from its seat's stream. In a drill there is no opponent: 0, and no draw is made.
     pub fn opponent_action(&mut self, logits: Option<&[f32]>) -> Result<u32, RolloutError> {
+        if self.is_solo() {
+            return Ok(0);
+        }
         match logits {
             None => Ok(self.bot.act(&self.slot.env, self.opponent())),
             Some(l) => {
@@ -156,12 +168,15 @@ impl Arena {
     ) -> Result<(f32, crate::env::Status), RolloutError> {
         let mut actions = [0u32; 2];
         actions[self.learner()] = mine[0] | mine[1] << 1 | mine[2] << 2;
-        actions[self.opponent()] = theirs;
+        let n = self.slot.env.agents();
+        if n == 2 {
+            actions[self.opponent()] = theirs;
+        }
         let mut rewards = [0.0f32; 2];
         let status = self
             .slot
             .env
-            .step(&actions, &mut rewards)
+            .step(&actions[..n], &mut rewards[..n])
             .map_err(RolloutError::Step)?;
         let r = rewards[self.learner()];
         self.episode_return += r;
@@ -803,3 +818,78 @@ pub fn update<R: crate::learn::par::Runner>(
 
 /// The most logical workers of one [`update`] (its jobs live on the stack).
 pub const MAX_JOBS: usize = 256;
+
+#[cfg(test)]
+mod solo_tests {
+    //! Arenas over one-agent environments (drills, the curriculum): what `pen train
+    //! --drills` runs on.
+    use super::*;
+    use crate::pen::Preset;
+    use crate::rng::Purpose;
+
+    extern crate std;
+    use std::vec;
+    use std::vec::Vec;
+
+    /// Collects `rollouts` rollouts of `horizon` steps on 2 curriculum copies (the second
+    /// with the learner nominally on blue) and returns the rollout bits and the tally.
+    fn run(rollouts: usize, horizon: usize) -> (Vec<u32>, Tally, [usize; 2]) {
+        let shape = Shape::new(OBS as u16, &[8], OUTPUTS as u16).unwrap();
+        let mut params = vec![0.0f32; shape.param_count()];
+        mlp::init(&shape, &mut params, &mut Rng::stream(3, 0, Purpose::INIT)).unwrap();
+        let env = pen::Env::new(pen::env::Config::curriculum(Preset::Default)).unwrap();
+        let mut copies = vec![Arena::new(env.clone(), 0, 0, Bot::Atul); 2];
+        let n = copies_of(&env, 3, 0, 2, Sides::Both, &Bot::Atul, &mut copies);
+        assert_eq!(n, 2);
+        let learners = [copies[0].learner(), copies[1].learner()];
+        let s = horizon * 2;
+        let (mut obs, mut actions) = (vec![0.0; s * OBS], vec![0u32; s * HEADS]);
+        let (mut logp, mut values, mut rewards) = (vec![0.0; s], vec![0.0; s], vec![0.0; s]);
+        let (mut term, mut trunc) = (vec![0u8; s], vec![0u8; s]);
+        let (mut finals, mut last) = (vec![0.0; s], vec![0.0; 2]);
+        let mut scratch = vec![0.0; scratch_len(&shape, 2)];
+        let mut tally = Tally::default();
+        let mut bits = Vec::new();
+        for _ in 0..rollouts {
+            let mut r = Rollout {
+                obs: &mut obs,
+                actions: &mut actions,
+                logp: &mut logp,
+                values: &mut values,
+                rewards: &mut rewards,
+                terminated: &mut term,
+                truncated: &mut trunc,
+                final_values: &mut finals,
+                last_values: &mut last,
+            };
+            collect(
+                &shape,
+                &params,
+                Opponent::Bot,
+                &mut copies,
+                &mut r,
+                &mut scratch,
+                &mut tally,
+            )
+            .unwrap();
+            bits.extend(obs.iter().chain(&rewards).chain(&logp).map(|x| x.to_bits()));
+            bits.extend(actions.iter().copied());
+        }
+        (bits, tally, learners)
+    }
+
+    #[test]
+    fn drills_put_the_learner_on_red_and_finish_episodes_reproducibly() {
+        let (a, tally, learners) = run(8, 64);
+        assert_eq!(learners, [0, 0], "a drill has one agent, red");
+        // Curriculum episodes last at most a few hundred ticks: 1,024 steps finish some.
+        assert!(tally.games() > 0, "{tally:?}");
+        assert_eq!(
+            tally.games(),
+            tally.wins[0] + tally.draws[0] + tally.losses[0]
+        );
+        let (b, tally_b, _) = run(8, 64);
+        assert_eq!(a, b, "same seed, same bits");
+        assert_eq!(tally, tally_b);
+    }
+}

@@ -208,6 +208,12 @@ pub struct TrainArgs {
     /// Reward: score, misc, v1, paper.
     #[arg(long)]
     reward: Option<String>,
+    /// Train on drills instead of matches: none, curriculum (the mix of §11), or one drill
+    /// (block, block_nobounce, shoot_left, shoot_right, hit_left_wall, hit_right_wall,
+    /// volley, prepare). The learner plays red, with no opponent and no league; evaluations
+    /// stay matches against the baseline bot.
+    #[arg(long)]
+    drills: Option<String>,
     /// Physics preset: default or classic.
     #[arg(long)]
     preset: Option<String>,
@@ -271,6 +277,7 @@ impl TrainArgs {
             league: None,
             opponent: None,
             reward: None,
+            drills: None,
             preset: None,
             steps: None,
             workers: None,
@@ -333,8 +340,8 @@ impl TrainArgs {
             ($($f:ident),*) => {$(if let Some(v) = &self.$f { c.$f = v.clone(); })*};
         }
         set!(
-            opponent, reward, preset, steps, workers, copies, horizon, hidden, epochs, minibatch,
-            ent_coef, seed, eval_every, eval_games
+            opponent, reward, drills, preset, steps, workers, copies, horizon, hidden, epochs,
+            minibatch, ent_coef, seed, eval_every, eval_games
         );
         c.resolve()?;
         Ok(c)

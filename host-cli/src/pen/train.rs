@@ -326,8 +326,24 @@ pub fn report(s: &RunState, wall: std::time::Duration, steps_here: u64) -> Strin
         ),
     };
     let mut r = format!(
-        "# Pen Football training run\n\n{} on the {} preset, {} reward, network 12-{net}-7, league {} (opponent {}), learner on {} sides; {batch}; {} updates, {} steps, seed {}.\n\n",
-        c.algo.name(), c.preset, c.reward, c.league.name(), c.opponent, c.sides, s.updates, s.steps, c.seed
+        "# Pen Football training run\n\n{} on the {} preset, {}, network 12-{net}-7, league {} (opponent {}), learner on {} sides; {batch}; {} updates, {} steps, seed {}.\n\n",
+        c.algo.name(),
+        c.preset,
+        if c.drills == "none" {
+            format!("{} reward", c.reward)
+        } else {
+            format!("trained on drills: {} (their rewards)", c.drills)
+        },
+        c.league.name(),
+        c.opponent,
+        if c.drills == "none" {
+            c.sides.as_str()
+        } else {
+            "the red (drills)"
+        },
+        s.updates,
+        s.steps,
+        c.seed
     );
     let secs = wall.as_secs_f64();
     if steps_here > 0 && secs > 0.0 {

@@ -169,6 +169,13 @@ pub struct RunConfig {
     pub truncation: String,
     /// Training games are cut at this tick (the original: 1,800).
     pub max_ticks: u32,
+    /// Train on drills instead of matches: `none` (matches against the opponent), `curriculum`
+    /// (the §11 mix: each episode's drill and parameter drawn), or one drill's name (block,
+    /// block_nobounce, shoot_left, shoot_right, hit_left_wall, hit_right_wall, volley,
+    /// prepare; at the middle of its parameter range). A drill has one agent, red: the
+    /// learner plays red, there is no opponent and no league; evaluations are still matches
+    /// against the baseline bot on both sides (does what the drills teach carry over?).
+    pub drills: String,
     /// Kick-off jitter of training games in [0, 1] (0: the original's fixed kick-off; the
     /// evaluations' varied starts are learned from when it matches `eval_jitter`).
     pub train_jitter: f32,
@@ -221,6 +228,7 @@ impl Default for RunConfig {
             lambda: 0.95,
             truncation: "bootstrap".into(),
             max_ticks: 1800,
+            drills: "none".into(),
             train_jitter: 0.0,
             seed: 1,
             checkpoint_every: 50,
@@ -254,8 +262,10 @@ impl RunConfig {
 /// A run configuration resolved against the core: everything checked.
 #[derive(Clone, Debug)]
 pub struct Resolved {
-    /// The training environment (two-player).
+    /// The training environment: two-player, or a drill or the curriculum.
     pub env: pen::env::Config,
+    /// The two-player environment of the evaluations (the training one without drills).
+    pub matches: pen::env::Config,
     /// The network.
     pub shape: Shape,
     /// PPO's settings.
@@ -302,11 +312,24 @@ impl RunConfig {
                 Reward::NAMES.join(", ")
             )
         })?;
-        let mut env = pen::env::Config::two_player(preset);
-        env.reward = reward;
-        env.max_ticks = self.max_ticks;
-        env.start_jitter = self.train_jitter;
-        env.validate().map_err(|e| anyhow!("{e}"))?;
+        let mut matches = pen::env::Config::two_player(preset);
+        matches.reward = reward;
+        matches.max_ticks = self.max_ticks;
+        matches.start_jitter = self.train_jitter;
+        matches.validate().map_err(|e| anyhow!("{e}"))?;
+        let env = match self.drills.as_str() {
+            "none" => matches,
+            name => {
+                if self.league != LeagueKind::None {
+                    bail!("drills have no opponent: a league does not apply (league \"none\")");
+                }
+                if self.sides == "blue" {
+                    bail!("drills are played by red: sides \"blue\" does not apply");
+                }
+                super::drills::config(preset, name, None)
+                    .map_err(|e| anyhow!("drills: {e:#} (or none, curriculum)"))?
+            }
+        };
         let shape = Shape::new(tp::OBS as u16, &self.hidden, tp::OUTPUTS as u16)
             .map_err(|e| anyhow!("hidden layers {:?}: {e}", self.hidden))?;
         let sides = match self.sides.as_str() {
@@ -402,6 +425,7 @@ impl RunConfig {
         };
         Ok(Resolved {
             env,
+            matches,
             shape,
             ppo,
             gae: gae::Config {
@@ -1100,7 +1124,7 @@ pub fn evaluate(
 ) -> Result<Eval> {
     let per_side = cfg.eval_games.div_ceil(2);
     let root = Rng::derive_seed(cfg.seed, 0xE7A1);
-    let mut env_cfg = r.env;
+    let mut env_cfg = r.matches;
     env_cfg.start_jitter = cfg.eval_jitter;
     env_cfg.match_cap = Some(cfg.eval_cap);
     // Game k of 4 * per_side: mode k / (2 per_side), side k % 2.
