@@ -346,3 +346,106 @@ fn training_on_drills_plays_red_alone_and_refuses_what_does_not_apply() {
         fails_with(&a, &[needle]);
     }
 }
+
+#[test]
+fn a_diverging_run_stops_with_a_message_and_keeps_its_last_checkpoint() {
+    let dir = scratch("diverge");
+    let run = dir.join("run");
+    // A learning rate of 1e30 makes the first update's loss infinite.
+    fails_with(
+        &[
+            "pen",
+            "train",
+            "--lr",
+            "1e30",
+            "--steps",
+            "8192",
+            "--hidden",
+            "8",
+            "--workers",
+            "2",
+            "--copies",
+            "4",
+            "--horizon",
+            "64",
+            "--eval-every",
+            "0",
+            "--quiet",
+            "--out",
+            s(&run),
+        ],
+        &[
+            "training diverged at update 1",
+            "not finite",
+            "the last checkpoint was kept",
+        ],
+    );
+    let state = std::fs::read(run.join("state.slrun")).expect("the checkpoint is kept");
+    // Resuming it replays the same update and refuses again, leaving the checkpoint as it was.
+    fails_with(
+        &["pen", "train", "--resume", "--quiet", "--out", s(&run)],
+        &["training diverged at update 1"],
+    );
+    assert_eq!(std::fs::read(run.join("state.slrun")).unwrap(), state);
+}
+
+#[test]
+fn a_killed_training_run_resumes_to_the_same_bits() {
+    let dir = scratch("kill");
+    let cfg = dir.join("small.json");
+    std::fs::write(
+        &cfg,
+        r#"{"steps": 32768, "hidden": [8], "workers": 2, "copies": 4, "horizon": 64,
+            "epochs": 2, "minibatch": 256, "eval_every": 0, "checkpoint_every": 1}"#,
+    )
+    .unwrap();
+    let (whole, killed) = (dir.join("whole"), dir.join("killed"));
+    succeeds(&[
+        "pen",
+        "train",
+        "--config",
+        s(&cfg),
+        "--quiet",
+        "--out",
+        s(&whole),
+    ]);
+
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_soccerlab"))
+        .args([
+            "pen",
+            "train",
+            "--config",
+            s(&cfg),
+            "--quiet",
+            "--out",
+            s(&killed),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // SIGKILL once a few updates are checkpointed (wherever it lands, the resumed run must
+    // match; if the run finished first, the comparison below still holds).
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::time::Instant::now() < deadline {
+        let rows =
+            std::fs::read_to_string(killed.join("metrics.csv")).map_or(0, |m| m.lines().count());
+        if rows > 4 && killed.join("state.slrun").exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    let _ = child.wait();
+    eprintln!(
+        "killed after {} metrics rows",
+        std::fs::read_to_string(killed.join("metrics.csv")).map_or(0, |m| m.lines().count())
+    );
+    succeeds(&["pen", "train", "--resume", "--quiet", "--out", s(&killed)]);
+    for f in ["policy.slpol", "state.slrun", "metrics.csv"] {
+        assert!(
+            std::fs::read(whole.join(f)).unwrap() == std::fs::read(killed.join(f)).unwrap(),
+            "{f} differs after the resume"
+        );
+    }
+}

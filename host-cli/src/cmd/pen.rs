@@ -413,8 +413,8 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
                 // refused rather than silently ignored.
                 let a2 = TrainArgs {
                     out: a.out.clone(),
-                    resume: false,
-                    force: false,
+                    resume: true,
+                    force: a.force,
                     save_every: a.save_every,
                     threads: a.threads,
                     quiet: a.quiet,
