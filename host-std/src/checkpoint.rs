@@ -25,6 +25,15 @@ pub const MAGIC: [u8; 4] = *b"SLCK";
 pub const VERSION: u16 = 1;
 const HEAD: usize = 4 + 2 + 4 + 8;
 
+/// Kinds whose payload layout changed: (the old tag, the tag that replaced it, what
+/// changed). Payloads are postcard, which is not self-describing, so a layout change gets a
+/// new tag and a file of the old one is refused by name instead of being misread.
+pub const RETIRED: &[([u8; 4], [u8; 4], &str)] = &[(
+    *b"PENR",
+    *b"PNR2",
+    "a Pen Football run state written before training on drills and feudal policies",
+)];
+
 fn checksum(bytes: &[u8]) -> u64 {
     let mut h = Fnv64::new();
     h.write(bytes);
@@ -58,6 +67,16 @@ pub fn decode<T: DeserializeOwned>(bytes: &[u8], kind: [u8; 4], name: &str) -> R
     }
     let found: [u8; 4] = bytes[6..10].try_into().unwrap();
     if found != kind {
+        if let Some((_, _, what)) = RETIRED
+            .iter()
+            .find(|(old, new, _)| *old == found && *new == kind)
+        {
+            bail!(
+                "{name} is {what} (kind {}); this build reads kind {} and cannot load it: start it again",
+                String::from_utf8_lossy(&found),
+                String::from_utf8_lossy(&kind)
+            );
+        }
         bail!(
             "{name} holds a {} checkpoint, expected {}",
             String::from_utf8_lossy(&found),
@@ -114,5 +133,16 @@ mod tests {
         let mut c = bytes.clone();
         c[HEAD + 1] ^= 1;
         assert!(err(&c, *b"TEST").contains("checksum"));
+    }
+
+    #[test]
+    fn a_retired_kind_is_refused_by_name() {
+        for (old, new, what) in RETIRED {
+            let bytes = encode(*old, &vec![1.0f32]).unwrap();
+            let e = decode::<Vec<f32>>(&bytes, *new, "f")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(what) && e.contains("start it again"), "{e}");
+        }
     }
 }

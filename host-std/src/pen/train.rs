@@ -36,8 +36,9 @@ use soccerlab_core::rng::{Purpose, Rng};
 use soccerlab_core::train::pen::{self as tp, Arena, Opponent, Sides, Tally};
 use std::time::Instant;
 
-/// Kind tag of Pen Football run checkpoints.
-pub const KIND: [u8; 4] = *b"PENR";
+/// Kind tag of Pen Football run checkpoints (`PENR` before `drills` and `policy` joined the
+/// configuration: refused by name, see [`crate::checkpoint::RETIRED`]).
+pub const KIND: [u8; 4] = *b"PNR2";
 
 /// The most logical workers, copies per worker, steps per rollout, network width.
 pub const MAX_WORKERS: u32 = 256;
