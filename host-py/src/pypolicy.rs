@@ -244,15 +244,8 @@ impl PyPolicy {
         let outs = shape.outputs as usize;
         let mut out = vec![0.0f32; n * outs];
         let mut work = vec![0.0f32; shape.workspace_len(n)];
-        mlp::forward(
-            &shape,
-            &self.file.params,
-            &flat,
-            n,
-            &mut work,
-            &mut out,
-        )
-        .map_err(value_error)?;
+        mlp::forward(&shape, &self.file.params, &flat, n, &mut work, &mut out)
+            .map_err(value_error)?;
         let mut acts = Vec::with_capacity(n);
         for r in 0..n {
             acts.push(self.choose(&out[r * outs..(r + 1) * outs])?);

@@ -220,6 +220,12 @@ pub struct TrainArgs {
     /// Reward: score, misc, v1, paper.
     #[arg(long)]
     reward: Option<String>,
+    /// Train on drills instead of matches: none, curriculum (the mix of §11), or one drill
+    /// (block, block_nobounce, shoot_left, shoot_right, hit_left_wall, hit_right_wall,
+    /// volley, prepare). The learner plays red, with no opponent and no league; evaluations
+    /// stay matches against the baseline bot.
+    #[arg(long)]
+    drills: Option<String>,
     /// Physics preset: default or classic.
     #[arg(long)]
     preset: Option<String>,
@@ -287,6 +293,7 @@ impl TrainArgs {
             league: None,
             opponent: None,
             reward: None,
+            drills: None,
             preset: None,
             steps: None,
             workers: None,
@@ -382,7 +389,7 @@ impl TrainArgs {
             c.hidden = h.clone();
         }
         set!(
-            opponent, reward, preset, steps, workers, copies, horizon, epochs, minibatch,
+            opponent, reward, drills, preset, steps, workers, copies, horizon, epochs, minibatch,
             ent_coef, seed, eval_every, eval_games
         );
         c.resolve()?;
@@ -455,8 +462,8 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
                 // refused rather than silently ignored.
                 let a2 = TrainArgs {
                     out: a.out.clone(),
-                    resume: false,
-                    force: false,
+                    resume: true,
+                    force: a.force,
                     save_every: a.save_every,
                     threads: a.threads,
                     quiet: a.quiet,

@@ -39,8 +39,10 @@ use soccerlab_core::train::pen::feudal as tpf;
 use soccerlab_core::train::pen::{self as tp, Arena, Opponent, Sides, Tally};
 use std::time::Instant;
 
-/// Kind tag of Pen Football run checkpoints.
-pub const KIND: [u8; 4] = *b"PENR";
+/// Kind tag of Pen Football run checkpoints (`PENR` before `drills` joined the
+/// configuration, `PNR2` before `policy` and `feudal` did: both refused by name, see
+/// [`crate::checkpoint::RETIRED`]).
+pub const KIND: [u8; 4] = *b"PNR3";
 
 /// The most logical workers, copies per worker, steps per rollout, network width.
 pub const MAX_WORKERS: u32 = 256;
@@ -105,6 +107,16 @@ impl Default for FeudalConfig {
     }
 }
 
+impl Algo {
+    /// The name used on the command line and in config files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algo::Ppo => "ppo",
+            Algo::Reinforce => "reinforce",
+        }
+    }
+}
+
 impl FeudalConfig {
     /// The network's shape.
     pub fn shape(&self) -> Result<feudal::Shape> {
@@ -134,6 +146,17 @@ pub enum LeagueKind {
     Recent,
     /// Prioritized fictitious self-play over the pool, weight max(1e-3, (1 − x)^p).
     Pfsp,
+}
+
+impl LeagueKind {
+    /// The name used on the command line and in config files.
+    pub fn name(self) -> &'static str {
+        match self {
+            LeagueKind::None => "none",
+            LeagueKind::Recent => "recent",
+            LeagueKind::Pfsp => "pfsp",
+        }
+    }
 }
 
 /// Everything that defines a training run. Every field has a default; a JSON file or flags
@@ -218,6 +241,13 @@ pub struct RunConfig {
     pub truncation: String,
     /// Training games are cut at this tick (the original: 1,800).
     pub max_ticks: u32,
+    /// Train on drills instead of matches: `none` (matches against the opponent), `curriculum`
+    /// (the §11 mix: each episode's drill and parameter drawn), or one drill's name (block,
+    /// block_nobounce, shoot_left, shoot_right, hit_left_wall, hit_right_wall, volley,
+    /// prepare; at the middle of its parameter range). A drill has one agent, red: the
+    /// learner plays red, there is no opponent and no league; evaluations are still matches
+    /// against the baseline bot on both sides (does what the drills teach carry over?).
+    pub drills: String,
     /// Kick-off jitter of training games in [0, 1] (0: the original's fixed kick-off; the
     /// evaluations' varied starts are learned from when it matches `eval_jitter`).
     pub train_jitter: f32,
@@ -272,6 +302,7 @@ impl Default for RunConfig {
             lambda: 0.95,
             truncation: "bootstrap".into(),
             max_ticks: 1800,
+            drills: "none".into(),
             train_jitter: 0.0,
             seed: 1,
             checkpoint_every: 50,
@@ -305,8 +336,10 @@ impl RunConfig {
 /// A run configuration resolved against the core: everything checked.
 #[derive(Clone, Debug)]
 pub struct Resolved {
-    /// The training environment (two-player).
+    /// The training environment: two-player, or a drill or the curriculum.
     pub env: pen::env::Config,
+    /// The two-player environment of the evaluations (the training one without drills).
+    pub matches: pen::env::Config,
     /// The MLP (with `policy: mlp`; unused otherwise).
     pub shape: Shape,
     /// The feudal network and its learner's settings (with `policy: feudal`).
@@ -355,11 +388,24 @@ impl RunConfig {
                 Reward::NAMES.join(", ")
             )
         })?;
-        let mut env = pen::env::Config::two_player(preset);
-        env.reward = reward;
-        env.max_ticks = self.max_ticks;
-        env.start_jitter = self.train_jitter;
-        env.validate().map_err(|e| anyhow!("{e}"))?;
+        let mut matches = pen::env::Config::two_player(preset);
+        matches.reward = reward;
+        matches.max_ticks = self.max_ticks;
+        matches.start_jitter = self.train_jitter;
+        matches.validate().map_err(|e| anyhow!("{e}"))?;
+        let env = match self.drills.as_str() {
+            "none" => matches,
+            name => {
+                if self.league != LeagueKind::None {
+                    bail!("drills have no opponent: a league does not apply (league \"none\")");
+                }
+                if self.sides == "blue" {
+                    bail!("drills are played by red: sides \"blue\" does not apply");
+                }
+                super::drills::config(preset, name, None)
+                    .map_err(|e| anyhow!("drills: {e:#} (or none, curriculum)"))?
+            }
+        };
         let shape = Shape::new(tp::OBS as u16, &self.hidden, tp::OUTPUTS as u16)
             .map_err(|e| anyhow!("hidden layers {:?}: {e}", self.hidden))?;
         let feudal_shape = match self.policy {
@@ -478,6 +524,7 @@ impl RunConfig {
         };
         Ok(Resolved {
             env,
+            matches,
             shape,
             feudal: feudal_shape.map(|s| {
                 (
@@ -1347,7 +1394,7 @@ pub fn evaluate(
 ) -> Result<Eval> {
     let per_side = cfg.eval_games.div_ceil(2);
     let root = Rng::derive_seed(cfg.seed, 0xE7A1);
-    let mut env_cfg = r.env;
+    let mut env_cfg = r.matches;
     env_cfg.start_jitter = cfg.eval_jitter;
     env_cfg.match_cap = Some(cfg.eval_cap);
     // Game k of 4 * per_side: mode k / (2 per_side), side k % 2.
@@ -1502,6 +1549,26 @@ mod tests {
         assert_eq!(s.pool.len, 2);
         let vs_league: u32 = s.rows.iter().map(|r| r.opponents[0] + r.opponents[1]).sum();
         assert!(vs_league > 0, "{:?}", s.rows);
+    }
+
+    #[test]
+    fn a_feudal_learner_trains_on_drills_and_is_evaluated_in_matches() {
+        let cfg = RunConfig {
+            drills: "curriculum".into(),
+            sides: "red".into(),
+            steps: 96 * 2,
+            ..small_feudal()
+        };
+        let mut s = RunState::new(&cfg).unwrap();
+        drive(&mut s, 2, None, &mut Silent).unwrap();
+        assert_eq!(s.updates, 2);
+        assert!(
+            s.rows
+                .iter()
+                .all(|r| r.manager_entropy != 0.0 && r.opponents == [0, 0, 3])
+        );
+        assert_eq!(s.evals.len(), 1);
+        assert!(s.params.iter().all(|v| v.is_finite()));
     }
 
     #[test]
