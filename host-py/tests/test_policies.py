@@ -94,6 +94,56 @@ def test_a_trained_policy_acts_as_the_cli_plays_it(trained, tmp_path):
     assert out.shape == (7,) and np.all(np.isfinite(out))
 
 
+@pytest.fixture(scope="module")
+def feudal(tmp_path_factory):
+    """A tiny feudal policy trained by the CLI (a few updates)."""
+    out = tmp_path_factory.mktemp("run") / "feudal"
+    subprocess.run(
+        [cli(), "pen", "train", "--policy", "feudal", "--out", str(out), "--steps", "4096",
+         "--workers", "2", "--copies", "4", "--horizon", "8", "--hidden", "16",
+         "--goal-dim", "4", "--minibatch", "32", "--epochs", "2", "--eval-games", "0",
+         "--quiet"],
+        check=True, capture_output=True,
+    )
+    return out
+
+
+def test_a_feudal_policy_acts_as_the_cli_plays_it(feudal, tmp_path):
+    t = tmp_path / "f.slpt"
+    subprocess.run(
+        [cli(), "pen", "watch", "--red", f"net:{feudal}", "--blue", "atul", "--seed", "4",
+         "--preset", "default", "--first-goal", "--ticks", "300", "--out",
+         str(tmp_path / "f.gif"), "--trajectory", str(t)],
+        check=True, capture_output=True,
+    )
+    keys = soccerlab.load_trajectory(str(t))["keys"]
+    pol = Policy.load(str(feudal))
+    assert pol.kind == "feudal" and pol.hidden == [16, 4, 10, 0] and pol.steps == 4096
+    env = Env.pen(mode="versus", opponent="atul", preset="default", max_ticks=300)
+    env.reset(4)
+    seen = []
+    for red, _ in keys:
+        obs = env.observe(0)
+        a = pol.act(obs)  # the goal window moves on with every call
+        assert a == red
+        seen.append(obs)
+        env.step([a])
+    # A batch of one row at a time keeps its own window: the same actions again.
+    got = [int(pol.act_batch(o[None, :])[0]) for o in seen]
+    assert got == [int(k) for k in keys[:, 0]]
+    # reset() empties the windows: the game replays from its start.
+    pol.reset()
+    assert [pol.act(o) for o in seen] == got
+    assert pol.outputs(seen[0]).shape == (4 + 5 + 6 * 4 + 7,)
+    # A feudal checkpoint is an opponent like any agent.
+    env = gymnasium.make("soccerlab/PenVersus-v0", opponent=f"sample:{feudal}")
+    env.reset(seed=1)
+    for _ in range(30):
+        env.step(env.action_space.sample())
+    with pytest.raises(ValueError, match="NaN"):
+        pol.act(np.full(12, np.nan, dtype=np.float32))
+
+
 def test_a_policy_can_be_the_gymnasium_opponent(trained):
     env = gymnasium.make("soccerlab/PenVersus-v0", opponent=f"sample:{trained}")
     obs, _ = env.reset(seed=3)
