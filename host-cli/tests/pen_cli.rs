@@ -391,14 +391,31 @@ fn a_diverging_run_stops_with_a_message_and_keeps_its_last_checkpoint() {
 
 #[test]
 fn a_killed_training_run_resumes_to_the_same_bits() {
-    let dir = scratch("kill");
-    let cfg = dir.join("small.json");
-    std::fs::write(
-        &cfg,
+    killed_run_resumes(
+        "kill",
         r#"{"steps": 32768, "hidden": [8], "workers": 2, "copies": 4, "horizon": 64,
             "epochs": 2, "minibatch": 256, "eval_every": 0, "checkpoint_every": 1}"#,
-    )
-    .unwrap();
+    );
+}
+
+#[test]
+fn a_killed_feudal_run_resumes_to_the_same_bits() {
+    // The goal windows of every copy are part of the state: a resume that lost them would
+    // start every copy's window empty and differ from the first update on.
+    killed_run_resumes(
+        "kill-feudal",
+        r#"{"policy": "feudal", "feudal": {"hidden": 8, "goal": 4}, "steps": 16384,
+            "workers": 2, "copies": 4, "horizon": 64, "epochs": 2, "minibatch": 256,
+            "eval_every": 0, "checkpoint_every": 1}"#,
+    );
+}
+
+/// Trains the run of `config` whole, and again SIGKILLed after a few checkpoints and
+/// resumed: the files must be the same bytes.
+fn killed_run_resumes(tag: &str, config: &str) {
+    let dir = scratch(tag);
+    let cfg = dir.join("small.json");
+    std::fs::write(&cfg, config).unwrap();
     let (whole, killed) = (dir.join("whole"), dir.join("killed"));
     succeeds(&[
         "pen",
