@@ -248,9 +248,8 @@ pub fn collect(
                 let mut one = One::new(shape);
                 feudal::forward_one(shape, params, &fo, &mut one).map_err(net_err)?;
                 let last = one.row();
-                if !(finite(last.s()) && last.worker_value().is_finite())
-                    || !last.manager_value().is_finite()
-                {
+                let values_ok = last.worker_value().is_finite() && last.manager_value().is_finite();
+                if !(finite(last.s()) && values_ok) {
                     return Err(RolloutError::NonFinite);
                 }
                 extra.intrinsic[k] = mem.learner.intrinsic(last.s()).map_err(net_err)?;
