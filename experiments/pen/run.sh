@@ -83,6 +83,10 @@ group_league() {     # recent-C uniform against prioritized fictitious self-play
   done
 }
 
+group_feudal() {     # the feudal manager/worker policy against the plain MLP (ppo-tuned-s*), same steps
+  for s in $SEEDS; do run "feudal-tuned-s$s" --recipe tuned --policy feudal --seed "$s"; done
+}
+
 group_final() {      # final.csv for every finished run that lacks one
   for d in "$RUNS"/*/; do final "$(basename "$d")"; done
 }
