@@ -232,6 +232,8 @@ pub struct RunConfig {
     pub target_kl: Option<f32>,
     /// Rewards are multiplied by this before the advantages and value targets are computed
     /// (1: the reference; the score reward's ±100 makes the value loss dwarf the policy's).
+    /// A feudal worker's intrinsic reward is scaled with it (the reference's ratio of the two
+    /// stands).
     pub reward_scale: f32,
     /// Discount γ.
     pub gamma: f32,
