@@ -61,11 +61,11 @@ PY
   } > "$dir/final.csv.tmp" && mv "$dir/final.csv.tmp" "$dir/final.csv"
 }
 
-group_tuned() {      # PPO from scratch against atul, the tuned recipe: time and steps to 90 %
-  for s in 1 2 3 4 5; do run "ppo-tuned-s$s" --recipe tuned --seed "$s"; done
+group_tuned() {      # PPO from scratch against atul, the tuned recipe on the sparse score reward
+  for s in 1 2 3 4 5; do run "ppo-tuned-s$s" --recipe tuned --reward score --seed "$s"; done
 }
 group_tuned_long() { # the same with twice the steps (the learning rate decays over the whole run)
-  for s in 1 2 3 4 5; do STEPS=$((2 * STEPS)) run "ppo-tuned-long-s$s" --recipe tuned --seed "$s"; done
+  for s in 1 2 3 4 5; do STEPS=$((2 * STEPS)) run "ppo-tuned-long-s$s" --recipe tuned --reward score --seed "$s"; done
 }
 group_reference() {  # PPO with the reference's defaults (no tuning)
   for s in $SEEDS; do run "ppo-reference-s$s" --recipe reference --seed "$s"; done
@@ -73,7 +73,7 @@ group_reference() {  # PPO with the reference's defaults (no tuning)
 group_reinforce() {  # REINFORCE as the reference ran it, same steps as PPO
   for s in $SEEDS; do run "reinforce-s$s" --recipe reference --algo reinforce --seed "$s"; done
 }
-group_reward() {     # the paper's shaped reward against the sparse score reward (tuned recipe)
+group_reward() {     # the paper's shaped reward (the tuned recipe's own) against the sparse score reward
   for s in $SEEDS; do run "ppo-tuned-paper-s$s" --recipe tuned --reward paper --seed "$s"; done
 }
 group_league() {     # recent-C uniform against prioritized fictitious self-play

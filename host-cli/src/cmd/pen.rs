@@ -186,8 +186,8 @@ pub struct TrainArgs {
     #[arg(long)]
     config: Option<PathBuf>,
     /// The defaults under --config and the flags: reference (the original's PPO) or tuned
-    /// (advantage normalisation, gradient clipping, a decaying learning rate, rewards x 0.01,
-    /// jittered kick-offs).
+    /// (the paper's shaped reward, advantage normalisation, gradient clipping, a decaying
+    /// learning rate, rewards x 0.01, jittered kick-offs).
     #[arg(long, default_value = "reference")]
     recipe: String,
     /// Continue the run in --out from its last checkpoint.

@@ -246,10 +246,13 @@ impl RunConfig {
     /// here — per-minibatch advantage normalisation, gradient-norm clipping at 0.5, a
     /// learning rate decaying linearly to 0, rewards scaled by 0.01 (the score reward's ±100
     /// otherwise makes the value loss dwarf the policy's), and training from jittered
-    /// kick-offs (so the varied starts of the evaluations are learned from). Measured
-    /// against the reference's settings in the README.
+    /// kick-offs (so the varied starts of the evaluations are learned from), on the paper's
+    /// shaped reward (100·S + 10·K + 0.1·M − 1·J): with the sparse score reward 2 of 5 seeds
+    /// never learned to score within 1.2 M steps, with the shaped one all 5 passed 90 % on
+    /// both sides (README, "Pen Football learning", `experiments/pen/run.sh tuned reward`).
     pub fn tuned() -> RunConfig {
         RunConfig {
+            reward: "paper".into(),
             normalize_advantages: true,
             max_grad_norm: Some(0.5),
             lr_end: Some(0.0),
