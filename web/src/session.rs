@@ -51,6 +51,20 @@ impl Controller {
             _ => None,
         }
     }
+
+    /// Every controller's name, in code order (what the page's game records use).
+    pub const NAMES: [&'static str; 6] = ["human", "dummy", "random", "atul", "greedy", "sample"];
+
+    /// The controller of a name ([`Controller::NAMES`]).
+    pub fn from_name(name: &str) -> Option<Controller> {
+        let k = Controller::NAMES.iter().position(|n| *n == name)?;
+        Controller::from_code(k as u32)
+    }
+
+    /// Whether it plays the loaded network.
+    pub const fn is_net(self) -> bool {
+        matches!(self, Controller::NetGreedy | Controller::NetSample)
+    }
 }
 
 /// An agent in a seat.

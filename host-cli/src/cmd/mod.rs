@@ -5,7 +5,7 @@
 //! |---|---|
 //! | `soccerlab demo` | [`demo`] |
 //! | `soccerlab grid …` | [`grid`] |
-//! | `soccerlab pen …` | [`pen`] |
+//! | `soccerlab pen …` | [`pen`] (`pen web`: [`web`]) |
 //! | `soccerlab pitch …` | [`pitch`] |
 //! | `soccerlab fixtures …` | [`fixtures`] |
 //! | `soccerlab bench` | [`bench`](mod@bench) |
@@ -45,6 +45,7 @@ pub mod fixtures;
 pub mod grid;
 pub mod pen;
 pub mod pitch;
+pub mod web;
 
 use clap::error::{ContextKind, ContextValue};
 use clap::{Args, Parser, Subcommand};

@@ -174,6 +174,10 @@ pub enum PenCommand {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Play in the browser against a trained agent, on the same core: write the page
+    /// (--out DIR) and/or serve it on localhost (--serve). Arrow keys for one player, A/D/W
+    /// for a second; human against agent, two humans, or agent against agent.
+    Web(super::web::WebArgs),
 }
 
 /// `pen train`'s arguments: a JSON configuration (`--config`) and flags over it.
@@ -344,6 +348,7 @@ impl TrainArgs {
 /// Runs a `pen` subcommand.
 pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
     match cmd {
+        PenCommand::Web(a) => super::web::run(a),
         PenCommand::Elo {
             runs,
             out,

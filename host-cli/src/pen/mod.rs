@@ -7,11 +7,13 @@
 //! | `soccerlab pen match` | N first-goal episodes, tallied | [`play`] |
 //! | `soccerlab pen watch` | one game rendered as a GIF (and SVG), optionally recorded | [`play`], [`render`], [`trajectory`] |
 //! | `soccerlab pen replay` | a recorded game re-simulated, verified, rendered | [`trajectory`], [`render`] |
+//! | `soccerlab pen web` | the browser page (the core as WebAssembly) written or served | [`web`] |
 
 pub mod demo;
 pub mod elo_cmd;
 pub mod render;
 pub mod train;
+pub mod web;
 
 pub use soccerlab_std::pen::{
     agents, drills, parse_preset, play, preset_arg, preset_name, summary, trajectory,
