@@ -167,6 +167,12 @@
     return (performance.now() - t0) / n;
   };
 
+  // The last 300 tick and draw times; the page shows their medians (a single slow frame,
+  // a compile tier-up or a pause, does not dominate).
+  const tickTimes = [], drawTimes = [];
+  function sample(list, dt) { list.push(dt); if (list.length > 300) list.shift(); }
+  function median(list) { const s = [...list].sort((a, b) => a - b); return s[s.length >> 1]; }
+
   // ---------------------------------------------------------------- drawing
   // Scratch stage coordinates: origin at the centre, y up, 480 × 360; the canvas is 2x.
   const S = canvas.width / 480;
@@ -235,8 +241,8 @@
     }
     $('clock').textContent = `tick ${v.ticks} / ${v.maxTicks} · ${clock(v)} left · seed ${api.seed}`;
     $('digest').textContent = api.digest();
-    const dt = performance.now() - t0;
-    api.metrics.drawMs = api.metrics.drawMs === null ? dt : 0.9 * api.metrics.drawMs + 0.1 * dt;
+    sample(drawTimes, performance.now() - t0);
+    api.metrics.drawMs = median(drawTimes);
   }
 
   function seatName(s) {
@@ -256,8 +262,8 @@
         if (api.view().over) { acc = 0; break; }
         const t0 = performance.now();
         api.tick();
-        const dt = performance.now() - t0;
-        api.metrics.tickMs = api.metrics.tickMs === null ? dt : 0.95 * api.metrics.tickMs + 0.05 * dt;
+        sample(tickTimes, performance.now() - t0);
+        api.metrics.tickMs = median(tickTimes);
       }
       if (api.flash > 0) api.flash -= n;
       draw();

@@ -163,20 +163,24 @@ async function main() {
 
   // 5. Frame time: one tick with both seats' inference (network sampling, both sides),
   //    averaged over a batch on a copy of the game; the live loop's own tick and draw times.
+  await page.screenshot({ path: join(OUT, 'pen-web.png') });
   const perf = await page.evaluate(() => {
     const a = window.soccerlab;
-    a.bench(2000);
-    const two = [a.bench(20000), a.bench(20000), a.bench(20000)];
-    return { two, tickMs: a.metrics.tickMs, drawMs: a.metrics.drawMs };
+    const live = { tickMs: a.metrics.tickMs, drawMs: a.metrics.drawMs };
+    a.pause();
+    const runs = (seats) => {
+      a.newGame({ preset: 1, seed: 9, seats });
+      a.bench(2000);
+      return [a.bench(20000), a.bench(20000), a.bench(20000)];
+    };
+    return { ...live, two: runs([5, 5]), one: runs([0, 5]), bots: runs([3, 3]) };
   });
-  await page.screenshot({ path: join(OUT, 'pen-web.png') });
-  report.tickTwoAgentsMs = perf.two;
-  report.liveTickMs = perf.tickMs;
-  report.drawMs = perf.drawMs;
-  console.log(`     one tick, both sides the network: ${perf.two.map((x) => (x * 1000).toFixed(2)).join(' / ')} µs; live loop tick ${(perf.tickMs * 1000).toFixed(1)} µs, draw ${perf.drawMs.toFixed(2)} ms`);
+  Object.assign(report, { tickTwoNetworksMs: perf.two, tickOneNetworkMs: perf.one, tickTwoAtulMs: perf.bots, liveTickMs: perf.tickMs, drawMs: perf.drawMs });
+  const us = (xs) => xs.map((x) => (x * 1000).toFixed(2)).join(' / ');
+  console.log(`     one tick (µs, 3 batches of 20,000): both sides the network ${us(perf.two)}; one side ${us(perf.one)}; atul against atul ${us(perf.bots)}`);
+  console.log(`     live loop medians: tick ${(perf.tickMs * 1000).toFixed(0)} µs, draw ${perf.drawMs.toFixed(2)} ms`);
 
   // 6. The fixtures' actions in the page give the fixtures' digests, every step.
-  await page.evaluate(() => window.soccerlab.pause());
   for (const [name, preset] of [['pen-classic-2p-schedule-a', 0], ['pen-default-2p-random', 1], ['pen-classic-atul-vs-atul', 0]]) {
     const f = readFixture(name);
     const got = await page.evaluate((arg) => window.soccerlab.replay(arg), { preset, seed: f.seed, records: f.records });
