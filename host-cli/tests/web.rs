@@ -40,7 +40,8 @@ fn web_wasm_matches_a_fresh_build() {
         "building the wasm failed (is the target installed? `rustup target add wasm32-unknown-unknown`):\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let fresh = std::fs::read(target.join("wasm32-unknown-unknown/wasm/soccerlab_web.wasm")).unwrap();
+    let fresh =
+        std::fs::read(target.join("wasm32-unknown-unknown/wasm/soccerlab_web.wasm")).unwrap();
     let committed = std::fs::read(Path::new(ROOT).join("web/dist/soccerlab_web.wasm")).unwrap();
     assert!(
         fresh == committed,
@@ -66,10 +67,16 @@ fn the_page_is_written_once_and_replaced_only_with_force() {
         wasm,
         std::fs::read(Path::new(ROOT).join("web/dist/soccerlab_web.wasm")).unwrap()
     );
-    fails_with(&["pen", "web", "--out", s(&out)], &["already exists", "--force"]);
+    fails_with(
+        &["pen", "web", "--out", s(&out)],
+        &["already exists", "--force"],
+    );
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
     succeeds(&["pen", "web", "--out", s(&out), "--force"]);
-    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
     fails_with(&["pen", "web"], &["nothing to do"]);
     // Another agent: a policy file checked like every command checks one.
     let bad = d.join("bad.slpol");
@@ -80,13 +87,25 @@ fn the_page_is_written_once_and_replaced_only_with_force() {
     );
     assert!(!d.join("p2").exists());
     let shipped = Path::new(ROOT).join("web/agents/pen-64x64.slpol");
-    let msg = succeeds(&["pen", "web", "--agent", s(&shipped), "--out", s(&d.join("p3"))]);
-    assert!(msg.contains("12-[64, 64]-7"), "{msg}");
+    let msg = succeeds(&[
+        "pen",
+        "web",
+        "--agent",
+        s(&shipped),
+        "--out",
+        s(&d.join("p3")),
+    ]);
+    assert!(
+        msg.contains("12-64-64-7 network, 1351680 training steps"),
+        "{msg}"
+    );
 }
 
 /// A game record as the page saves it (`soccerlab.gameLog()`).
 fn record(seats: [&str; 2], preset: &str, ticks: usize, digest: &str) -> String {
-    let t: Vec<String> = (0..ticks).map(|k| format!("[{}, {}]", k % 8, (k * 5) % 8)).collect();
+    let t: Vec<String> = (0..ticks)
+        .map(|k| format!("[{}, {}]", k % 8, (k * 5) % 8))
+        .collect();
     format!(
         r#"{{"preset": "{preset}", "rules": "match", "seed": 4, "seats": ["{}", "{}"], "ticks": [{}], "digest": "{digest}"}}"#,
         seats[0],
@@ -105,7 +124,7 @@ fn page_records_are_verified_against_the_native_core() {
         let mut p = vec![0.0f32; soccerlab_web::MAX_PARAMS];
         let info = soccerlab_web::slpol::read(&bytes, &mut p).unwrap();
         let mut g = Session::new(soccerlab_core::pen::Preset::Classic, Rules::Match, 4);
-        g.set_network(Some((info.shape, &p[..info.params])));
+        g.set_network(Some((info.network, &p[..info.params])));
         g.set_seat(1, Controller::NetSample).unwrap();
         for k in 0..300 {
             g.tick([(k % 8) as u32, ((k * 5) % 8) as u32]).unwrap();
@@ -121,7 +140,13 @@ fn page_records_are_verified_against_the_native_core() {
     fails_with(&["pen", "web", "--verify", s(&wrong)], &["digests differ"]);
     let junk = d.join("junk.json");
     std::fs::write(&junk, record(["human", "wizard"], "classic", 3, &digest)).unwrap();
-    fails_with(&["pen", "web", "--verify", s(&junk)], &["unknown controller", "wizard"]);
+    fails_with(
+        &["pen", "web", "--verify", s(&junk)],
+        &["unknown controller", "wizard"],
+    );
     std::fs::write(&junk, "{}").unwrap();
-    fails_with(&["pen", "web", "--verify", s(&junk)], &["not a page's game record"]);
+    fails_with(
+        &["pen", "web", "--verify", s(&junk)],
+        &["not a page's game record"],
+    );
 }

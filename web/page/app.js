@@ -285,6 +285,19 @@
   addEventListener('keyup', (e) => keys.delete(e.code));
   addEventListener('blur', () => keys.clear());
 
+  // Reads a policy file's bytes into the wasm (an MLP or a feudal network); the seats that
+  // played the previous network become people.
+  function load(bytes) {
+    if (bytes.length > ex.sl_input_capacity()) return false;
+    new Uint8Array(ex.memory.buffer, ex.sl_input_ptr(), bytes.length).set(bytes);
+    return ex.sl_load_policy(bytes.length) === 0;
+  }
+  api.loadPolicy = (bytes) => {
+    haveNet = load(Uint8Array.from(bytes));
+    if (!haveNet) throw new Error(message());
+    return message();
+  };
+
   async function start() {
     for (const sel of document.querySelectorAll('select.agent')) {
       for (const [v, label] of AGENTS) sel.add(new Option(label, v));
@@ -299,11 +312,7 @@
     api.exports = ex;
     if (agent) {
       api.metrics.agentBytes = agent.byteLength;
-      const bytes = new Uint8Array(agent);
-      if (bytes.length <= ex.sl_input_capacity()) {
-        new Uint8Array(ex.memory.buffer, ex.sl_input_ptr(), bytes.length).set(bytes);
-        haveNet = ex.sl_load_policy(bytes.length) === 0;
-      }
+      haveNet = load(new Uint8Array(agent));
       $('agent-info').textContent = haveNet ? `Trained agent: ${message()}.` : `Trained agent not loaded: ${message()}.`;
     } else {
       $('agent-info').textContent = 'No trained agent in this page (agent.slpol); the bots are available.';

@@ -20,7 +20,7 @@
 //! | export | what it does |
 //! |---|---|
 //! | `sl_input_ptr`, `sl_input_capacity` | where the page writes a policy file's bytes |
-//! | `sl_load_policy(len)` | reads them (checked like the CLI does); `Net*` seats become human |
+//! | `sl_load_policy(len)` | reads them (an MLP or a feudal network, checked as the CLI checks them); network seats become human |
 //! | `sl_new(preset, rules, seed)` | a new game: preset 0 classic / 1 default, rules 0 match (first to 10, 1,800 ticks) / 1 first goal ends |
 //! | `sl_reset(seed)` | a new episode of the same game |
 //! | `sl_set_seat(seat, controller)` | 0 human, 1 dummy, 2 random, 3 atul, 4 network greedy, 5 network sampling |
@@ -54,12 +54,12 @@ pub mod slpol;
 use core::cell::UnsafeCell;
 use core::fmt::Write as _;
 use session::{Controller, Rules, Session};
+use slpol::Network;
 use soccerlab_core::env::{Env as _, StepError};
 use soccerlab_core::pen::{self, Preset};
-use soccerlab_core::policy::mlp::Shape;
 
-/// Parameters a policy may have (the feudal network of the reference has 39,608; the
-/// shipped MLP 5,447).
+/// Parameters a policy may have (the reference's feudal network has 39,608, the shipped
+/// MLP 5,447).
 pub const MAX_PARAMS: usize = 1 << 17;
 /// Bytes of the largest policy file the input buffer takes.
 pub const MAX_INPUT: usize = 4 * MAX_PARAMS + 4096;
@@ -187,7 +187,7 @@ static STATE: Static<State> = Static::new(State {
 static PARAMS: Static<[f32; MAX_PARAMS]> = Static::new([0.0; MAX_PARAMS]);
 static INPUT: Static<[u8; MAX_INPUT]> = Static::new([0; MAX_INPUT]);
 /// The loaded policy's shape and parameter count.
-static LOADED: Static<Option<(Shape, usize)>> = Static::new(None);
+static LOADED: Static<Option<(Network, usize)>> = Static::new(None);
 
 fn state() -> &'static mut State {
     // SAFETY: every export calls this at most once and drops the reference before it
@@ -260,17 +260,12 @@ pub extern "C" fn sl_load_policy(len: u32) -> i32 {
     let n = (len as usize).min(MAX_INPUT);
     match slpol::read(&input[..n], params) {
         Ok(info) => {
-            *loaded = Some((info.shape, info.params));
+            *loaded = Some((info.network, info.params));
             say(
                 st,
                 format_args!(
-                    "12-{}-7 network, {} parameters, {} training steps, seed {}, {} preset, {} reward",
-                    Hidden(&info.shape),
-                    info.params,
-                    info.steps,
-                    info.seed,
-                    info.preset,
-                    info.reward
+                    "{}, {} parameters, {} training steps, seed {}, {} preset, {} reward",
+                    info.network, info.params, info.steps, info.seed, info.preset, info.reward
                 ),
             );
             attach(st);
@@ -283,28 +278,13 @@ pub extern "C" fn sl_load_policy(len: u32) -> i32 {
     }
 }
 
-/// The hidden widths joined by `-`.
-struct Hidden<'a>(&'a Shape);
-
-impl core::fmt::Display for Hidden<'_> {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        for (k, w) in self.0.hidden[..self.0.depth as usize].iter().enumerate() {
-            if k > 0 {
-                f.write_str("-")?;
-            }
-            write!(f, "{w}")?;
-        }
-        Ok(())
-    }
-}
-
 /// Hands the loaded parameters to the session.
 fn attach(st: &mut State) {
     // SAFETY: reads only; the parameters are written solely by `sl_load_policy`, which
     // detaches every borrow first.
     let (params, loaded) = unsafe { (PARAMS.peek(), *LOADED.peek()) };
-    if let (Some(s), Some((shape, n))) = (st.session.as_mut(), loaded) {
-        s.set_network(Some((shape, &params[..n])));
+    if let (Some(s), Some((net, n))) = (st.session.as_mut(), loaded) {
+        s.set_network(Some((net, &params[..n])));
     }
 }
 
@@ -324,7 +304,10 @@ pub extern "C" fn sl_new(preset: u32, rules: u32, seed: u64) -> i32 {
         0 => Preset::Classic,
         1 => Preset::Default,
         _ => {
-            say(st, format_args!("unknown preset {preset} (0 classic, 1 default)"));
+            say(
+                st,
+                format_args!("unknown preset {preset} (0 classic, 1 default)"),
+            );
             return ERR_ARGUMENT;
         }
     };
@@ -332,7 +315,10 @@ pub extern "C" fn sl_new(preset: u32, rules: u32, seed: u64) -> i32 {
         0 => Rules::Match,
         1 => Rules::FirstGoal,
         _ => {
-            say(st, format_args!("unknown rules {rules} (0 match, 1 first goal)"));
+            say(
+                st,
+                format_args!("unknown rules {rules} (0 match, 1 first goal)"),
+            );
             return ERR_ARGUMENT;
         }
     };
@@ -374,7 +360,7 @@ pub extern "C" fn sl_set_seat(seat: u32, controller: u32) -> i32 {
             say(st, format_args!("no policy loaded"));
             ERR_NO_NETWORK
         }
-        Err(session::SeatError::Net(e)) => {
+        Err(e) => {
             say(st, format_args!("{e}"));
             ERR_POLICY
         }
@@ -532,7 +518,11 @@ mod tests {
         // SAFETY: the only test using the statics; nothing else holds the input buffer.
         unsafe { INPUT.get()[..file.len()].copy_from_slice(file) };
         assert_eq!(sl_load_policy(file.len() as u32), 0, "{}", message());
-        assert!(message().starts_with("12-64-64-7 network, 5447 parameters"), "{}", message());
+        assert!(
+            message().starts_with("12-64-64-7 network, 5447 parameters"),
+            "{}",
+            message()
+        );
         assert_eq!(sl_policy_params(), 5447);
         assert_eq!(sl_set_seat(1, 5), 0);
         assert_eq!(sl_set_seat(2, 5), ERR_ARGUMENT);

@@ -1,6 +1,7 @@
 //! One game as the page plays it: the core's two-player Pen Football environment and, per
-//! side, either a person (whose keys the page passes in) or an agent (a built-in bot or a
-//! network over borrowed parameters) acting through the core's [`Policy`] trait.
+//! side, either a person (whose keys the page passes in) or an agent (a built-in bot, or an
+//! MLP or feudal network over borrowed parameters) acting through the core's [`Policy`]
+//! trait.
 //!
 //! A tick is [`Session::act`] for every agent seat, on the state before the tick, then one
 //! [`Session::step`] with both actions: the moves are simultaneous, exactly as
@@ -12,10 +13,11 @@
 //! own attacking direction), so a fixture's actions replay unchanged; the page mirrors a
 //! person's arrow keys for blue. Nothing here allocates.
 
+use crate::slpol::Network;
 use soccerlab_core::env::{Env as _, Status, StepError};
 use soccerlab_core::pen::{self, Preset, env::Config};
 use soccerlab_core::policy::dist::Heads;
-use soccerlab_core::policy::mlp::Shape;
+use soccerlab_core::policy::feudal::{self, Feudal};
 use soccerlab_core::policy::net::{Mode, Net, NetError};
 use soccerlab_core::policy::pen::Bot;
 use soccerlab_core::policy::{self, Policy, Uniform};
@@ -72,8 +74,10 @@ impl Controller {
 pub enum Agent<'p> {
     /// A built-in bot.
     Bot(Bot),
-    /// A network over borrowed parameters.
+    /// An MLP over borrowed parameters.
     Net(Net<&'p [f32]>),
+    /// A feudal network over borrowed parameters (its goal window restarts every episode).
+    Feudal(Feudal<&'p [f32]>),
 }
 
 impl<'p> Policy<pen::Env> for Agent<'p> {
@@ -81,6 +85,7 @@ impl<'p> Policy<pen::Env> for Agent<'p> {
         match self {
             Agent::Bot(b) => b.act(env, agent),
             Agent::Net(n) => n.act(env, agent),
+            Agent::Feudal(n) => n.act(env, agent),
         }
     }
 
@@ -88,6 +93,7 @@ impl<'p> Policy<pen::Env> for Agent<'p> {
         match self {
             Agent::Bot(b) => Policy::<pen::Env>::reset(b, rng),
             Agent::Net(n) => Policy::<pen::Env>::reset(n, rng),
+            Agent::Feudal(n) => Policy::<pen::Env>::reset(n, rng),
         }
     }
 
@@ -95,6 +101,7 @@ impl<'p> Policy<pen::Env> for Agent<'p> {
         match self {
             Agent::Bot(b) => Policy::<pen::Env>::rng(b),
             Agent::Net(n) => Policy::<pen::Env>::rng(n),
+            Agent::Feudal(n) => Policy::<pen::Env>::rng(n),
         }
     }
 }
@@ -106,8 +113,21 @@ pub enum SeatError {
     NoSuchSeat,
     /// A network controller with no network loaded.
     NoNetwork,
-    /// The network was refused.
+    /// The MLP was refused.
     Net(NetError),
+    /// The feudal network was refused.
+    Feudal(feudal::Error),
+}
+
+impl core::fmt::Display for SeatError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SeatError::NoSuchSeat => f.write_str("seats are 0 (red) and 1 (blue)"),
+            SeatError::NoNetwork => f.write_str("no policy loaded"),
+            SeatError::Net(e) => e.fmt(f),
+            SeatError::Feudal(e) => e.fmt(f),
+        }
+    }
 }
 
 /// Episode rules of the page.
@@ -125,7 +145,7 @@ pub enum Rules {
 pub struct Session<'p> {
     env: pen::Env,
     seats: [Option<Agent<'p>>; 2],
-    net: Option<(Shape, &'p [f32])>,
+    net: Option<(Network, &'p [f32])>,
     last: [u32; 2],
 }
 
@@ -167,10 +187,10 @@ impl<'p> Session<'p> {
 
     /// The network the `Net*` controllers play (checked when a seat takes it). Seats that
     /// played the previous network become human.
-    pub fn set_network(&mut self, net: Option<(Shape, &'p [f32])>) {
+    pub fn set_network(&mut self, net: Option<(Network, &'p [f32])>) {
         self.net = net;
         for seat in &mut self.seats {
-            if matches!(seat, Some(Agent::Net(_))) {
+            if matches!(seat, Some(Agent::Net(_) | Agent::Feudal(_))) {
                 *seat = None;
             }
         }
@@ -183,10 +203,14 @@ impl<'p> Session<'p> {
             return Err(SeatError::NoSuchSeat);
         }
         let net = |mode| -> Result<Agent<'p>, SeatError> {
-            let (shape, params) = self.net.ok_or(SeatError::NoNetwork)?;
-            Net::new(shape, Heads::PEN, params, mode)
-                .map(Agent::Net)
-                .map_err(SeatError::Net)
+            match self.net.ok_or(SeatError::NoNetwork)? {
+                (Network::Mlp(shape), params) => Net::new(shape, Heads::PEN, params, mode)
+                    .map(Agent::Net)
+                    .map_err(SeatError::Net),
+                (Network::Feudal(shape), params) => Feudal::new(shape, params, mode)
+                    .map(Agent::Feudal)
+                    .map_err(SeatError::Feudal),
+            }
         };
         let mut agent = match controller {
             Controller::Human => None,
@@ -254,17 +278,23 @@ mod tests {
     use soccerlab_core::policy::{Seats, Versus};
     use soccerlab_core::trace;
 
-    fn shipped() -> (Shape, std::vec::Vec<f32>) {
-        let bytes = include_bytes!("../agents/pen-64x64.slpol");
+    fn read(bytes: &[u8]) -> (Network, std::vec::Vec<f32>) {
         let mut p = std::vec![0.0f32; 1 << 16];
         let info = crate::slpol::read(bytes, &mut p).unwrap();
         p.truncate(info.params);
-        (info.shape, p)
+        (info.network, p)
+    }
+
+    fn shipped() -> (Network, std::vec::Vec<f32>) {
+        read(include_bytes!("../agents/pen-64x64.slpol"))
     }
 
     #[test]
     fn an_agent_seat_plays_the_game_versus_plays() {
-        let (shape, params) = shipped();
+        let (net, params) = shipped();
+        let Network::Mlp(shape) = net else {
+            unreachable!()
+        };
         for (controller, mode) in [
             (Controller::NetSample, Some(Mode::Sample)),
             (Controller::NetGreedy, Some(Mode::Greedy)),
@@ -272,7 +302,7 @@ mod tests {
         ] {
             for preset in [Preset::Classic, Preset::Default] {
                 let mut s = Session::new(preset, Rules::FirstGoal, 5);
-                s.set_network(Some((shape, &params)));
+                s.set_network(Some((net, &params)));
                 s.set_seat(1, controller).unwrap();
                 let inner = pen::Env::new(Config::two_player(preset)).unwrap();
                 let agent = match mode {
@@ -300,6 +330,52 @@ mod tests {
         }
     }
 
+    #[test]
+    fn a_feudal_seat_plays_the_game_versus_plays() {
+        let file = crate::slpol::tests::feudal_file(32, 8, 5, 1);
+        let bytes = soccerlab_std::checkpoint::encode(crate::slpol::KIND, &file).unwrap();
+        let (net, params) = read(&bytes);
+        let Network::Feudal(shape) = net else {
+            unreachable!()
+        };
+        for (controller, mode) in [
+            (Controller::NetSample, Mode::Sample),
+            (Controller::NetGreedy, Mode::Greedy),
+        ] {
+            let mut s = Session::new(Preset::Default, Rules::FirstGoal, 8);
+            s.set_network(Some((net, &params)));
+            s.set_seat(0, controller).unwrap();
+            let inner = pen::Env::new(Config::two_player(Preset::Default)).unwrap();
+            let agent = Feudal::new(shape, &params[..], mode).unwrap();
+            let mut v = Versus::new(inner, agent, Seats::one(0)).unwrap();
+            s.reset(8);
+            v.reset(8);
+            let mut rng = soccerlab_core::Rng::from_seed(4);
+            let mut r = [0.0f32];
+            for t in 0..2000 {
+                let blue = rng.below(8);
+                let (st, _) = s.tick([0, blue]).unwrap();
+                assert_eq!(st, v.step(&[blue], &mut r).unwrap());
+                assert_eq!(s.digest(), v.inner().digest(), "tick {t}");
+                if st.done() {
+                    s.reset(t as u64);
+                    v.reset(t as u64);
+                }
+            }
+        }
+        // Loading another network makes the seats that played the old one human.
+        let mut s = Session::new(Preset::Default, Rules::Match, 1);
+        s.set_network(Some((net, &params)));
+        s.set_seat(0, Controller::NetSample).unwrap();
+        s.set_seat(1, Controller::Atul).unwrap();
+        s.set_network(None);
+        assert!(!s.is_agent(0) && s.is_agent(1));
+        assert_eq!(
+            s.set_seat(0, Controller::NetGreedy),
+            Err(SeatError::NoNetwork)
+        );
+    }
+
     /// Replays the two-player fixtures' actions through a session: every digest matches the
     /// stored one (what the browser test does in the page).
     #[test]
@@ -318,7 +394,9 @@ mod tests {
             for i in 0..h.steps {
                 let (rec, r) = trace::read_step(rest, i).unwrap();
                 rest = r;
-                let st = s.step(rec.actions[0] as u32, rec.actions[1] as u32).unwrap();
+                let st = s
+                    .step(rec.actions[0] as u32, rec.actions[1] as u32)
+                    .unwrap();
                 assert_eq!(s.digest(), rec.digest, "{name} step {i}");
                 if st.done() {
                     s.reset(rec.reset_seed);

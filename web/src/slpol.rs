@@ -5,15 +5,25 @@
 //! The framing is `soccerlab_std::checkpoint`'s (magic `SLCK`, format version 1, kind
 //! `PENP`, payload length, postcard payload, FNV-1a 64 of the payload) and the payload
 //! `soccerlab_std::pen::policy::PolicyFile` in postcard's encoding: the network kind
-//! (string), the hidden widths (a sequence of varint `u16`), the parameters (a sequence of
+//! (string), its sizes (a sequence of varint `u16`), the parameters (a sequence of
 //! little-endian `f32`), the training steps and the run seed (varint `u64`), the preset and
 //! the reward (strings). Strings and sequences start with their varint length. The tests
 //! read files the std crate wrote, so the two readers cannot drift apart silently.
+//!
+//! Two network kinds:
+//!
+//! - `mlp`: the sizes are the hidden widths (12 inputs, 7 outputs), the parameters in
+//!   [`soccerlab_core::policy::mlp`]'s layout — what `pen train` writes;
+//! - `feudal`: the sizes are `[H, G, horizon, mean]` (hidden width, goal dimension, goal
+//!   window, 0 for the mean of the slices held or 1 for the reference's zero-filled window),
+//!   the parameters in [`soccerlab_core::policy::feudal`]'s layout (12 observations) — the
+//!   convention of the feudal training work, read here ahead of it.
 
 use core::fmt;
+use soccerlab_core::policy::feudal::{self, GoalMean};
 use soccerlab_core::policy::mlp::{self, MAX_HIDDEN, Shape};
-use soccerlab_core::train::pen as tp;
 use soccerlab_core::trace::Fnv64;
+use soccerlab_core::train::pen as tp;
 
 /// Magic number of every checkpoint.
 pub const MAGIC: [u8; 4] = *b"SLCK";
@@ -40,10 +50,14 @@ pub enum Error {
     Checksum,
     /// The payload does not decode.
     Payload,
-    /// A network kind this build does not play (only `mlp` is written by `pen train`).
-    NotMlp,
-    /// The hidden widths are not a shape the core accepts.
+    /// A network kind other than `mlp` and `feudal`.
+    UnknownKind,
+    /// The hidden widths are not an MLP shape the core accepts.
     Shape(mlp::Error),
+    /// A feudal file's sizes are not `[H, G, horizon, mean]` with mean 0 or 1.
+    FeudalSizes,
+    /// The feudal sizes are not a shape the core accepts.
+    FeudalShape(feudal::Error),
     /// The parameter count does not fit the shape.
     Params {
         /// Values the shape needs.
@@ -82,16 +96,64 @@ impl fmt::Display for Error {
             Error::Trailing => f.write_str("corrupt (unexpected bytes after the payload)"),
             Error::Checksum => f.write_str("corrupt (checksum mismatch)"),
             Error::Payload => f.write_str("corrupt (the payload does not decode)"),
-            Error::NotMlp => f.write_str("holds a network kind other than mlp"),
+            Error::UnknownKind => f.write_str("holds a network kind other than mlp and feudal"),
             Error::Shape(e) => write!(f, "corrupt: {e}"),
+            Error::FeudalSizes => f.write_str(
+                "corrupt: a feudal network has 4 sizes [hidden, goal, horizon, mean], mean 0 or 1",
+            ),
+            Error::FeudalShape(e) => write!(f, "corrupt: {e}"),
             Error::Params { needed, got } => {
                 write!(f, "corrupt: {got} parameters, its network needs {needed}")
             }
-            Error::TooLarge { got, capacity } => write!(
-                f,
-                "{got} parameters, more than the page's {capacity}"
-            ),
+            Error::TooLarge { got, capacity } => {
+                write!(f, "{got} parameters, more than the page's {capacity}")
+            }
             Error::NonFinite => f.write_str("corrupt: a parameter is NaN or infinite"),
+        }
+    }
+}
+
+/// A policy file's network.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Network {
+    /// An MLP: 12 inputs, the hidden widths, 7 outputs (three 2-way heads, the value).
+    Mlp(Shape),
+    /// The feudal manager/worker network.
+    Feudal(feudal::Shape),
+}
+
+impl Network {
+    /// Number of parameters.
+    pub fn param_count(&self) -> usize {
+        match self {
+            Network::Mlp(s) => s.param_count(),
+            Network::Feudal(s) => s.param_count(),
+        }
+    }
+}
+
+impl fmt::Display for Network {
+    /// `12-64-64-7 network`, `feudal network (hidden 128, goal 16, window 10, mean of held)`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Network::Mlp(s) => {
+                write!(f, "{}", s.inputs)?;
+                for w in &s.hidden[..s.depth as usize] {
+                    write!(f, "-{w}")?;
+                }
+                write!(f, "-{} network", s.outputs)
+            }
+            Network::Feudal(s) => write!(
+                f,
+                "feudal network (hidden {}, goal {}, window {}, mean of {})",
+                s.hidden,
+                s.goal,
+                s.horizon,
+                match s.average {
+                    GoalMean::Held => "the slices held",
+                    GoalMean::Window => "the zero-filled window",
+                }
+            ),
         }
     }
 }
@@ -99,8 +161,8 @@ impl fmt::Display for Error {
 /// What a policy file says besides its parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Info<'a> {
-    /// The network: 12 inputs, the hidden widths, 7 outputs (three 2-way heads, the value).
-    pub shape: Shape,
+    /// The network.
+    pub network: Network,
     /// Number of parameters written.
     pub params: usize,
     /// Training steps when it was saved.
@@ -210,25 +272,48 @@ pub fn read<'a>(bytes: &'a [u8], params: &mut [f32]) -> Result<Info<'a>, Error> 
     let mut r = Reader {
         bytes: payload(bytes)?,
     };
-    if r.str()? != "mlp" {
-        return Err(Error::NotMlp);
-    }
+    let feudal = match r.str()? {
+        "mlp" => false,
+        "feudal" => true,
+        _ => return Err(Error::UnknownKind),
+    };
     let depth = r.len()?;
     if depth > MAX_HIDDEN {
-        return Err(Error::Shape(mlp::Error::TooDeep {
-            depth: depth.min(255) as u8,
-        }));
+        return Err(if feudal {
+            Error::FeudalSizes
+        } else {
+            Error::Shape(mlp::Error::TooDeep {
+                depth: depth.min(255) as u8,
+            })
+        });
     }
-    let mut hidden = [0u16; MAX_HIDDEN];
-    for h in &mut hidden[..depth] {
+    let mut sizes = [0u16; MAX_HIDDEN];
+    for h in &mut sizes[..depth] {
         *h = r.u16()?;
     }
-    let shape =
-        Shape::new(tp::OBS as u16, &hidden[..depth], tp::OUTPUTS as u16).map_err(Error::Shape)?;
+    let network = if feudal {
+        let [h, g, horizon, mean] = sizes;
+        if depth != 4 || mean > 1 {
+            return Err(Error::FeudalSizes);
+        }
+        let mut s =
+            feudal::Shape::new(tp::OBS as u16, g, h, horizon).map_err(Error::FeudalShape)?;
+        s.average = if mean == 0 {
+            GoalMean::Held
+        } else {
+            GoalMean::Window
+        };
+        Network::Feudal(s)
+    } else {
+        Network::Mlp(
+            Shape::new(tp::OBS as u16, &sizes[..depth], tp::OUTPUTS as u16)
+                .map_err(Error::Shape)?,
+        )
+    };
     let n = r.len()?;
-    if n != shape.param_count() {
+    if n != network.param_count() {
         return Err(Error::Params {
-            needed: shape.param_count() as u32,
+            needed: network.param_count() as u32,
             got: n.min(u32::MAX as usize) as u32,
         });
     }
@@ -254,7 +339,7 @@ pub fn read<'a>(bytes: &'a [u8], params: &mut [f32]) -> Result<Info<'a>, Error> 
         return Err(Error::Payload);
     }
     Ok(Info {
-        shape,
+        network,
         params: n,
         steps,
         seed,
@@ -264,10 +349,11 @@ pub fn read<'a>(bytes: &'a [u8], params: &mut [f32]) -> Result<Info<'a>, Error> 
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use soccerlab_std::checkpoint;
     use soccerlab_std::pen::policy::PolicyFile;
+    use std::string::ToString;
     use std::vec::Vec;
 
     fn file(hidden: &[u16]) -> PolicyFile {
@@ -292,7 +378,7 @@ mod tests {
             let bytes = checkpoint::encode(KIND, &f).unwrap();
             let mut params = std::vec![0.0f32; 200_000];
             let info = read(&bytes, &mut params).unwrap();
-            assert_eq!(info.shape, f.shape().unwrap());
+            assert_eq!(info.network, Network::Mlp(f.shape().unwrap()));
             assert_eq!(info.params, f.params.len());
             let got: Vec<u32> = params[..info.params].iter().map(|v| v.to_bits()).collect();
             let want: Vec<u32> = f.params.iter().map(|v| v.to_bits()).collect();
@@ -309,9 +395,70 @@ mod tests {
         want.validate("agent").unwrap();
         let mut params = std::vec![0.0f32; want.params.len()];
         let info = read(bytes, &mut params).unwrap();
-        assert_eq!(info.shape, want.shape().unwrap());
+        assert_eq!(info.network, Network::Mlp(want.shape().unwrap()));
+        assert_eq!(info.network.to_string(), "12-64-64-7 network");
         assert_eq!(params, want.params);
         assert_eq!(info.steps, want.steps);
+    }
+
+    /// A feudal policy file in the layout of the feudal training work (kind `feudal`,
+    /// sizes `[H, G, horizon, mean]`), here written with the std crate's framing.
+    pub(crate) fn feudal_file(h: u16, g: u16, horizon: u16, mean: u16) -> PolicyFile {
+        let mut shape = feudal::Shape::new(12, g, h, horizon).unwrap();
+        shape.average = if mean == 0 {
+            GoalMean::Held
+        } else {
+            GoalMean::Window
+        };
+        let mut params = std::vec![0.0f32; shape.param_count()];
+        let mut rng = soccerlab_core::Rng::stream(7, 0, soccerlab_core::rng::Purpose::INIT);
+        feudal::init(&shape, &mut params, &mut rng).unwrap();
+        PolicyFile {
+            kind: "feudal".into(),
+            hidden: std::vec![h, g, horizon, mean],
+            params,
+            steps: 99,
+            seed: 2,
+            preset: "classic".into(),
+            reward: "score".into(),
+        }
+    }
+
+    #[test]
+    fn reads_feudal_files() {
+        for (h, g, w, m) in [(128, 16, 10, 0), (32, 8, 5, 1)] {
+            let f = feudal_file(h, g, w, m);
+            let bytes = checkpoint::encode(KIND, &f).unwrap();
+            let mut params = std::vec![0.0f32; f.params.len()];
+            let info = read(&bytes, &mut params).unwrap();
+            let Network::Feudal(s) = info.network else {
+                panic!("{:?}", info.network)
+            };
+            assert_eq!((s.hidden, s.goal, s.horizon), (h, g, w));
+            assert_eq!(s.average == GoalMean::Window, m == 1);
+            assert_eq!(params, f.params);
+        }
+        assert_eq!(feudal::Shape::PEN.param_count(), 39_608);
+        assert!(feudal::Shape::PEN.param_count() <= crate::MAX_PARAMS);
+        let mut p = std::vec![0.0f32; 100_000];
+        for sizes in [
+            &[128u16, 16, 10][..],
+            &[128, 16, 10, 2],
+            &[128, 16, 10, 0, 1],
+        ] {
+            let mut f = feudal_file(32, 8, 5, 0);
+            f.hidden = sizes.to_vec();
+            let b = checkpoint::encode(KIND, &f).unwrap();
+            assert_eq!(
+                read(&b, &mut p).unwrap_err(),
+                Error::FeudalSizes,
+                "{sizes:?}"
+            );
+        }
+        let mut f = feudal_file(32, 8, 5, 0);
+        f.hidden = std::vec![32, 0, 5, 0];
+        let b = checkpoint::encode(KIND, &f).unwrap();
+        assert!(matches!(read(&b, &mut p), Err(Error::FeudalShape(_))));
     }
 
     #[test]
@@ -349,10 +496,10 @@ mod tests {
         short.params.pop();
         let b = checkpoint::encode(KIND, &short).unwrap();
         assert!(matches!(err(&b, &mut p), Error::Params { .. }));
-        let mut feudal = f.clone();
-        feudal.kind = "feudal".into();
-        let b = checkpoint::encode(KIND, &feudal).unwrap();
-        assert_eq!(err(&b, &mut p), Error::NotMlp);
+        let mut other = f.clone();
+        other.kind = "lstm".into();
+        let b = checkpoint::encode(KIND, &other).unwrap();
+        assert_eq!(err(&b, &mut p), Error::UnknownKind);
         let mut wide = f.clone();
         wide.hidden = std::vec![0];
         let b = checkpoint::encode(KIND, &wide).unwrap();

@@ -80,11 +80,41 @@ function readFixture(name) {
   return { seed: Number(h[1]), initial: h[3], records };
 }
 
-function verifyNative(name, log) {
+// A feudal policy file (kind `feudal`, sizes [H, G, horizon, mean]) with arbitrary
+// parameters, framed as soccerlab's checkpoints are: SLCK, version 1, PENP, payload length,
+// postcard payload, FNV-1a 64 of the payload. Nothing on this branch trains one yet.
+function feudalFile(h, g, horizon, mean) {
+  const o = 12;
+  const count = (o + 1) * h + (h + 1) * g + 2 * g + (g + 1) * h + (h + 1) * (g + 1) + g
+    + (o + 1) * h + (h + 1) * h + (h + 1) * (6 * g + 7);
+  const bytes = [];
+  const varint = (v) => { do { let b = v & 0x7f; v = Math.floor(v / 128); bytes.push(v ? b | 0x80 : b); } while (v); };
+  const str = (t) => { varint(t.length); for (const c of Buffer.from(t)) bytes.push(c); };
+  str('feudal');
+  varint(4); for (const v of [h, g, horizon, mean]) varint(v);
+  varint(count);
+  const f = new DataView(new ArrayBuffer(4));
+  let x = 12345;
+  for (let k = 0; k < count; k++) {
+    x = (x * 1103515245 + 12345) % 2147483648;
+    f.setFloat32(0, (x / 2147483648 - 0.5) * 0.6, true);
+    for (let b = 0; b < 4; b++) bytes.push(f.getUint8(b));
+  }
+  varint(0); varint(0); str('default'); str('score');
+  let hash = 0xcbf29ce484222325n;
+  for (const b of bytes) hash = ((hash ^ BigInt(b)) * 0x100000001b3n) & 0xffffffffffffffffn;
+  const head = Buffer.alloc(18);
+  head.write('SLCK', 0); head.writeUInt16LE(1, 4); head.write('PENP', 6); head.writeBigUInt64LE(BigInt(bytes.length), 10);
+  const sum = Buffer.alloc(8); sum.writeBigUInt64LE(hash);
+  return Buffer.concat([head, Buffer.from(bytes), sum]);
+}
+
+function verifyNative(name, log, agent) {
   const file = join(OUT, `${name}.json`);
   writeFileSync(file, JSON.stringify(log));
   try {
-    const out = execFileSync(BIN, ['pen', 'web', '--verify', file], { encoding: 'utf8' });
+    const args = ['pen', 'web', '--verify', file, ...(agent ? ['--agent', agent] : [])];
+    const out = execFileSync(BIN, args, { encoding: 'utf8' });
     console.log(`     ${out.trim().split('\n')[0]}`);
     return true;
   } catch (e) {
@@ -180,7 +210,26 @@ async function main() {
   console.log(`     one tick (µs, 3 batches of 20,000): both sides the network ${us(perf.two)}; one side ${us(perf.one)}; atul against atul ${us(perf.bots)}`);
   console.log(`     live loop medians: tick ${(perf.tickMs * 1000).toFixed(0)} µs, draw ${perf.drawMs.toFixed(2)} ms`);
 
-  // 6. The fixtures' actions in the page give the fixtures' digests, every step.
+  // 6. A feudal network loaded into the page plays itself; the native core, with the
+  //    feudal policy acting natively (tanh, LayerNorm, Gaussian goals through libm), agrees.
+  const feudal = join(OUT, 'feudal.slpol');
+  writeFileSync(feudal, feudalFile(32, 8, 5, 0));
+  const fmsg = await page.evaluate((b) => window.soccerlab.loadPolicy(b), [...readFileSync(feudal)]);
+  check(fmsg.startsWith('feudal network (hidden 32, goal 8, window 5'), `a feudal policy loads: ${fmsg}`);
+  const fl = await page.evaluate(() => {
+    const a = window.soccerlab;
+    a.newGame({ preset: 1, seed: 3, seats: [5, 4] });
+    for (let t = 0; t < 600 && !a.view().over; t++) a.tick([0, 0]);
+    const log = a.gameLog();
+    a.bench(2000);
+    return { ...log, benchMs: [a.bench(20000), a.bench(20000), a.bench(20000)] };
+  });
+  const { benchMs: feudalMs, ...flLog } = fl;
+  report.tickTwoFeudal32Ms = feudalMs;
+  console.log(`     one tick, a 32-unit feudal network on both sides (µs): ${feudalMs.map((x) => (x * 1000).toFixed(2)).join(' / ')}`);
+  check(verifyNative('feudal', flLog, feudal), `the feudal network against itself (${fl.ticks.length} ticks) replays natively to the page's digest ${fl.digest}`);
+
+  // 7. The fixtures' actions in the page give the fixtures' digests, every step.
   for (const [name, preset] of [['pen-classic-2p-schedule-a', 0], ['pen-default-2p-random', 1], ['pen-classic-atul-vs-atul', 0]]) {
     const f = readFixture(name);
     const got = await page.evaluate((arg) => window.soccerlab.replay(arg), { preset, seed: f.seed, records: f.records });

@@ -16,7 +16,6 @@
 use anyhow::{Context, Result, bail};
 use soccerlab_std::fsutil;
 use soccerlab_std::pen::agents::policy_path;
-use soccerlab_std::pen::policy::PolicyFile;
 use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
@@ -69,30 +68,27 @@ pub fn page(agent: Vec<u8>) -> Vec<File> {
     ]
 }
 
-/// The agent's bytes: `path` (a `.slpol` file or a run folder, checked as every command
-/// checks a policy file) or the shipped agent; with a description for the command's output.
+/// The agent's bytes: `path` (a `.slpol` file or a run folder's `policy.slpol`, an MLP
+/// or a feudal network, checked by the page's own reader) or the shipped agent; with a
+/// description for the command's output.
 pub fn agent_bytes(path: Option<&Path>) -> Result<(Vec<u8>, String)> {
-    match path {
-        None => Ok((
+    let (bytes, name) = match path {
+        None => (
             SHIPPED_AGENT.to_vec(),
-            "the shipped agent (web/agents/pen-64x64.slpol)".into(),
-        )),
+            "the shipped agent (web/agents/pen-64x64.slpol)".to_string(),
+        ),
         Some(p) => {
             let file = policy_path(p);
-            let policy = PolicyFile::load(&file)?;
             let bytes =
                 std::fs::read(&file).with_context(|| format!("reading {}", file.display()))?;
-            Ok((
-                bytes,
-                format!(
-                    "{} (12-{:?}-7, {} training steps)",
-                    file.display(),
-                    policy.hidden,
-                    policy.steps
-                ),
-            ))
+            (bytes, file.display().to_string())
         }
-    }
+    };
+    let mut params = vec![0.0f32; soccerlab_web::MAX_PARAMS];
+    let info = soccerlab_web::slpol::read(&bytes, &mut params)
+        .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    let about = format!("{name}: {}, {} training steps", info.network, info.steps);
+    Ok((bytes, about))
 }
 
 /// Writes the page into `dir`. An existing `dir` is refused unless `force` (then the
@@ -167,7 +163,13 @@ fn answer(mut stream: TcpStream, files: &[File]) -> std::io::Result<()> {
     stream.set_read_timeout(Some(Duration::from_secs(10)))?;
     stream.set_write_timeout(Some(Duration::from_secs(10)))?;
     let Some((method, target)) = read_head(&mut stream)? else {
-        return respond(&mut stream, "400 Bad Request", "text/plain", b"bad request\n", true);
+        return respond(
+            &mut stream,
+            "400 Bad Request",
+            "text/plain",
+            b"bad request\n",
+            true,
+        );
     };
     let path = target.split(['?', '#']).next().unwrap_or("/");
     let name = match path {
@@ -186,7 +188,13 @@ fn answer(mut stream: TcpStream, files: &[File]) -> std::io::Result<()> {
     }
     match files.iter().find(|f| f.name == name) {
         Some(f) => respond(&mut stream, "200 OK", f.mime, &f.bytes, !head_only),
-        None => respond(&mut stream, "404 Not Found", "text/plain", b"not found\n", !head_only),
+        None => respond(
+            &mut stream,
+            "404 Not Found",
+            "text/plain",
+            b"not found\n",
+            !head_only,
+        ),
     }
 }
 
@@ -234,14 +242,17 @@ pub fn replay(log: &GameLog, agent: &[u8]) -> Result<String> {
     let rules = match log.rules.as_str() {
         "match" => Rules::Match,
         "first-goal" => Rules::FirstGoal,
-        r => bail!("unknown rules {:?} (match, first-goal)", soccerlab_std::clip(r)),
+        r => bail!(
+            "unknown rules {:?} (match, first-goal)",
+            soccerlab_std::clip(r)
+        ),
     };
     let mut params = vec![0.0f32; soccerlab_web::MAX_PARAMS];
     let info = soccerlab_web::slpol::read(agent, &mut params)
         .map_err(|e| anyhow::anyhow!("the agent's policy file: {e}"))?;
     params.truncate(info.params);
     let mut s = Session::new(preset, rules, log.seed);
-    s.set_network(Some((info.shape, &params)));
+    s.set_network(Some((info.network, &params)));
     for (k, name) in log.seats.iter().enumerate() {
         let c = Controller::from_name(name).with_context(|| {
             format!(
@@ -251,7 +262,7 @@ pub fn replay(log: &GameLog, agent: &[u8]) -> Result<String> {
             )
         })?;
         s.set_seat(k, c)
-            .map_err(|e| anyhow::anyhow!("seat {k} ({name}): {e:?}"))?;
+            .map_err(|e| anyhow::anyhow!("seat {k} ({name}): {e}"))?;
     }
     for (t, a) in log.ticks.iter().enumerate() {
         s.tick(*a)
@@ -324,7 +335,9 @@ pub fn run(a: &Args) -> Result<()> {
     }
     if a.serve {
         let listener = bind(a.port)?;
-        let addr = listener.local_addr().context("reading the server's address")?;
+        let addr = listener
+            .local_addr()
+            .context("reading the server's address")?;
         println!("serving Pen Football on http://{addr}/ with {about} (Ctrl-C stops)");
         std::io::stdout().flush().ok();
         serve(listener, files)?;
@@ -360,7 +373,10 @@ mod tests {
         assert!(h.contains("application/wasm"), "{h}");
         assert_eq!(body, WASM);
         let (h, body) = get(addr, "HEAD /agent.slpol HTTP/1.1\r\n\r\n");
-        assert!(h.contains(&format!("Content-Length: {}", SHIPPED_AGENT.len())), "{h}");
+        assert!(
+            h.contains(&format!("Content-Length: {}", SHIPPED_AGENT.len())),
+            "{h}"
+        );
         assert!(body.is_empty());
         let (h, _) = get(addr, "GET /../Cargo.toml HTTP/1.1\r\n\r\n");
         assert!(h.starts_with("HTTP/1.1 404"), "{h}");
