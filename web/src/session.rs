@@ -70,6 +70,9 @@ impl Controller {
 }
 
 /// An agent in a seat.
+// The feudal variant carries its goal window (about 6 KB): with no allocator there is no
+// box to move it into, and a game holds only two seats, in a static.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum Agent<'p> {
     /// A built-in bot.
