@@ -125,7 +125,14 @@
     api.flash = 0;
     api.lastStatus = 0;
     draw();
+    // The time of one tick with these seats' agents, over 2,000 ticks on a copy of the game
+    // (the page's timer resolves only 0.1 ms, too coarse for a single tick), measured once
+    // the game has started.
+    api.metrics.benchTickMs = undefined;
+    clearTimeout(benchTimer);
+    benchTimer = setTimeout(() => { api.metrics.benchTickMs = api.bench(2000); }, 700);
   };
+  let benchTimer = 0;
 
   // One tick: the agents act inside the wasm (sl_tick), the people's keys come from here.
   api.tick = (human) => {
@@ -267,7 +274,8 @@
       }
       if (api.flash > 0) api.flash -= n;
       draw();
-      $('perf').textContent = `tick ${(api.metrics.tickMs ?? 0).toFixed(3)} ms, draw ${(api.metrics.drawMs ?? 0).toFixed(2)} ms`;
+      const b = api.metrics.benchTickMs;
+      $('perf').textContent = `one tick ${b === undefined ? '…' : (b * 1000).toFixed(1) + ' µs'}, draw ${(api.metrics.drawMs ?? 0).toFixed(2)} ms`;
     }
     // Time to first frame: from navigation start to the end of the first animation frame
     // that drew the game (wasm and agent fetched, compiled, loaded).

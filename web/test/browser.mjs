@@ -186,7 +186,15 @@ async function main() {
   // 4. The network against itself (sampling), classic preset.
   await page.selectOption('#preset', '0');
   await page.selectOption('#mode', 'ava');
-  await page.waitForFunction(() => window.soccerlab.view().ticks >= 90);
+  await page.waitForFunction(() => window.soccerlab.view().ticks >= 10);
+  const rate = await page.evaluate(async () => {
+    const a = window.soccerlab;
+    const t0 = [a.view().ticks, performance.now()];
+    await new Promise((r) => setTimeout(r, 3000));
+    return (a.view().ticks - t0[0]) / ((performance.now() - t0[1]) / 1000);
+  });
+  report.ticksPerSecond = rate;
+  check(rate > 27 && rate < 33, `the game runs at 30 ticks per second: ${rate.toFixed(1)} measured over 3 s`);
   const ava = await page.evaluate(() => window.soccerlab.gameLog());
   check(ava.seats[0] === 'sample' && ava.seats[1] === 'sample' && ava.preset === 'classic', `seats ${ava.seats.join(' vs ')}, ${ava.preset}`);
   check(verifyNative('ava', ava), `the network against itself (${ava.ticks.length} ticks) replays natively to the page's digest ${ava.digest}`);
