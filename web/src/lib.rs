@@ -21,6 +21,7 @@
 //! |---|---|
 //! | `sl_input_ptr`, `sl_input_capacity` | where the page writes a policy file's bytes |
 //! | `sl_load_policy(len)` | reads them (an MLP or a feudal network, checked as the CLI checks them); network seats become human |
+//! | `sl_policy_params` | the loaded policy's parameter count (0: none) |
 //! | `sl_new(preset, rules, seed)` | a new game: preset 0 classic / 1 default, rules 0 match (first to 10, 1,800 ticks) / 1 first goal ends |
 //! | `sl_reset(seed)` | a new episode of the same game |
 //! | `sl_set_seat(seat, controller)` | 0 human, 1 dummy, 2 random, 3 atul, 4 network greedy, 5 network sampling |
@@ -31,6 +32,7 @@
 //! | `sl_view()` | what the page draws, pointer to [`VIEW_LEN`] `f32`s ([`VIEW`] order) |
 //! | `sl_digest()` | the environment's digest (the fixtures' digest) |
 //! | `sl_bench(ticks)` | `ticks` ticks on a copy of the game (agents acting), for timing |
+//! | `sl_message_ptr`, `sl_message_len` | the last error's (or load's) message, UTF-8 |
 //!
 //! `sl_step` and `sl_tick` return status bits: [`ST_TERMINATED`], [`ST_TRUNCATED`],
 //! [`ST_RED_SCORED`], [`ST_BLUE_SCORED`], [`ST_RED_KICKED`], [`ST_BLUE_KICKED`];
@@ -257,8 +259,14 @@ pub extern "C" fn sl_load_policy(len: u32) -> i32 {
     // nothing else holds them), and each static is taken once here.
     let (params, input, loaded) = unsafe { (PARAMS.get(), INPUT.get(), LOADED.get()) };
     *loaded = None;
-    let n = (len as usize).min(MAX_INPUT);
-    match slpol::read(&input[..n], params) {
+    if len as usize > MAX_INPUT {
+        say(
+            st,
+            format_args!("policy file refused: {len} bytes, more than the page's {MAX_INPUT}"),
+        );
+        return ERR_POLICY;
+    }
+    match slpol::read(&input[..len as usize], params) {
         Ok(info) => {
             *loaded = Some((info.network, info.params));
             say(
@@ -558,6 +566,8 @@ mod tests {
         unsafe { INPUT.get()[0] = b'X' };
         assert_eq!(sl_load_policy(file.len() as u32), ERR_POLICY);
         assert!(message().contains("bad magic"), "{}", message());
+        assert_eq!(sl_load_policy(MAX_INPUT as u32 + 1), ERR_POLICY);
+        assert!(message().contains("more than the page's"), "{}", message());
         assert_eq!(sl_policy_params(), 0);
         assert_eq!(sl_reset(3), 0);
         assert_eq!(sl_act(1), -1);
