@@ -216,7 +216,7 @@ async function main() {
   Object.assign(report, { tickTwoNetworksMs: perf.two, tickOneNetworkMs: perf.one, tickTwoAtulMs: perf.bots, liveTickMs: perf.tickMs, drawMs: perf.drawMs });
   const us = (xs) => xs.map((x) => (x * 1000).toFixed(2)).join(' / ');
   console.log(`     one tick (µs, 3 batches of 20,000): both sides the network ${us(perf.two)}; one side ${us(perf.one)}; atul against atul ${us(perf.bots)}`);
-  console.log(`     live loop medians: tick ${(perf.tickMs * 1000).toFixed(0)} µs, draw ${perf.drawMs.toFixed(2)} ms`);
+  console.log(`     live loop medians (the page timer resolves 0.1 ms): tick ${(perf.tickMs * 1000).toFixed(0)} µs, draw ${perf.drawMs.toFixed(2)} ms`);
 
   // 6. A feudal network loaded into the page plays itself; the native core, with the
   //    feudal policy acting natively (tanh, LayerNorm, Gaussian goals through libm), agrees.
