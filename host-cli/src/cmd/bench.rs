@@ -19,6 +19,9 @@ pub struct BenchArgs {
     /// Also write the figures as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Replace an existing --json file.
+    #[arg(long)]
+    force: bool,
     /// Measure only one system's figures.
     #[arg(long, value_enum, default_value = "all")]
     only: bench::Systems,
@@ -31,9 +34,13 @@ pub fn run(args: BenchArgs, _ui: Ui) -> Result<()> {
         games,
         json,
         only,
+        force,
     } = args;
     if !(seconds > 0.0 && seconds.is_finite()) {
         bail!("--seconds must be a positive number");
+    }
+    if let Some(p) = &json {
+        fsutil::Outputs::new(force).file("--json", p)?;
     }
     let figures = bench::run(only, Duration::from_secs_f64(seconds), games)?;
     bench::print(&figures);

@@ -10,9 +10,12 @@ use std::path::PathBuf;
 /// `demo`'s flags.
 #[derive(Args)]
 pub struct DemoArgs {
-    /// Output folder (overwritten).
+    /// Output folder.
     #[arg(long, default_value = "runs/demo")]
     out: PathBuf,
+    /// Replace an existing set in --out.
+    #[arg(long)]
+    force: bool,
     /// Games per run.
     #[arg(long, default_value_t = 100_000)]
     games: u64,
@@ -20,8 +23,15 @@ pub struct DemoArgs {
     jobs: Jobs,
 }
 
-/// Runs `demo`: seed 1, an existing set in `--out` replaced.
+/// Runs `demo`: seed 1; an existing set in `--out` is replaced only with `--force`.
 pub fn run(args: DemoArgs, ui: Ui) -> Result<()> {
-    grid::paper::run(&args.out, args.games, 1, args.jobs.get(), true, ui.progress)?;
+    grid::paper::run(
+        &args.out,
+        args.games,
+        1,
+        args.jobs.get(),
+        args.force,
+        ui.progress,
+    )?;
     super::grid::print_paper(&args.out)
 }

@@ -40,6 +40,9 @@ pub enum GridCommand {
         /// Write the policy here (checkpoint kind DPPO).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an existing --out file.
+        #[arg(long)]
+        force: bool,
         /// Games to evaluate the policy against random and hand-coded opponents.
         #[arg(long, default_value_t = 1_000)]
         eval_games: u32,
@@ -155,7 +158,7 @@ pub struct TrainArgs {
     #[arg(long)]
     out: PathBuf,
     /// Continue the run in --out from its last checkpoint.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "force")]
     resume: bool,
     /// Start over in an --out that already holds a run.
     #[arg(long)]
@@ -289,11 +292,15 @@ pub fn run(cmd: GridCommand, ui: Ui) -> Result<()> {
         }
         GridCommand::Train(args) => {
             let cfg = args.run_config()?;
+            let mut outputs = soccerlab_std::fsutil::Outputs::new(args.force);
+            if let Some(c) = &args.config {
+                outputs.input(c);
+            }
             let s = grid::train::train_to_folder(
                 &cfg,
                 &args.out,
                 args.resume,
-                args.force,
+                &mut outputs,
                 ui.progress && !args.quiet,
             )?;
             print!("{}", grid::train::report(&s));
@@ -303,9 +310,13 @@ pub fn run(cmd: GridCommand, ui: Ui) -> Result<()> {
         GridCommand::Solve {
             rules,
             out,
+            force,
             eval_games,
         } => {
             let cfg = rules.config()?;
+            if let Some(p) = &out {
+                soccerlab_std::fsutil::Outputs::new(force).file("--out", p)?;
+            }
             let solved = grid::solve::solve(&cfg)?;
             println!(
                 "DP agent for {} rules ({} x {}): {} states, {} transitions; model {:.3} s, policy iteration {:.3} s ({} rounds, {} sweeps, converged: {})",

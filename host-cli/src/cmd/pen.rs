@@ -135,6 +135,9 @@ pub enum PenCommand {
         /// One frame every K ticks (the delays keep real time).
         #[arg(long, default_value_t = 1)]
         every: u32,
+        /// Replace existing --out, --svg and --trajectory files.
+        #[arg(long)]
+        force: bool,
     },
     /// Re-simulate a recorded game, verify its digest and write it as a GIF.
     Replay {
@@ -149,6 +152,9 @@ pub enum PenCommand {
         /// One frame every K ticks.
         #[arg(long, default_value_t = 1)]
         every: u32,
+        /// Replace existing --out and --svg files (never the recording itself).
+        #[arg(long)]
+        force: bool,
     },
     /// Run an agent (as red) on a drill: block, block_nobounce, shoot_left, shoot_right,
     /// hit_left_wall, hit_right_wall, volley, prepare, or the curriculum mix.
@@ -424,11 +430,15 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
                 a.config()?
             };
             let folder = pen::train::Folder::new(&a.out, a.save_every);
+            let mut outputs = soccerlab_std::fsutil::Outputs::new(a.force);
+            if let Some(c) = &a.config {
+                outputs.input(c);
+            }
             let s = pen::train::train_to_folder(
                 &cfg,
                 &folder,
                 a.resume,
-                a.force,
+                &mut outputs,
                 threads,
                 ui.progress && !a.quiet,
             )?;
@@ -489,9 +499,18 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
             ticks,
             first_goal,
             every,
+            force,
         } => {
             if every == 0 {
                 bail!("--every must be at least 1");
+            }
+            let mut outputs = soccerlab_std::fsutil::Outputs::new(force);
+            outputs.file("--out", &out)?;
+            if let Some(p) = &svg {
+                outputs.file("--svg", p)?;
+            }
+            if let Some(p) = &trajectory {
+                outputs.file("--trajectory", p)?;
             }
             let mode = if first_goal {
                 pen::trajectory::Mode::FirstGoal
@@ -516,7 +535,17 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
             out,
             svg,
             every,
+            force,
         } => {
+            if every == 0 {
+                bail!("--every must be at least 1");
+            }
+            let mut outputs = soccerlab_std::fsutil::Outputs::new(force);
+            outputs.input(&file);
+            outputs.file("--out", &out)?;
+            if let Some(p) = &svg {
+                outputs.file("--svg", p)?;
+            }
             let t = pen::trajectory::load(&file)?;
             let name = file.display().to_string();
             let (r, frames) = pen::render_trajectory(&t, &name, every, Some(&out), svg.as_deref())?;

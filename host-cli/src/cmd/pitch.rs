@@ -4,7 +4,7 @@
 use super::{Jobs, Ui, clipping};
 use crate::fsutil;
 use crate::pitch::{self, Input, MappingChoice};
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Subcommand;
 use std::path::PathBuf;
 
@@ -73,6 +73,9 @@ pub enum PitchCommand {
         /// Pseudo-shots at the pooled success rate.
         #[arg(long, default_value_t = pitch::shotgrid::PRIOR_SHOTS)]
         prior: f64,
+        /// Replace an existing --out file.
+        #[arg(long)]
+        force: bool,
     },
     /// Discounted feature expectations (mu_E) of a demonstration set per attacker slot.
     Features {
@@ -85,6 +88,9 @@ pub enum PitchCommand {
         /// Discount (the seed paper's DDQN: 0.99).
         #[arg(long, default_value_t = pitch::features::GAMMA)]
         gamma: f32,
+        /// Replace the contents of an --out folder that already holds files.
+        #[arg(long)]
+        force: bool,
     },
     /// Episodes of the 4-vs-8 environment started from the demonstrations' reception frames,
     /// played by `replay` (the demonstrated actions), `random` or `heuristic`, with the outcomes tallied.
@@ -177,9 +183,17 @@ pub fn run(cmd: PitchCommand, _ui: Ui) -> Result<()> {
             out,
             mapping,
             prior,
+            force,
         } => {
             if !(prior >= 0.0 && prior.is_finite()) {
                 bail!("--prior must be a non-negative number");
+            }
+            if let Some(p) = &out {
+                let mut outputs = fsutil::Outputs::new(force);
+                for e in &events {
+                    outputs.input(e);
+                }
+                outputs.file("--out", p)?;
             }
             let m = match mapping {
                 MappingChoice::Grf => pitch::prep::Mapping::Grf,
@@ -212,18 +226,26 @@ pub fn run(cmd: PitchCommand, _ui: Ui) -> Result<()> {
             print!("{}", pitch::rollout::report(&t, policy));
             Ok(())
         }
-        PitchCommand::Features { demos, out, gamma } => {
+        PitchCommand::Features {
+            demos,
+            out,
+            gamma,
+            force,
+        } => {
             if !(gamma > 0.0 && gamma <= 1.0) {
                 bail!("--gamma must be in (0, 1]");
             }
             let set = pitch::demos::load(&demos)?;
             let es = pitch::features::all_subsets(&set, gamma);
-            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            let mut outputs = fsutil::Outputs::new(force);
+            outputs.input(&demos);
+            let mut folder = outputs.run_dir("--out", &out, None)?;
             fsutil::write_text(&out.join("features.csv"), &pitch::features::to_csv(&es))?;
             fsutil::write_text(
                 &out.join("features.json"),
                 &serde_json::to_string_pretty(&es)?,
             )?;
+            folder.keep();
             for e in &es {
                 println!("{}: {} sequences", e.subset, e.sequences);
             }

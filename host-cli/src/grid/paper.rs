@@ -79,7 +79,7 @@ pub fn run(
             .validate()
             .with_context(|| format!("run {}", v.name))?;
     }
-    crate::fsutil::prepare_run_dir(out, false, force)?;
+    let mut folder = crate::fsutil::Outputs::new(force).run_dir("--out", out, None)?;
     let bar = crate::progress::bar(games * vars.len() as u64, "paper set", "games");
     if !progress {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -124,6 +124,7 @@ pub fn run(
         done.push((v, s));
     }
     write_comparisons(out, &done)?;
+    folder.keep();
     Ok(done)
 }
 

@@ -45,9 +45,10 @@ pub fn train_to_folder(
     config: &RunConfig,
     dir: &Path,
     resume: bool,
-    force: bool,
+    outputs: &mut fsutil::Outputs,
     progress: bool,
 ) -> Result<Summary> {
+    fsutil::refuse_resume_with_force(resume, outputs.force())?;
     config.validate()?;
     let ckpt = dir.join("qtable.slq");
     let start = if resume {
@@ -79,9 +80,15 @@ pub fn train_to_folder(
     } else {
         run::fresh(config)?
     };
-    fsutil::prepare_run_dir(dir, resume, force)?;
+    let mut folder = outputs.run_dir("--out", dir, Some(resume))?;
+    if !resume {
+        // A checkpoint at game 0 before anything else, so that a run killed before its first
+        // checkpoint is resumable rather than a folder that refuses both a rerun and --resume.
+        checkpoint::save(&ckpt, KIND, &start)?;
+    }
     let json = serde_json::to_string_pretty(config).context("encoding the configuration")?;
     fsutil::write_text(&dir.join("config.json"), &(json + "\n"))?;
+    folder.keep();
     let bar = progress.then(|| {
         let b = crate::progress::bar(
             config.games,
@@ -112,7 +119,7 @@ pub fn train_to_folder(
 /// metrics.csv.
 pub fn write_metrics(dir: &Path, blocks: &[Block]) -> Result<()> {
     let mut s = String::from(
-        "games,wins,losses,draws,mean_steps,win_prob,cum_wins,cum_losses,cum_draws,epsilon\n",
+        "games,wins,losses,draws,mean_steps,win_prob,cum_wins,cum_losses,cum_draws,epsilon,kickoffs,kickoff_wins\n",
     );
     let (mut w, mut l, mut d) = (0u64, 0u64, 0u64);
     for b in blocks {

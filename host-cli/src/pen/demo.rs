@@ -38,12 +38,19 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
     if steps == 0 {
         bail!("--steps must be at least 1");
     }
-    fsutil::prepare_run_dir(out, false, force)?;
+    let mut out_dir = fsutil::Outputs::new(force).run_dir("--out", out, None)?;
     let cfg = config(steps);
     let run_dir = out.join("run");
     let folder = super::train::Folder::new(&run_dir, 0);
     let t0 = std::time::Instant::now();
-    let state = super::train::train_to_folder(&cfg, &folder, false, true, threads, progress)?;
+    let state = super::train::train_to_folder(
+        &cfg,
+        &folder,
+        false,
+        &mut fsutil::Outputs::new(true),
+        threads,
+        progress,
+    )?;
     let wall = t0.elapsed();
     let best = run_dir.join("best.slpol");
     let best = if best.exists() {
@@ -117,5 +124,6 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
         "\nGames to watch: `red.gif` (the agent on red) and `blue.gif` (on blue). The training run's own report: `run/report.md`."
     );
     fsutil::write_text(&out.join("report.md"), &report)?;
+    out_dir.keep();
     Ok(report)
 }

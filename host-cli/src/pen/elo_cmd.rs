@@ -54,7 +54,16 @@ pub fn run(a: &Args) -> Result<String> {
             spec: s.clone(),
         });
     }
-    fsutil::prepare_run_dir(&a.out, false, a.force)?;
+    let mut outputs = fsutil::Outputs::new(a.force);
+    for r in &a.runs {
+        outputs.input(r);
+    }
+    for s in &a.pool {
+        if let Spec::Net { path, .. } = s {
+            outputs.input(path);
+        }
+    }
+    let mut out_dir = outputs.run_dir("--out", &a.out, None)?;
     let mut pool = elo::baseline(players, &a.settings)?;
     let mut pool_csv = String::from("player,rating\n");
     for (p, r) in pool.players.iter().zip(&pool.ratings) {
@@ -119,5 +128,6 @@ pub fn run(a: &Args) -> Result<String> {
         &a.out.join("elo.png"),
     )?;
     fsutil::write_text(&a.out.join("report.md"), &report)?;
+    out_dir.keep();
     Ok(report)
 }

@@ -111,10 +111,11 @@ pub fn train_to_folder(
     config: &RunConfig,
     folder: &Folder,
     resume: bool,
-    force: bool,
+    outputs: &mut fsutil::Outputs,
     threads: usize,
     progress: bool,
 ) -> Result<RunState> {
+    fsutil::refuse_resume_with_force(resume, outputs.force())?;
     let dir = &folder.dir;
     let mut state = if resume {
         let ckpt = folder.state_path();
@@ -133,7 +134,7 @@ pub fn train_to_folder(
         config.resolve()?;
         RunState::new(config)?
     };
-    fsutil::prepare_run_dir(dir, resume, force)?;
+    let mut run_dir = outputs.run_dir("--out", dir, Some(resume))?;
     std::fs::create_dir_all(dir.join("policies"))
         .with_context(|| format!("creating {}", dir.join("policies").display()))?;
     let json = serde_json::to_string_pretty(&state.config)?;
@@ -143,6 +144,7 @@ pub fn train_to_folder(
         // resumable rather than a folder that refuses both a rerun and --resume.
         checkpoint::save(&folder.state_path(), KIND, &state)?;
     }
+    run_dir.keep();
     let bar = progress.then(|| {
         let b = crate::progress::bar(state.config.steps, "pen train", "steps");
         b.set_position(state.steps);

@@ -102,7 +102,16 @@ pub fn run_demos(a: &DemosArgs) -> Result<String> {
         Some(p) => Some(prep::read_sequence_index(p)?),
         None => None,
     };
-    fsutil::prepare_run_dir(&a.out, false, a.force)?;
+    let mut outputs = fsutil::Outputs::new(a.force);
+    match &a.input {
+        Input::Folder(d) => {
+            outputs.input(d);
+        }
+        Input::Files { home, away, events } => {
+            outputs.input(home).input(away).input(events);
+        }
+    }
+    let mut out_dir = outputs.run_dir("--out", &a.out, None)?;
     let opts = demos::Options {
         prep: Prep {
             mapping: a.mapping,
@@ -140,5 +149,6 @@ pub fn run_demos(a: &DemosArgs) -> Result<String> {
     )?;
     fsutil::write_text(&out.join("shot_grid.csv"), &built.grid.to_csv(a.prior))?;
     figures::write_all(&built.set, out, a.trajectories)?;
+    out_dir.keep();
     Ok(report)
 }
