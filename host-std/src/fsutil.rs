@@ -197,10 +197,7 @@ impl Outputs {
         }
         if dir.exists() {
             if !dir.is_dir() {
-                bail!(
-                    "{flag} {}: exists and is not a folder",
-                    dir.display()
-                );
+                bail!("{flag} {}: exists and is not a folder", dir.display());
             }
             let mut names: Vec<String> = std::fs::read_dir(dir)
                 .with_context(|| format!("reading {}", dir.display()))?
@@ -217,15 +214,24 @@ impl Outputs {
                 } else {
                     "pass --force to replace its contents"
                 };
+                let what = if names.iter().any(|n| n == "config.json") {
+                    "a run"
+                } else {
+                    "files"
+                };
                 bail!(
-                    "{flag} {}: the folder already holds files ({}{more}); {hint}, or choose another {flag}",
+                    "{flag} {}: the folder already holds {what} ({}{more}); {hint}, or choose another {flag}",
                     dir.display(),
                     names[..shown].join(", ")
                 );
             }
             Ok(RunDir {
                 path: dir.to_path_buf(),
-                cleanup: if empty { Cleanup::Contents } else { Cleanup::None },
+                cleanup: if empty {
+                    Cleanup::Contents
+                } else {
+                    Cleanup::None
+                },
             })
         } else {
             if resuming {
@@ -436,24 +442,43 @@ mod tests {
         let (a, b) = (d.join("a.gif"), d.join("b.slpt"));
         std::fs::write(&a, "old").unwrap();
         std::fs::write(&b, "input").unwrap();
-        let err = Outputs::new(false).file("--out", &a).unwrap_err().to_string();
-        assert!(err.contains("--out") && err.contains("a.gif") && err.contains("--force"), "{err}");
+        let err = Outputs::new(false)
+            .file("--out", &a)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("--out") && err.contains("a.gif") && err.contains("--force"),
+            "{err}"
+        );
         assert!(Outputs::new(true).file("--out", &a).is_ok());
-        assert!(Outputs::new(false).file("--out", &d.join("new.gif")).is_ok());
+        assert!(
+            Outputs::new(false)
+                .file("--out", &d.join("new.gif"))
+                .is_ok()
+        );
         // The same file under another spelling is still the input.
         let other = d.join(".").join("x").join("..").join("b.slpt");
         std::fs::create_dir_all(d.join("x")).unwrap();
         let mut o = Outputs::new(true);
         o.input(&b);
         let err = o.file("--out", &other).unwrap_err().to_string();
-        assert!(err.contains("also an input") && err.contains("even with --force"), "{err}");
+        assert!(
+            err.contains("also an input") && err.contains("even with --force"),
+            "{err}"
+        );
         // Two outputs on one path.
         let mut o = Outputs::new(true);
         o.file("--out", &a).unwrap();
-        let err = o.file("--svg", &d.join("x/../a.gif")).unwrap_err().to_string();
+        let err = o
+            .file("--svg", &d.join("x/../a.gif"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("--out already writes"), "{err}");
         // A folder is not a file.
-        let err = Outputs::new(true).file("--out", &d.join("x")).unwrap_err().to_string();
+        let err = Outputs::new(true)
+            .file("--out", &d.join("x"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("is a folder"), "{err}");
         std::fs::remove_dir_all(&d).unwrap();
     }
@@ -464,22 +489,44 @@ mod tests {
         let run = d.join("run");
         std::fs::create_dir_all(&run).unwrap();
         std::fs::write(run.join("report.md"), "x").unwrap();
-        let err = Outputs::new(false).run_dir("--out", &run, None).unwrap_err().to_string();
-        assert!(err.contains("already holds files (report.md)") && err.contains("--force"), "{err}");
+        let err = Outputs::new(false)
+            .run_dir("--out", &run, None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("already holds files (report.md)") && err.contains("--force"),
+            "{err}"
+        );
         assert!(!err.contains("--resume"), "no --resume offered: {err}");
-        let err = Outputs::new(false).run_dir("--out", &run, Some(false)).unwrap_err().to_string();
+        let err = Outputs::new(false)
+            .run_dir("--out", &run, Some(false))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("--resume") && err.contains("--force"), "{err}");
-        let err = Outputs::new(true).run_dir("--out", &run, Some(true)).unwrap_err().to_string();
+        let err = Outputs::new(true)
+            .run_dir("--out", &run, Some(true))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("--resume and --force"), "{err}");
-        assert!(Outputs::new(false).run_dir("--out", &run, Some(true)).is_ok());
+        assert!(
+            Outputs::new(false)
+                .run_dir("--out", &run, Some(true))
+                .is_ok()
+        );
         assert!(Outputs::new(true).run_dir("--out", &run, None).is_ok());
-        assert!(run.join("report.md").exists(), "a forced folder is not emptied on failure");
+        assert!(
+            run.join("report.md").exists(),
+            "a forced folder is not emptied on failure"
+        );
         // An input inside the folder: refused even with --force.
         let mut o = Outputs::new(true);
         o.input(&run.join("report.md"));
         let err = o.run_dir("--out", &run, None).unwrap_err().to_string();
         assert!(err.contains("holds an input"), "{err}");
-        let err = Outputs::new(false).run_dir("--out", &run.join("report.md"), None).unwrap_err().to_string();
+        let err = Outputs::new(false)
+            .run_dir("--out", &run.join("report.md"), None)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("not a folder"), "{err}");
         std::fs::remove_dir_all(&d).unwrap();
     }
@@ -505,7 +552,11 @@ mod tests {
             write_text(&r.path().join("y.csv"), "1").unwrap();
         }
         assert!(deep.is_dir(), "an empty folder found is left");
-        assert_eq!(std::fs::read_dir(&deep).unwrap().count(), 0, "and empty again");
+        assert_eq!(
+            std::fs::read_dir(&deep).unwrap().count(),
+            0,
+            "and empty again"
+        );
         std::fs::remove_dir_all(&d).unwrap();
     }
 
