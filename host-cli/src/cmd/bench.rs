@@ -36,8 +36,14 @@ pub fn run(args: BenchArgs, _ui: Ui) -> Result<()> {
         only,
         force,
     } = args;
+    use soccerlab_std::limits::MAX_BENCH_SECONDS;
     if !(seconds > 0.0 && seconds.is_finite()) {
         bail!("--seconds must be a positive number");
+    }
+    if seconds > MAX_BENCH_SECONDS {
+        bail!(
+            "--seconds {seconds:e} is above the limit of {MAX_BENCH_SECONDS} s per measurement (MAX_BENCH_SECONDS)"
+        );
     }
     if let Some(p) = &json {
         fsutil::Outputs::new(force).file("--json", p)?;

@@ -158,10 +158,7 @@ impl Default for RunConfig {
 impl RunConfig {
     /// Reads a JSON file; unknown keys and wrong types are errors naming the file.
     pub fn from_file(path: &std::path::Path) -> Result<RunConfig> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        serde_json::from_str(&text)
-            .with_context(|| format!("{} is not a valid grid run configuration", path.display()))
+        crate::limits::json_object(path, "grid run configuration")
     }
 
     /// The core rules this configuration means.
@@ -213,6 +210,11 @@ impl RunConfig {
         let cfg = self.rules()?;
         let learner = self.learner();
         learner.validate(&cfg).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let (states, actions) = learner.table_shape(&cfg);
+        crate::limits::q_values(states as u64, actions as u64)?;
+        if self.opponent == OpponentKind::Dp {
+            crate::limits::dp_states(soccerlab_core::grid::dp::states(&cfg) as u64, cfg.rows, cfg.cols)?;
+        }
         if self.games == 0 {
             bail!("--games must be at least 1");
         }

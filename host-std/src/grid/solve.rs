@@ -42,6 +42,7 @@ pub struct Solved {
 
 /// Builds the model of `cfg` and solves it (GSS DP client settings: gamma 0.9, theta 1e-4).
 pub fn solve(cfg: &Config) -> Result<Solved> {
+    crate::limits::dp_states(dp::states(cfg) as u64, cfg.rows, cfg.cols)?;
     let states = dp::states(cfg) as usize;
     let sa = states * dp::ACTIONS as usize;
     let cap = dp::max_transitions(cfg);

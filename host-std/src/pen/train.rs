@@ -19,7 +19,7 @@
 
 use crate::clip;
 use crate::exec::Threads;
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use soccerlab_core::learn::adam::{self, Adam};
 use soccerlab_core::learn::gae::{self, Truncation};
@@ -252,10 +252,7 @@ pub struct Resolved {
 impl RunConfig {
     /// Reads a JSON file; unknown keys and wrong types are errors naming the file.
     pub fn from_file(path: &std::path::Path) -> Result<RunConfig> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        serde_json::from_str(&text)
-            .with_context(|| format!("{} is not a valid pen run configuration", path.display()))
+        crate::limits::json_object(path, "pen run configuration")
     }
 
     /// The learning rate: the configured one, else the algorithm's reference.
