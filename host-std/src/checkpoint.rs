@@ -80,7 +80,15 @@ pub fn decode<T: DeserializeOwned>(bytes: &[u8], kind: [u8; 4], name: &str) -> R
     if sum != checksum(payload) {
         bail!("{name} is corrupt (checksum mismatch)");
     }
-    postcard::from_bytes(payload).with_context(|| format!("{name}: payload does not decode"))
+    let (value, rest) = postcard::take_from_bytes(payload)
+        .with_context(|| format!("{name}: payload does not decode"))?;
+    if !rest.is_empty() {
+        bail!(
+            "{name} is corrupt ({} bytes inside the payload after its value)",
+            rest.len()
+        );
+    }
+    Ok(value)
 }
 
 /// Writes a checkpoint atomically.
@@ -114,5 +122,13 @@ mod tests {
         let mut c = bytes.clone();
         c[HEAD + 1] ^= 1;
         assert!(err(&c, *b"TEST").contains("checksum"));
+        // A payload with bytes after its value, under a valid checksum.
+        let mut payload = postcard::to_allocvec(&v).unwrap();
+        payload.extend_from_slice(b"junk");
+        let mut t = bytes[..10].to_vec();
+        t.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        t.extend_from_slice(&payload);
+        t.extend_from_slice(&checksum(&payload).to_le_bytes());
+        assert!(err(&t, *b"TEST").contains("4 bytes inside the payload after its value"));
     }
 }

@@ -55,7 +55,7 @@ pub fn train_to_folder(
         if !ckpt.exists() {
             bail!("cannot resume: {} has no checkpoint", dir.display());
         }
-        let run: QRun = checkpoint::load(&ckpt, KIND)?;
+        let run = QRun::load(&ckpt)?;
         let mut stored = run.config.clone();
         stored.games = config.games;
         stored.checkpoint_every = config.checkpoint_every;

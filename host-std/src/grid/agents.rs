@@ -1,7 +1,7 @@
 //! Agents named on the command line: `random`, `hc`, `dp`, `dp:FILE`, `q:FILE`.
 
 use super::config::EncodingKind;
-use super::run::{KIND as QKIND, QRun};
+use super::run::QRun;
 use anyhow::{Context, Result, bail};
 use soccerlab_core::grid::{Config, Encoding};
 use soccerlab_core::policy::grid::{Bot, Dp, GreedyQ};
@@ -73,18 +73,12 @@ impl Loaded {
             Spec::Dp => l.policy = super::solve::solve(cfg)?.policy,
             Spec::DpFile(p) => {
                 let f: super::solve::DpFile = crate::checkpoint::load(p, super::solve::KIND)?;
-                if f.field != (cfg.rows, cfg.cols, cfg.goal_width) {
-                    bail!(
-                        "{} was solved for a {:?} field, these rules have {:?}",
-                        p.display(),
-                        f.field,
-                        (cfg.rows, cfg.cols, cfg.goal_width)
-                    );
-                }
+                f.check(cfg)
+                    .map_err(|e| anyhow::anyhow!("{}: {e:#}", p.display()))?;
                 l.policy = f.policy;
             }
             Spec::Q(p) => {
-                let run: QRun = crate::checkpoint::load(p, QKIND)?;
+                let run = QRun::load(p)?;
                 let rc = run
                     .config
                     .rules()

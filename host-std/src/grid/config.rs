@@ -213,7 +213,11 @@ impl RunConfig {
         let (states, actions) = learner.table_shape(&cfg);
         crate::limits::q_values(states as u64, actions as u64)?;
         if self.opponent == OpponentKind::Dp {
-            crate::limits::dp_states(soccerlab_core::grid::dp::states(&cfg) as u64, cfg.rows, cfg.cols)?;
+            crate::limits::dp_states(
+                soccerlab_core::grid::dp::states(&cfg) as u64,
+                cfg.rows,
+                cfg.cols,
+            )?;
         }
         if self.games == 0 {
             bail!("--games must be at least 1");

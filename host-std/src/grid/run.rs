@@ -105,6 +105,83 @@ pub struct QRun {
     pub partial: Block,
 }
 
+impl QRun {
+    /// Reads a run checkpoint and checks it ([`QRun::validate`]).
+    pub fn load(path: &std::path::Path) -> Result<QRun> {
+        let run: QRun = crate::checkpoint::load(path, KIND)?;
+        run.validate()
+            .map_err(|e| anyhow!("{} is corrupt: {e:#}", path.display()))?;
+        Ok(run)
+    }
+
+    /// Checks what the checksum cannot: the configuration is valid, the table's columns are
+    /// its learner's actions and its shape the encoding's states x actions, every value is
+    /// finite, and the trainer state and the metric blocks agree with each other (games,
+    /// steps within the step cap, results adding up, kick-off side 0 or 1).
+    pub fn validate(&self) -> Result<()> {
+        use anyhow::{Context, bail};
+        let (rules, learner) = self
+            .config
+            .validate()
+            .context("its configuration is not valid")?;
+        if self.actions.is_empty() {
+            bail!("its table has no actions");
+        }
+        if self.actions != learner.actions() {
+            bail!(
+                "its table's actions {:?} are not its configuration's {:?}",
+                self.actions,
+                learner.actions()
+            );
+        }
+        let (states, actions) = learner.table_shape(&rules);
+        let want = states as u64 * actions as u64;
+        if self.values.len() as u64 != want {
+            bail!(
+                "its table has {} values, its encoding needs {states} states x {actions} actions = {want}",
+                self.values.len()
+            );
+        }
+        if let Some(i) = self.values.iter().position(|v| !v.is_finite()) {
+            bail!("Q-value {i} is not finite ({})", self.values[i]);
+        }
+        let s = &self.snapshot;
+        if s.kickoff > 1 {
+            bail!("the side to kick off is {} (0 left or 1 right)", s.kickoff);
+        }
+        if s.games > self.config.games {
+            bail!(
+                "it has played {} games of a run of {}",
+                s.games,
+                self.config.games
+            );
+        }
+        let cap = rules.step_cap as u64;
+        if s.steps < s.games || s.steps > s.games.saturating_mul(cap) {
+            bail!(
+                "{} steps in {} games (each game lasts 1 to {cap} steps)",
+                s.steps,
+                s.games
+            );
+        }
+        let mut games = 0u64;
+        for b in self.blocks.iter().chain(std::iter::once(&self.partial)) {
+            let results = b.wins as u64 + b.losses as u64 + b.draws as u64;
+            if results != b.games as u64 || b.kickoff_wins > b.kickoffs || b.kickoffs > b.games {
+                bail!("a metrics block's counts do not add up ({b:?})");
+            }
+            games += b.games as u64;
+        }
+        if games != s.games {
+            bail!(
+                "its metric blocks count {games} games, its trainer {}",
+                s.games
+            );
+        }
+        Ok(())
+    }
+}
+
 /// What a finished run reports.
 #[derive(Clone, Debug)]
 pub struct Summary {

@@ -24,6 +24,59 @@ pub struct DpFile {
     pub values: Vec<f32>,
 }
 
+impl DpFile {
+    /// Checks the file against the rules `cfg` it is about to play: solved for the same
+    /// field and the same ownership rule (a policy solved at tackle_p 0.5 is refused at
+    /// 0.8), one action below 5 and one finite value per state.
+    pub fn check(&self, cfg: &Config) -> Result<()> {
+        use anyhow::bail;
+        use soccerlab_core::grid::Ownership;
+        if self.field != (cfg.rows, cfg.cols, cfg.goal_width) {
+            bail!(
+                "solved for a {:?} field (rows, columns, goal width), these rules have {:?}",
+                self.field,
+                (cfg.rows, cfg.cols, cfg.goal_width)
+            );
+        }
+        let rules_p = match cfg.ownership {
+            Ownership::Tackle { p_steal } => Some(p_steal),
+            Ownership::Lottery { .. } => None,
+        };
+        if self.tackle_p != rules_p {
+            let show = |p: Option<f32>| {
+                p.map_or("the gss lottery".to_string(), |p| format!("tackle_p {p}"))
+            };
+            bail!(
+                "solved for {} ({} rules), these rules have {}; solve it again for them",
+                show(self.tackle_p),
+                crate::clip(&self.preset),
+                show(rules_p)
+            );
+        }
+        let states = dp::states(cfg) as usize;
+        if self.policy.len() != states || self.values.len() != states {
+            bail!(
+                "is corrupt: {} actions and {} values for {states} states",
+                self.policy.len(),
+                self.values.len()
+            );
+        }
+        if let Some(i) = self.policy.iter().position(|&a| a as u32 >= dp::ACTIONS) {
+            bail!(
+                "is corrupt: action {} in state {i} (at most 4)",
+                self.policy[i]
+            );
+        }
+        if let Some(i) = self.values.iter().position(|v| !v.is_finite()) {
+            bail!(
+                "is corrupt: value {} of state {i} is not finite",
+                self.values[i]
+            );
+        }
+        Ok(())
+    }
+}
+
 /// A solved policy with timings.
 pub struct Solved {
     /// Actions per state.
