@@ -7,11 +7,11 @@
 //! | [`MAX_DP_STATES`] | 131,072 | states of a DP model (`grid solve`, `dp` agents and opponents): fields up to 16 x 16 |
 //! | [`MAX_Q_VALUES`] | 16,777,216 | Q-table entries (states x actions) of a grid run or a loaded table |
 //! | [`MAX_BENCH_SECONDS`] | 3,600 | `bench --seconds` |
-//! | [`MAX_VEC_ENVS`] | 65,536 | copies in one Python `VecEnv` |
-//! | [`MAX_THREADS`] | 256 | worker threads of one Python `VecEnv` (or a CLI `--threads`) |
 //!
 //! The Pen Football recording limits ([`crate::pen::play::MAX_RECORD_TICKS`] ticks,
-//! [`crate::pen::trajectory::MAX_NAME`] bytes per agent name) live with the format.
+//! [`crate::pen::trajectory::MAX_NAME`] bytes per agent name) live with the format, and the
+//! Python `VecEnv`'s (`MAX_COPIES` copies, `MAX_VALUES` observation values, `MAX_ENV_BYTES`,
+//! `MAX_THREADS` worker threads) with it in `host-py/src/vec.rs`.
 
 use anyhow::{Result, bail};
 
@@ -26,13 +26,6 @@ pub const MAX_Q_VALUES: u64 = 1 << 24;
 
 /// The longest `bench --seconds`: one hour per measurement.
 pub const MAX_BENCH_SECONDS: f64 = 3_600.0;
-
-/// The most environment copies in one `VecEnv` (Python): each pitch copy holds a few KB, so
-/// the observations and state of 65,536 copies stay within a few hundred MB.
-pub const MAX_VEC_ENVS: u64 = 65_536;
-
-/// The most worker threads a host starts for one object (a `VecEnv`, a training run).
-pub const MAX_THREADS: u64 = 256;
 
 /// Refuses a DP model of `states` states for a `rows` x `cols` field.
 pub fn dp_states(states: u64, rows: u8, cols: u8) -> Result<()> {
@@ -66,8 +59,14 @@ pub fn json_object<T: serde::de::DeserializeOwned>(
     use anyhow::Context;
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let value: serde_json::Value = serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a valid {what}", path.display()))?;
+    let invalid = |e: serde_json::Error| {
+        anyhow::anyhow!(
+            "{} is not a valid {what}: {}",
+            path.display(),
+            clip_quoted(&e.to_string())
+        )
+    };
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(invalid)?;
     if !value.is_object() {
         let kind = match value {
             serde_json::Value::Array(_) => "an array",
@@ -81,8 +80,27 @@ pub fn json_object<T: serde::de::DeserializeOwned>(
             path.display()
         );
     }
-    serde_json::from_value(value)
-        .with_context(|| format!("{} is not a valid {what}", path.display()))
+    // Decoded from the text again (not from `value`), so that errors keep their line and
+    // column.
+    serde_json::from_str(&text).map_err(invalid)
+}
+
+/// `message` with every `` `quoted` `` part (how serde quotes a key or a value it refuses)
+/// clipped to 64 characters and its byte count ([`crate::clip`]): a 50 MB name in a JSON
+/// file gives a short message.
+pub fn clip_quoted(message: &str) -> String {
+    message
+        .split('`')
+        .enumerate()
+        .map(|(i, part)| {
+            if i % 2 == 1 {
+                crate::clip(part)
+            } else {
+                part.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("`")
 }
 
 #[cfg(test)]
@@ -107,6 +125,7 @@ mod tests {
     #[test]
     fn a_configuration_must_be_a_json_object() {
         #[derive(serde::Deserialize, Debug)]
+        #[serde(deny_unknown_fields)]
         #[allow(dead_code)]
         struct C {
             a: Option<String>,
@@ -124,6 +143,10 @@ mod tests {
             let e = json_object::<C>(&p, "thing").unwrap_err().to_string();
             assert!(e.contains(kind) && e.contains("JSON object"), "{text}: {e}");
         }
+        let long = format!("{{\"{}\": 1}}", "k".repeat(1_000_000));
+        std::fs::write(&p, long).unwrap();
+        let e = json_object::<C>(&p, "thing").unwrap_err().to_string();
+        assert!(e.len() < 400 && e.contains("(1000000 bytes)"), "{e}");
         std::fs::write(&p, "{\"b\": 3}").unwrap();
         assert_eq!(json_object::<C>(&p, "thing").unwrap().b, Some(3));
         std::fs::remove_dir_all(&d).unwrap();
