@@ -98,6 +98,34 @@ fn sizes_above_a_limit_are_refused_by_name_before_allocating() {
         &["--ticks 4294967295 is above the limit"],
     );
     assert!(!d.join("m.gif").exists());
+    for args in [
+        &[
+            "grid",
+            "paper",
+            "--jobs",
+            "100000",
+            "--games",
+            "10",
+            "--out",
+            s(&run),
+        ][..],
+        &[
+            "pen",
+            "train",
+            "--threads",
+            "100000",
+            "--steps",
+            "10",
+            "--out",
+            s(&run),
+        ],
+    ] {
+        refused(
+            args,
+            &["100000 is above the limit of 256 threads (MAX_THREADS)"],
+        );
+    }
+    assert!(!run.exists(), "nothing written");
 }
 
 #[test]

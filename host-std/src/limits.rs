@@ -7,6 +7,7 @@
 //! | [`MAX_DP_STATES`] | 131,072 | states of a DP model (`grid solve`, `dp` agents and opponents): fields up to 16 x 16 |
 //! | [`MAX_Q_VALUES`] | 16,777,216 | Q-table entries (states x actions) of a grid run or a loaded table |
 //! | [`MAX_BENCH_SECONDS`] | 3,600 | `bench --seconds` |
+//! | [`MAX_THREADS`] | 256 | `--jobs` and `--threads` of every command |
 //!
 //! The Pen Football recording limits ([`crate::pen::play::MAX_RECORD_TICKS`] ticks,
 //! [`crate::pen::trajectory::MAX_NAME`] bytes per agent name) live with the format, and the
@@ -26,6 +27,9 @@ pub const MAX_Q_VALUES: u64 = 1 << 24;
 
 /// The longest `bench --seconds`: one hour per measurement.
 pub const MAX_BENCH_SECONDS: f64 = 3_600.0;
+
+/// The most worker threads a command starts (`--jobs`, `--threads`).
+pub const MAX_THREADS: u64 = 256;
 
 /// Refuses a DP model of `states` states for a `rows` x `cols` field.
 pub fn dp_states(states: u64, rows: u8, cols: u8) -> Result<()> {

@@ -29,7 +29,7 @@ pub fn run(args: DemoArgs, ui: Ui) -> Result<()> {
         &args.out,
         args.games,
         1,
-        args.jobs.get(),
+        args.jobs.get()?,
         args.force,
         ui.progress,
     )?;

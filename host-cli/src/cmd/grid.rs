@@ -287,7 +287,7 @@ pub fn run(cmd: GridCommand, ui: Ui) -> Result<()> {
             jobs,
             force,
         } => {
-            grid::paper::run(&out, games, seed, jobs.get(), force, ui.progress)?;
+            grid::paper::run(&out, games, seed, jobs.get()?, force, ui.progress)?;
             print_paper(&out)
         }
         GridCommand::Train(args) => {

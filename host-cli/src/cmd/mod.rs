@@ -130,14 +130,28 @@ pub struct Jobs {
 }
 
 impl Jobs {
-    /// The number of threads: `--jobs`, else the machine's available parallelism.
-    pub fn get(self) -> usize {
-        self.jobs.unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
+    /// The number of threads: `--jobs`, else the machine's available parallelism; more than
+    /// [`MAX_THREADS`](soccerlab_std::limits::MAX_THREADS) is refused.
+    pub fn get(self) -> anyhow::Result<usize> {
+        match self.jobs {
+            Some(n) => threads("--jobs", n),
+            None => threads("--jobs", 0),
+        }
     }
+}
+
+/// A `--threads` / `--jobs` value: 0 means one per core; above
+/// [`MAX_THREADS`](soccerlab_std::limits::MAX_THREADS) is refused.
+pub fn threads(flag: &str, n: usize) -> anyhow::Result<usize> {
+    use soccerlab_std::limits::MAX_THREADS;
+    if n as u64 > MAX_THREADS {
+        anyhow::bail!("{flag} {n} is above the limit of {MAX_THREADS} threads (MAX_THREADS)");
+    }
+    Ok(if n == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        n
+    })
 }
 
 /// Runs a parsed command line.

@@ -362,11 +362,7 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
             force,
             threads,
         } => {
-            let threads = if threads == 0 {
-                std::thread::available_parallelism().map_or(1, |n| n.get())
-            } else {
-                threads
-            };
+            let threads = super::threads("--threads", threads)?;
             let r = pen::elo_cmd::run(&pen::elo_cmd::Args {
                 runs,
                 out: out.clone(),
@@ -391,22 +387,14 @@ pub fn run(cmd: PenCommand, ui: Ui) -> Result<()> {
             threads,
             force,
         } => {
-            let threads = if threads == 0 {
-                std::thread::available_parallelism().map_or(1, |n| n.get())
-            } else {
-                threads
-            };
+            let threads = super::threads("--threads", threads)?;
             let r = pen::demo::run(&out, steps, threads, force, ui.progress)?;
             print!("{r}");
             println!("wrote {}", out.display());
             Ok(())
         }
         PenCommand::Train(a) => {
-            let threads = if a.threads == 0 {
-                std::thread::available_parallelism().map_or(1, |n| n.get())
-            } else {
-                a.threads
-            };
+            let threads = super::threads("--threads", a.threads)?;
             let cfg = if a.resume {
                 // The run's configuration is its checkpoint's: a flag that would change it is
                 // refused rather than silently ignored.

@@ -171,7 +171,7 @@ pub fn run(cmd: PitchCommand, _ui: Ui) -> Result<()> {
                 no_index,
                 trajectories,
                 prior,
-                jobs: jobs.get(),
+                jobs: jobs.get()?,
                 force,
             };
             print!("{}", pitch::run_demos(&args)?);

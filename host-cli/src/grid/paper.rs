@@ -90,7 +90,8 @@ pub fn run(
     let results: Mutex<Vec<Option<Result<Summary>>>> =
         Mutex::new((0..vars.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
-        for _ in 0..jobs.max(1) {
+        // More threads than runs would only wait.
+        for _ in 0..jobs.clamp(1, vars.len()) {
             scope.spawn(|| {
                 loop {
                     let i = {
