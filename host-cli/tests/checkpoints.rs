@@ -147,7 +147,8 @@ fn dp_policies_are_refused_for_other_rules_or_when_wrong_inside() {
     );
     let good: DpFile = checkpoint::load(&f, DP_KIND).unwrap();
     let bad = d.join("bad.slq");
-    let cases: [(fn(&mut DpFile), &str); 3] = [
+    type Damage = fn(&mut DpFile);
+    let cases: [(Damage, &str); 3] = [
         (|f| f.policy[3] = 7, "action 7 in state 3"),
         (
             |f| {
