@@ -215,6 +215,19 @@ fn run_folders_that_hold_files_are_refused_without_force() {
         s(&set),
     ]);
     let report = std::fs::read(set.join("report.md")).unwrap();
+    // Each run of the set keeps its table, which plays (the README's example).
+    let q = set.join("vs-hc-tackle08").join("qtable.slq");
+    succeeds(&[
+        "grid",
+        "play",
+        "--left",
+        &format!("q:{}", s(&q)),
+        "--right",
+        "hc",
+        "--games",
+        "3",
+        "--quiet",
+    ]);
     let err = refused(
         &[
             "grid",

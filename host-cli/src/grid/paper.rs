@@ -102,15 +102,17 @@ pub fn run(
                     };
                     let Some(v) = vars.get(i) else { break };
                     let mut obs = Shared(&bar);
-                    let r = run::train_in_memory(&v.config, &mut obs).and_then(|s| {
-                        let dir = out.join(v.name);
-                        std::fs::create_dir_all(&dir)
-                            .with_context(|| format!("creating {}", dir.display()))?;
-                        let json = serde_json::to_string_pretty(&v.config)?;
-                        crate::fsutil::write_text(&dir.join("config.json"), &(json + "\n"))?;
-                        train::write_outputs(&dir, &s)?;
-                        Ok(s)
-                    });
+                    let r =
+                        run::train_in_memory_with_table(&v.config, &mut obs).and_then(|(s, q)| {
+                            let dir = out.join(v.name);
+                            std::fs::create_dir_all(&dir)
+                                .with_context(|| format!("creating {}", dir.display()))?;
+                            let json = serde_json::to_string_pretty(&v.config)?;
+                            crate::fsutil::write_text(&dir.join("config.json"), &(json + "\n"))?;
+                            crate::checkpoint::save(&dir.join("qtable.slq"), run::KIND, &q)?;
+                            train::write_outputs(&dir, &s)?;
+                            Ok(s)
+                        });
                     results.lock().unwrap()[i] = Some(r);
                 }
             });

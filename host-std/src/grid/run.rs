@@ -342,13 +342,23 @@ pub fn fresh(config: &RunConfig) -> Result<QRun> {
 
 /// Trains in memory, without files (the paper's experiment set and benchmarks use it).
 pub fn train_in_memory(config: &RunConfig, obs: &mut dyn Observer) -> Result<Summary> {
+    train_in_memory_with_table(config, obs).map(|(s, _)| s)
+}
+
+/// [`train_in_memory`], also returning the finished run (its table and trainer state: what
+/// `qtable.slq` holds).
+pub fn train_in_memory_with_table(
+    config: &RunConfig,
+    obs: &mut dyn Observer,
+) -> Result<(Summary, QRun)> {
     let (run, wall, games_here, steps_here) = drive(fresh(config)?, obs)?;
-    Ok(Summary {
+    let summary = Summary {
         table_digest: trace::digest_f32s(&run.values),
-        config: run.config,
-        blocks: run.blocks,
+        config: run.config.clone(),
+        blocks: run.blocks.clone(),
         wall,
         games_here,
         steps_here,
-    })
+    };
+    Ok((summary, run))
 }
