@@ -34,14 +34,19 @@ fn checksum(bytes: &[u8]) -> u64 {
 /// Encodes a checkpoint in memory.
 pub fn encode<T: Serialize>(kind: [u8; 4], value: &T) -> Result<Vec<u8>> {
     let payload = postcard::to_allocvec(value).context("encoding checkpoint")?;
+    Ok(frame(kind, &payload))
+}
+
+/// Frames an encoded `payload` as a checkpoint of `kind` (header, payload, checksum).
+pub fn frame(kind: [u8; 4], payload: &[u8]) -> Vec<u8> {
     let mut out = Vec::with_capacity(HEAD + payload.len() + 8);
     out.extend_from_slice(&MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
     out.extend_from_slice(&kind);
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    out.extend_from_slice(&payload);
-    out.extend_from_slice(&checksum(&payload).to_le_bytes());
-    Ok(out)
+    out.extend_from_slice(payload);
+    out.extend_from_slice(&checksum(payload).to_le_bytes());
+    out
 }
 
 /// Decodes a checkpoint from memory; `name` is used in errors.

@@ -12,6 +12,7 @@
 //! | [`exec`] | a thread runner for the core's data-parallel learner chunks (same bits for any number of threads) |
 //! | [`fsutil`] | atomic writes, run folders that refuse to overwrite |
 //! | [`limits`] | the limits on every size that drives memory or time, named constants checked before allocation |
+//! | [`fuzzing`] | the bodies of the fuzz targets in `fuzz/` and the stable replay of their kept corpus |
 //! | [`grid`] | Grid Soccer: run configurations (JSON), agents by name, the Q-learning run format and driver, the DP solve |
 //! | [`pen`] | Pen Football: agents by name, matches and recorded games, `.slpt` trajectories, drill runs |
 //! | [`pitch`] | the pitch: Metrica loaders, demonstration extraction, demonstration sets (`.sldm`), the shot-rate grid, feature expectations |
@@ -19,6 +20,7 @@
 pub mod checkpoint;
 pub mod exec;
 pub mod fsutil;
+pub mod fuzzing;
 pub mod grid;
 pub mod limits;
 pub mod pen;

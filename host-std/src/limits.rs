@@ -63,14 +63,22 @@ pub fn json_object<T: serde::de::DeserializeOwned>(
     use anyhow::Context;
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    json_object_text(&text, &path.display().to_string(), what)
+}
+
+/// [`json_object`] of a text; `name` (the file) is used in errors.
+pub fn json_object_text<T: serde::de::DeserializeOwned>(
+    text: &str,
+    name: &str,
+    what: &str,
+) -> Result<T> {
     let invalid = |e: serde_json::Error| {
         anyhow::anyhow!(
-            "{} is not a valid {what}: {}",
-            path.display(),
+            "{name} is not a valid {what}: {}",
             clip_quoted(&e.to_string())
         )
     };
-    let value: serde_json::Value = serde_json::from_str(&text).map_err(invalid)?;
+    let value: serde_json::Value = serde_json::from_str(text).map_err(invalid)?;
     if !value.is_object() {
         let kind = match value {
             serde_json::Value::Array(_) => "an array",
@@ -80,13 +88,12 @@ pub fn json_object<T: serde::de::DeserializeOwned>(
             _ => "null",
         };
         bail!(
-            "{} is not a valid {what}: it holds {kind}; a configuration is a JSON object of named fields, e.g. {{\"games\": 1000}}",
-            path.display()
+            "{name} is not a valid {what}: it holds {kind}; a configuration is a JSON object of named fields, e.g. {{\"games\": 1000}}"
         );
     }
     // Decoded from the text again (not from `value`), so that errors keep their line and
     // column.
-    serde_json::from_str(&text).map_err(invalid)
+    serde_json::from_str(text).map_err(invalid)
 }
 
 /// `message` with every `` `quoted` `` part (how serde quotes a key or a value it refuses)

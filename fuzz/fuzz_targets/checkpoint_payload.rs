@@ -1,0 +1,4 @@
+//! `soccerlab_std::fuzzing::checkpoint_payload` under libFuzzer.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| soccerlab_std::fuzzing::checkpoint_payload(data));
