@@ -134,7 +134,8 @@ mod tests {
     #[test]
     fn the_kept_fuzz_corpus_replays_without_a_panic() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus");
-        let targets: [(&str, fn(&[u8])); 4] = [
+        type Target = fn(&[u8]);
+        let targets: [(&str, Target); 4] = [
             ("checkpoint_frame", checkpoint_frame),
             ("checkpoint_payload", checkpoint_payload),
             ("config_json", config_json),
