@@ -288,3 +288,164 @@ fn drills_run_and_bad_drill_names_or_parameters_are_named() {
         &["wizard"],
     );
 }
+
+#[test]
+fn training_on_drills_plays_red_alone_and_refuses_what_does_not_apply() {
+    let dir = scratch("drills");
+    let run = dir.join("run");
+    let small = [
+        "--steps",
+        "4096",
+        "--hidden",
+        "8",
+        "--workers",
+        "2",
+        "--copies",
+        "4",
+        "--horizon",
+        "64",
+        "--eval-every",
+        "0",
+        "--eval-games",
+        "2",
+        "--quiet",
+    ];
+    let mut args = vec!["pen", "train", "--drills", "curriculum", "--out", s(&run)];
+    args.extend(small);
+    succeeds(&args);
+    let report = std::fs::read_to_string(run.join("report.md")).unwrap();
+    assert!(report.contains("trained on drills: curriculum"), "{report}");
+    let cfg = std::fs::read_to_string(run.join("config.json")).unwrap();
+    assert!(cfg.contains("\"drills\": \"curriculum\""), "{cfg}");
+    // 4,096 steps of curriculum episodes (each a few hundred ticks at most) finish games,
+    // all of them as red.
+    let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let header: Vec<&str> = metrics.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (games, blue) = metrics.lines().skip(1).fold((0u64, 0u64), |(g, b), line| {
+        let v: Vec<&str> = line.split(',').collect();
+        let n = |name: &str| v[col(name)].parse::<u64>().unwrap();
+        (
+            g + n("games"),
+            b + n("wins_blue") + n("draws_blue") + n("losses_blue"),
+        )
+    });
+    assert!(games > 0 && blue == 0, "games {games}, blue {blue}");
+
+    let other = dir.join("other");
+    for (extra, needle) in [
+        (
+            &["--drills", "curriculum", "--league", "pfsp"][..],
+            "a league does not apply",
+        ),
+        (&["--drills", "alien"][..], "unknown drill"),
+    ] {
+        let mut a = vec!["pen", "train", "--out", s(&other)];
+        a.extend(extra);
+        a.extend(small);
+        fails_with(&a, &[needle]);
+    }
+}
+
+#[test]
+fn a_diverging_run_stops_with_a_message_and_keeps_its_last_checkpoint() {
+    let dir = scratch("diverge");
+    let run = dir.join("run");
+    // A learning rate of 1e30 makes the first update's loss infinite.
+    fails_with(
+        &[
+            "pen",
+            "train",
+            "--lr",
+            "1e30",
+            "--steps",
+            "8192",
+            "--hidden",
+            "8",
+            "--workers",
+            "2",
+            "--copies",
+            "4",
+            "--horizon",
+            "64",
+            "--eval-every",
+            "0",
+            "--quiet",
+            "--out",
+            s(&run),
+        ],
+        &[
+            "training diverged at update 1",
+            "not finite",
+            "the last checkpoint was kept",
+        ],
+    );
+    let state = std::fs::read(run.join("state.slrun")).expect("the checkpoint is kept");
+    // Resuming it replays the same update and refuses again, leaving the checkpoint as it was.
+    fails_with(
+        &["pen", "train", "--resume", "--quiet", "--out", s(&run)],
+        &["training diverged at update 1"],
+    );
+    assert_eq!(std::fs::read(run.join("state.slrun")).unwrap(), state);
+}
+
+#[test]
+fn a_killed_training_run_resumes_to_the_same_bits() {
+    let dir = scratch("kill");
+    let cfg = dir.join("small.json");
+    std::fs::write(
+        &cfg,
+        r#"{"steps": 32768, "hidden": [8], "workers": 2, "copies": 4, "horizon": 64,
+            "epochs": 2, "minibatch": 256, "eval_every": 0, "checkpoint_every": 1}"#,
+    )
+    .unwrap();
+    let (whole, killed) = (dir.join("whole"), dir.join("killed"));
+    succeeds(&[
+        "pen",
+        "train",
+        "--config",
+        s(&cfg),
+        "--quiet",
+        "--out",
+        s(&whole),
+    ]);
+
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_soccerlab"))
+        .args([
+            "pen",
+            "train",
+            "--config",
+            s(&cfg),
+            "--quiet",
+            "--out",
+            s(&killed),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // SIGKILL once a few updates are checkpointed (wherever it lands, the resumed run must
+    // match; if the run finished first, the comparison below still holds).
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::time::Instant::now() < deadline {
+        let rows =
+            std::fs::read_to_string(killed.join("metrics.csv")).map_or(0, |m| m.lines().count());
+        if rows > 4 && killed.join("state.slrun").exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    let _ = child.wait();
+    eprintln!(
+        "killed after {} metrics rows",
+        std::fs::read_to_string(killed.join("metrics.csv")).map_or(0, |m| m.lines().count())
+    );
+    succeeds(&["pen", "train", "--resume", "--quiet", "--out", s(&killed)]);
+    for f in ["policy.slpol", "state.slrun", "metrics.csv"] {
+        assert!(
+            std::fs::read(whole.join(f)).unwrap() == std::fs::read(killed.join(f)).unwrap(),
+            "{f} differs after the resume"
+        );
+    }
+}
