@@ -79,7 +79,7 @@ pub fn run(
             .validate()
             .with_context(|| format!("run {}", v.name))?;
     }
-    crate::fsutil::prepare_run_dir(out, false, force)?;
+    let mut folder = crate::fsutil::Outputs::new(force).run_dir("--out", out, None)?;
     let bar = crate::progress::bar(games * vars.len() as u64, "paper set", "games");
     if !progress {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -90,7 +90,8 @@ pub fn run(
     let results: Mutex<Vec<Option<Result<Summary>>>> =
         Mutex::new((0..vars.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
-        for _ in 0..jobs.max(1) {
+        // More threads than runs would only wait.
+        for _ in 0..jobs.clamp(1, vars.len()) {
             scope.spawn(|| {
                 loop {
                     let i = {
@@ -101,15 +102,17 @@ pub fn run(
                     };
                     let Some(v) = vars.get(i) else { break };
                     let mut obs = Shared(&bar);
-                    let r = run::train_in_memory(&v.config, &mut obs).and_then(|s| {
-                        let dir = out.join(v.name);
-                        std::fs::create_dir_all(&dir)
-                            .with_context(|| format!("creating {}", dir.display()))?;
-                        let json = serde_json::to_string_pretty(&v.config)?;
-                        crate::fsutil::write_text(&dir.join("config.json"), &(json + "\n"))?;
-                        train::write_outputs(&dir, &s)?;
-                        Ok(s)
-                    });
+                    let r =
+                        run::train_in_memory_with_table(&v.config, &mut obs).and_then(|(s, q)| {
+                            let dir = out.join(v.name);
+                            std::fs::create_dir_all(&dir)
+                                .with_context(|| format!("creating {}", dir.display()))?;
+                            let json = serde_json::to_string_pretty(&v.config)?;
+                            crate::fsutil::write_text(&dir.join("config.json"), &(json + "\n"))?;
+                            crate::checkpoint::save(&dir.join("qtable.slq"), run::KIND, &q)?;
+                            train::write_outputs(&dir, &s)?;
+                            Ok(s)
+                        });
                     results.lock().unwrap()[i] = Some(r);
                 }
             });
@@ -124,6 +127,7 @@ pub fn run(
         done.push((v, s));
     }
     write_comparisons(out, &done)?;
+    folder.keep();
     Ok(done)
 }
 
