@@ -19,7 +19,7 @@
 
 use crate::clip;
 use crate::exec::Threads;
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use soccerlab_core::learn::adam::{self, Adam};
 use soccerlab_core::learn::feudal as lf;
@@ -321,10 +321,13 @@ impl RunConfig {
     /// here — per-minibatch advantage normalisation, gradient-norm clipping at 0.5, a
     /// learning rate decaying linearly to 0, rewards scaled by 0.01 (the score reward's ±100
     /// otherwise makes the value loss dwarf the policy's), and training from jittered
-    /// kick-offs (so the varied starts of the evaluations are learned from). Measured
-    /// against the reference's settings in the README.
+    /// kick-offs (so the varied starts of the evaluations are learned from), on the paper's
+    /// shaped reward (100·S + 10·K + 0.1·M − 1·J): with the sparse score reward 2 of 5 seeds
+    /// never learned to score within 1.2 M steps, with the shaped one all 5 passed 90 % on
+    /// both sides (README, "Pen Football learning", `experiments/pen/run.sh tuned reward`).
     pub fn tuned() -> RunConfig {
         RunConfig {
+            reward: "paper".into(),
             normalize_advantages: true,
             max_grad_norm: Some(0.5),
             lr_end: Some(0.0),
@@ -361,10 +364,7 @@ pub struct Resolved {
 impl RunConfig {
     /// Reads a JSON file; unknown keys and wrong types are errors naming the file.
     pub fn from_file(path: &std::path::Path) -> Result<RunConfig> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        serde_json::from_str(&text)
-            .with_context(|| format!("{} is not a valid pen run configuration", path.display()))
+        crate::limits::json_object(path, "pen run configuration")
     }
 
     /// The learning rate: the configured one, else the algorithm's reference.
