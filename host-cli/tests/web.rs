@@ -69,13 +69,27 @@ fn the_page_is_written_once_and_replaced_only_with_force() {
     );
     fails_with(
         &["pen", "web", "--out", s(&out)],
-        &["already exists", "--force"],
+        &["already holds files", "--force"],
     );
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
     succeeds(&["pen", "web", "--out", s(&out), "--force"]);
     assert_eq!(
         std::fs::read_to_string(out.join("notes.txt")).unwrap(),
         "mine"
+    );
+    // The agent read is never overwritten, even with --force.
+    let agent = out.join("agent.slpol");
+    fails_with(
+        &[
+            "pen",
+            "web",
+            "--agent",
+            s(&agent),
+            "--out",
+            s(&out),
+            "--force",
+        ],
+        &["--out"],
     );
     fails_with(&["pen", "web"], &["nothing to do"]);
     // Another agent: a policy file checked like every command checks one.

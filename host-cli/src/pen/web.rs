@@ -91,25 +91,19 @@ pub fn agent_bytes(path: Option<&Path>) -> Result<(Vec<u8>, String)> {
     Ok((bytes, about))
 }
 
-/// Writes the page into `dir`. An existing `dir` is refused unless `force` (then the
-/// page's four files are replaced and nothing else in it is touched).
-pub fn write(dir: &Path, files: &[File], force: bool) -> Result<()> {
-    if dir.exists() {
-        if !dir.is_dir() {
-            bail!("{} exists and is not a folder", dir.display());
-        }
-        if !force {
-            bail!(
-                "{} already exists; pass --force to replace the page in it, or choose another --out",
-                dir.display()
-            );
-        }
-    } else {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+/// Writes the page into `dir` under the one output rule ([`fsutil::Outputs`]): a folder that
+/// already holds files is refused unless `force` (then the page's four files are replaced and
+/// nothing else in it is touched), and `agent` (the policy read) can never be overwritten.
+pub fn write(dir: &Path, files: &[File], agent: Option<&Path>, force: bool) -> Result<()> {
+    let mut outputs = fsutil::Outputs::new(force);
+    if let Some(a) = agent {
+        outputs.input(a);
     }
+    let mut out = outputs.run_dir("--out", dir, None)?;
     for f in files {
         fsutil::write_atomic(&dir.join(f.name), &f.bytes)?;
     }
+    out.keep();
     Ok(())
 }
 
@@ -323,7 +317,7 @@ pub fn run(a: &Args) -> Result<()> {
     let (agent, about) = agent_bytes(a.agent.as_deref())?;
     let files = page(agent);
     if let Some(dir) = &a.out {
-        write(dir, &files, a.force)?;
+        write(dir, &files, a.agent.as_deref(), a.force)?;
         println!(
             "wrote {} (index.html, app.js, soccerlab_web.wasm {} bytes, agent.slpol {} bytes: {}; {} bytes in all)",
             dir.display(),
