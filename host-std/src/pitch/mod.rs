@@ -9,6 +9,9 @@
 //! | [`demos`] | demonstration sets (`.sldm`, checkpoint kind `DEMO`), their summary and split |
 //! | [`shotgrid`] | the 5 × 8 shot-rate grid of event files |
 //! | [`features`] | the demonstrations' discounted feature expectations μ_E per attacker |
+//! | [`train`] | DDQN / DDQN_IRL / DQAAS training runs (state, driver, metrics) that resume bit for bit |
+//! | [`irl`] | the projection-method IRL loop per attacker over DDQN runs |
+//! | [`qnet`] | Q-network files (`PQNT`) and their loader as a pitch policy (`qnet:FILE`) |
 //!
 //! The data: `../shared/data/grf-builtin` (260 GRF built-in-AI games in the Metrica layout,
 //! 10 Hz) is the default; a user's own Metrica game is given as three files.
@@ -16,8 +19,11 @@
 pub mod demos;
 pub mod features;
 pub mod metrica;
+pub mod irl;
 pub mod prep;
+pub mod qnet;
 pub mod shotgrid;
+pub mod train;
 
 use anyhow::{Context, Result, bail};
 use prep::Mapping;
