@@ -854,7 +854,7 @@ pub fn prepare(set: &DemoSet, config: &RunConfig) -> Result<Prepared> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests_support {
     use super::*;
 
     /// A tiny configuration that trains in well under a second.
@@ -873,6 +873,12 @@ mod tests {
             ..RunConfig::paper(algo, steps, 3)
         }
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tests_support::*;
+    use super::*;
 
     fn bytes(s: &RunState) -> Vec<u8> {
         checkpoint::encode(KIND, s).unwrap()
@@ -942,5 +948,35 @@ mod tests {
         drive(&mut s, &prep, None, &mut Silent).unwrap();
         s.priorities.pop();
         assert!(s.validate().is_err());
+    }
+}
+
+#[cfg(test)]
+mod dqaas_tests {
+    use super::tests_support::*;
+    use super::*;
+
+    #[test]
+    fn dqaas_keeps_the_demonstrations_and_supervises_them() {
+        let set = crate::pitch::irl::tests_support::tiny_set();
+        let cfg = tiny(Algo::Dqaas, 300);
+        let prep = prepare(&set, &cfg).unwrap();
+        // 5 training sequences x 5 steps x 4 attackers.
+        assert_eq!(prep.demo.len(), 100);
+        assert_eq!(prep.starts.len(), 5);
+        let mut s = RunState::new(&cfg, &prep).unwrap();
+        assert_eq!((s.keep, s.progress.replay_len), (100, 100));
+        assert_eq!(s.replay.expert[..4], [5, 5, 5, 5]);
+        drive(&mut s, &prep, None, &mut Silent).unwrap();
+        // The demonstrations are still there, and the supervised term was paid.
+        assert_eq!(s.replay.expert[..100], prep.demo.iter().map(|r| r.action).collect::<Vec<_>>()[..]);
+        assert!(s.replay.expert[100..].iter().all(|&e| e == dqn::NO_EXPERT));
+        assert!(s.rows.iter().any(|r| r.extra > 0.0));
+        // The shot step terminates with the shot and goal reward.
+        // (one 1-step row per attacker and sequence: the shot step itself).
+        let shots = prep.demo.iter().filter(|r| r.done && r.reward == 11.0).count();
+        assert_eq!(shots, 4 * 5);
+        // n = 4 over 5 steps: step 0 leaves with a bootstrap, steps 1..5 at the end.
+        assert_eq!(prep.demo.iter().filter(|r| !r.done).count(), 4 * 5);
     }
 }
