@@ -116,11 +116,200 @@ pub enum PitchCommand {
         #[arg(long)]
         difficulty: Option<f32>,
     },
+    /// Train attackers with DDQN (prioritized replay, 16-step returns, the paper's section 9
+    /// settings), DDQN_IRL (DDQN on R_basic + w*.phi, weights from `pitch irl`) or DQAAS
+    /// (DDQN with the demonstrations' action supervision). Episodes start from the training
+    /// split's reception frames. Writes a run folder (config.json, state.slrun, qnet.slq,
+    /// metrics.csv, progress.json, training.png) that `--resume` continues bit for bit.
+    Train {
+        /// The method: ddqn, ddqn-irl or dqaas.
+        #[arg(long, value_enum)]
+        algo: TrainAlgo,
+        /// A demonstration set (demos.sldm from `pitch demos`).
+        #[arg(long)]
+        demos: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Environment steps (the run ends at the first episode end from then on).
+        #[arg(long, default_value_t = 20_000)]
+        steps: u64,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// ddqn-irl: the learned weights (weights.json of a `pitch irl` run).
+        #[arg(long)]
+        weights: Option<PathBuf>,
+        /// A run configuration (JSON, every field of config.json) instead of the defaults;
+        /// --algo, --steps and --seed still apply.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Continue the run in --out from its last checkpoint.
+        #[arg(long, conflicts_with_all = ["force", "config", "weights"])]
+        resume: bool,
+        /// Replace an existing run in --out.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Inverse RL by the projection method (Abbeel and Ng) per attacker: DDQN on
+    /// R_basic + w.phi, mu(pi) from greedy roll-outs from the demonstrations' training-split
+    /// goal starts (same gamma and horizon as mu_E), project, update w; stop at t <= 0.1 or
+    /// the cap. Writes iterations.csv (every iteration's w, t, mu), weights.json (w* for
+    /// `pitch train --algo ddqn-irl`) and a resumable state.
+    Irl {
+        /// A demonstration set (demos.sldm from `pitch demos`).
+        #[arg(long)]
+        demos: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Iteration cap (values of w per attacker).
+        #[arg(long, default_value_t = 30)]
+        iterations: u32,
+        /// Stop when t <= epsilon.
+        #[arg(long, default_value_t = 0.1)]
+        epsilon: f32,
+        /// DDQN steps per iteration.
+        #[arg(long, default_value_t = 20_000)]
+        steps: u64,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Demonstrations of mu_E and of the roll-out starts: train_goal or train.
+        #[arg(long, default_value = "train_goal")]
+        subset: String,
+        /// A run configuration (JSON) for each iteration's DDQN instead of the defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Continue the loop in --out.
+        #[arg(long, conflicts_with_all = ["force", "config"])]
+        resume: bool,
+        /// Replace an existing run in --out.
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+/// `--algo` of `pitch train`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TrainAlgo {
+    /// Double DQN on the basic reward.
+    Ddqn,
+    /// Double DQN on the basic reward plus the learned w*.phi.
+    DdqnIrl,
+    /// DDQN with DQAAS's supervision (lambda1 0.04) and L2 (lambda2 1.00).
+    Dqaas,
+}
+
+fn read_run_config(path: &std::path::Path) -> Result<soccerlab_std::pitch::train::RunConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not a pitch run configuration", path.display()))
 }
 
 /// Runs a `pitch` subcommand.
-pub fn run(cmd: PitchCommand, _ui: Ui) -> Result<()> {
+pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
+    use soccerlab_std::pitch::train::{Algo, RunConfig};
     match cmd {
+        PitchCommand::Train {
+            algo,
+            demos,
+            out,
+            steps,
+            seed,
+            weights,
+            config,
+            resume,
+            force,
+        } => {
+            let algo = match algo {
+                TrainAlgo::Ddqn => Algo::Ddqn,
+                TrainAlgo::DdqnIrl => Algo::DdqnIrl,
+                TrainAlgo::Dqaas => Algo::Dqaas,
+            };
+            let mut cfg = match &config {
+                Some(p) => read_run_config(p)?,
+                None => RunConfig::paper(algo, steps, seed),
+            };
+            cfg.algo = algo;
+            cfg.steps = steps;
+            cfg.seed = seed;
+            match (&weights, algo) {
+                (Some(p), Algo::DdqnIrl) => {
+                    let text = std::fs::read_to_string(p)
+                        .with_context(|| format!("reading {}", p.display()))?;
+                    let w: soccerlab_std::pitch::irl::WeightsFile = serde_json::from_str(&text)
+                        .with_context(|| format!("{} is not a weights.json of `pitch irl`", p.display()))?;
+                    cfg.weights = Some(w.weights);
+                }
+                (Some(_), _) => bail!("--weights is for --algo ddqn-irl"),
+                (None, Algo::DdqnIrl) if !resume && cfg.weights.is_none() => {
+                    bail!("--algo ddqn-irl needs --weights (weights.json of a `pitch irl` run)")
+                }
+                _ => {}
+            }
+            let set = pitch::train::load_demos(&demos)?;
+            let (state, wall) =
+                pitch::train::train_to_folder(&cfg, &set, &out, resume, force, ui.progress)?;
+            let last = state.rows.last();
+            println!(
+                "{}: {} steps, {} episodes, {} updates in {:.1} s of this process; last 1,000 steps: {} goals in {} episodes",
+                state.config.algo.name(),
+                state.progress.steps,
+                state.progress.episodes,
+                state.progress.updates,
+                wall,
+                last.map_or(0, |r| r.goals),
+                last.map_or(0, |r| r.window)
+            );
+            println!("wrote {} (policy: qnet:{})", out.display(), out.join("qnet.slq").display());
+            Ok(())
+        }
+        PitchCommand::Irl {
+            demos,
+            out,
+            iterations,
+            epsilon,
+            steps,
+            seed,
+            subset,
+            config,
+            resume,
+            force,
+        } => {
+            if iterations == 0 {
+                bail!("--iterations must be at least 1");
+            }
+            if !(epsilon.is_finite() && epsilon >= 0.0) {
+                bail!("--epsilon must be a non-negative number");
+            }
+            let mut cfg = soccerlab_std::pitch::irl::IrlConfig::paper(steps, seed);
+            if let Some(p) = &config {
+                cfg.train = read_run_config(p)?;
+            }
+            cfg.train.algo = Algo::DdqnIrl;
+            cfg.train.steps = steps;
+            cfg.train.seed = seed;
+            cfg.iterations = iterations;
+            cfg.epsilon = epsilon;
+            cfg.subset = subset;
+            let set = pitch::train::load_demos(&demos)?;
+            let t0 = std::time::Instant::now();
+            let state = pitch::train::irl_to_folder(&cfg, &set, &out, resume, force, ui.progress)?;
+            let cur = state.current()?;
+            println!(
+                "{} iterations in {:.1} s; per attacker (assister, shooter, 3rd, 4th): t = [{}], status [{}]",
+                state.iterations.len(),
+                t0.elapsed().as_secs_f64(),
+                cur.t.iter().map(|t| format!("{t:.4}")).collect::<Vec<_>>().join(", "),
+                cur.status.iter().map(|s| format!("{s:?}")).collect::<Vec<_>>().join(", ")
+            );
+            if cur.status.iter().any(|s| *s == soccerlab_core::learn::irl::Status::Cap) {
+                println!("not converged within the cap of {iterations} iterations for some attackers: their last w is kept (every iteration is in iterations.csv)");
+            }
+            println!("wrote {} (weights: {})", out.display(), out.join("weights.json").display());
+            Ok(())
+        }
         PitchCommand::Demos {
             data,
             tracking_home,

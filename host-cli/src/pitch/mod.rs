@@ -9,9 +9,12 @@
 //! | `soccerlab pitch shot-grid` | the 5 × 8 shot-rate grid of event files | `soccerlab_std::pitch::shotgrid` |
 //! | `soccerlab pitch features` | the demonstrations' discounted feature expectations μ_E per attacker | `soccerlab_std::pitch::features` |
 //! | `soccerlab pitch rollout` | the environment from demonstration starts, against GRF's outcomes | [`rollout`] |
+//! | `soccerlab pitch train` | DDQN / DDQN_IRL / DQAAS run folders that resume bit for bit | [`train`], `soccerlab_std::pitch::train` |
+//! | `soccerlab pitch irl` | the projection-method IRL loop per attacker | [`train`], `soccerlab_std::pitch::irl` |
 
 pub mod figures;
 pub mod rollout;
+pub mod train;
 
 pub use soccerlab_std::pitch::{
     Input, MappingChoice, default_data_dir, demos, features, mapping_arg, metrica, prep,
