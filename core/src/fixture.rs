@@ -57,6 +57,9 @@ enum Kind {
     /// Train a small Pen Football PPO agent against `atul` on both sides
     /// ([`crate::train::pen::update`]): one record per update.
     TrainPenPpo,
+    /// A short pitch DDQN run on the first projection-IRL weights, then one IRL step
+    /// ([`crate::train::pitch`]): one record per episode and one for the projection.
+    TrainPitchDdqnIrl,
     /// Step a Pen Football environment whose blue is a built-in bot (the versus wrapper);
     /// red chooses from the script.
     PenVersus {
@@ -287,6 +290,14 @@ pub const SCENARIOS: &[Scenario] = &[
         kind: Kind::TrainPenPpo,
     },
     Scenario {
+        name: "pitch-default-train-ddqn-irl",
+        env: "pitch",
+        about: "pitch 4 v 8 default start: mu_E of the scripted attack, mu(0) of random play, w(1) = mu_E - mu(0); DDQN (61-8-12, batch 8, 4-step returns, prioritized replay of 128) on R_basic + w(1).phi for 10 episodes; mu(1) of its greedy play and one projection step per attacker",
+        seed: 41,
+        length: 10,
+        kind: Kind::TrainPitchDdqnIrl,
+    },
+    Scenario {
         name: "pen-classic-2p-schedule-a",
         env: "pen",
         about: "classic preset, two players, scripted schedule A of the reference (section 17): no kicks, no goals",
@@ -479,7 +490,7 @@ impl Scenario {
     pub fn env(&self) -> Option<AnyEnv> {
         match self.kind {
             Kind::Play { cfg, .. } => grid::Env::new(cfg).ok().map(Into::into),
-            Kind::TrainVsHandCoded { .. } | Kind::TrainPenPpo => None,
+            Kind::TrainVsHandCoded { .. } | Kind::TrainPenPpo | Kind::TrainPitchDdqnIrl => None,
             Kind::PenVersus { cfg, bot, .. } => pen_versus(cfg, bot).map(Into::into),
             Kind::PenPlay { cfg, .. } => pen::Env::new(cfg).ok().map(Into::into),
             Kind::PitchPlay { cfg, .. } => pitch::Env::new(cfg).ok().map(Into::into),
@@ -490,7 +501,7 @@ impl Scenario {
     pub fn render_every(&self) -> u32 {
         match self.kind {
             Kind::Play { every, .. } => every,
-            Kind::TrainVsHandCoded { .. } | Kind::TrainPenPpo => 0,
+            Kind::TrainVsHandCoded { .. } | Kind::TrainPenPpo | Kind::TrainPitchDdqnIrl => 0,
             Kind::PenVersus { every, .. } => every,
             Kind::PenPlay { every, .. } => every,
             Kind::PitchPlay { every, .. } => every,
@@ -521,6 +532,7 @@ impl Scenario {
     ) {
         match self.kind {
             Kind::TrainPenPpo => self.train_pen_ppo(&mut sink, runner),
+            Kind::TrainPitchDdqnIrl => self.train_pitch_ddqn_irl(&mut sink),
             Kind::Play {
                 cfg,
                 left,
@@ -897,6 +909,266 @@ impl Scenario {
             };
             sink(Record::Step(&rec));
         }
+    }
+}
+
+impl Scenario {
+    /// The pitch DDQN + IRL scenario. Header: the initial parameters' digest. One record per
+    /// training episode with `actions = [steps, outcome (0 goal, 1 conceded, 2 lost,
+    /// 3 offside, 4 out, 5 truncated), updates, shots]`, `rewards` = the bits of the
+    /// episode's mean basic return, learned-reward return, summed update losses, summed
+    /// mean Q and last ε, `digest` = FNV-1a of the parameters after it. Then one record
+    /// (`t = length`) for the projection: `actions` = each attacker's status after it (0
+    /// running, 1 converged, 2 stalled, 3 cap) and the greedy roll-outs' goals,
+    /// `rewards` = the bits of t(1) and t(2) per attacker, `digest` = FNV-1a of w(2) (the
+    /// four attackers' in order). μ_E, μ(0) and μ(1) are each two episodes from the default
+    /// start (seeds `derive_seed(seed, 100 + i)`, `200 + i`, `300 + i`).
+    fn train_pitch_ddqn_irl(&self, sink: &mut impl FnMut(Record<'_>)) {
+        use crate::learn::dqn::{self, Linear, Store};
+        use crate::learn::irl::{self, History, Projection, Status};
+        use crate::learn::{nstep, replay};
+        use crate::pitch::features::{Expectations, FEATURES};
+        use crate::policy::mlp;
+        use crate::train::pitch::{self as tp, Memory, Progress, Settings, Start, Trainer};
+        const K: usize = pitch::ATTACKERS;
+        const PARAMS: usize = (61 + 1) * 8 + (8 + 1) * 12;
+        const CAP: usize = 128;
+        const B: usize = 8;
+        const N: u32 = 4;
+        const WORK: usize = 2_048;
+        const ITERS: usize = 2;
+        let Ok(shape) = mlp::Shape::new(61, &[8], 12) else {
+            return;
+        };
+        let settings = Settings {
+            shape,
+            dqn: dqn::Config {
+                batch: B as u32,
+                lr: 1e-3,
+                ..dqn::Config::PAPER
+            },
+            gamma: 0.99,
+            n_step: N,
+            warmup: 20,
+            epsilon: Linear {
+                start: 1.0,
+                end: 0.1,
+                steps: 150,
+            },
+            target_every: 25,
+            update_every: 2,
+            replay: replay::Config::SCHAUL,
+            beta: Linear {
+                start: 0.4,
+                end: 1.0,
+                steps: 300,
+            },
+            capacity: CAP as u32,
+            keep: 0,
+            supervision: 0.0,
+        };
+        let z = settings.sizes();
+        if z.params != PARAMS || z.work > WORK || z.tree != 2 * CAP || z.ring_obs != K * 4 * 61 {
+            return;
+        }
+        let Ok(mut env) = pitch::Env::new(pitch::env::Config::DEFAULT) else {
+            return;
+        };
+        let gamma = settings.gamma;
+        // μ_E: the scripted attack; μ(0): random play; two episodes each.
+        let mut mu_e = Expectations::new();
+        for i in 0..2 {
+            env.reset(Rng::derive_seed(self.seed, 100 + i));
+            let Ok((d, _)) =
+                tp::discounted_episode(&mut env, gamma, |e| Ok(pitch::heuristic::actions(e)))
+            else {
+                return;
+            };
+            mu_e.add(&d);
+        }
+        let mu_e = mu_e.mean();
+        let random = |env: &mut pitch::Env, params: Option<&[f32]>, base: u64| {
+            let mut e = Expectations::new();
+            let mut goals = 0;
+            for i in 0..2 {
+                let (one, g) = tp::feature_expectations(
+                    env,
+                    &shape,
+                    params,
+                    &[],
+                    None,
+                    Rng::derive_seed(self.seed, base + i),
+                    gamma,
+                )
+                .ok()?;
+                goals += g;
+                let m = one.mean();
+                let mut d = pitch::features::Discounted::new(1.0);
+                d.push_features(&m);
+                e.add(&d);
+            }
+            Some((e.mean(), goals))
+        };
+        let Some((mu_0, _)) = random(&mut env, None, 200) else {
+            return;
+        };
+        let cfg = irl::Config {
+            epsilon: 0.1,
+            max_iters: ITERS as u32,
+        };
+        let mut hist = [[[0.0f32; ITERS * FEATURES]; 3]; K];
+        let mut hist_t = [[0.0f32; ITERS]; K];
+        let mut projections: [Option<Projection<'_>>; K] = [None, None, None, None];
+        for (((p, h), t), (e, m0)) in projections
+            .iter_mut()
+            .zip(hist.iter_mut())
+            .zip(hist_t.iter_mut())
+            .zip(mu_e.iter().zip(&mu_0))
+        {
+            let [mu, bar, w] = h;
+            let history = History {
+                mu,
+                mu_bar: bar,
+                w,
+                t,
+            };
+            *p = Projection::start(cfg, e, m0, history).ok();
+        }
+        let mut w = tp::NO_WEIGHTS;
+        let mut t1 = [0.0f32; K];
+        for k in 0..K {
+            let Some(p) = &projections[k] else { return };
+            w[k].copy_from_slice(p.w());
+            t1[k] = p.t();
+        }
+        // DDQN on R_basic + w(1)·φ.
+        let (mut params, mut target) = ([0.0f32; PARAMS], [0.0f32; PARAMS]);
+        let (mut m, mut v) = ([0.0f32; PARAMS], [0.0f32; PARAMS]);
+        let mut work = [0.0f32; WORK];
+        if tp::init(&shape, self.seed, &mut params, &mut target).is_err() {
+            return;
+        }
+        sink(Record::Header(self.header(trace::digest_f32s(&params))));
+        let (mut r_obs, mut r_next) = ([0.0f32; CAP * 61], [0.0f32; CAP * 61]);
+        let (mut r_act, mut r_rew, mut r_done) = ([0u32; CAP], [0.0f32; CAP], [0u8; CAP]);
+        let (mut r_disc, mut r_exp) = ([0.0f32; CAP], [0u32; CAP]);
+        let (mut sum, mut min) = ([0.0f64; 2 * CAP], [0.0f64; 2 * CAP]);
+        let mut ring_obs = [0.0f32; K * N as usize * 61];
+        let (mut ring_act, mut ring_rew) = ([0u32; K * N as usize], [0.0f32; K * N as usize]);
+        let mut ring_cur = [0u32; 2 * K];
+        let (mut b_obs, mut b_next) = ([0.0f32; B * 61], [0.0f32; B * 61]);
+        let (mut b_act, mut b_rew, mut b_done) = ([0u32; B], [0.0f32; B], [0u8; B]);
+        let (mut b_disc, mut b_exp) = ([0.0f32; B], [0u32; B]);
+        let (mut idx, mut wts, mut td) = ([0u32; B], [0.0f32; B], [0.0f32; B]);
+        let memory = Memory {
+            params: &mut params,
+            target: &mut target,
+            adam_m: &mut m,
+            adam_v: &mut v,
+            work: &mut work[..z.work],
+            replay: Store {
+                obs_dim: 61,
+                obs: &mut r_obs,
+                actions: &mut r_act,
+                rewards: &mut r_rew,
+                next_obs: &mut r_next,
+                done: &mut r_done,
+                discounts: &mut r_disc,
+                expert: &mut r_exp,
+            },
+            sum: &mut sum,
+            min: &mut min,
+            ring: nstep::Storage {
+                obs: &mut ring_obs,
+                actions: &mut ring_act,
+                rewards: &mut ring_rew,
+                cursors: &mut ring_cur,
+            },
+            batch: Store {
+                obs_dim: 61,
+                obs: &mut b_obs,
+                actions: &mut b_act,
+                rewards: &mut b_rew,
+                next_obs: &mut b_next,
+                done: &mut b_done,
+                discounts: &mut b_disc,
+                expert: &mut b_exp,
+            },
+            indices: &mut idx,
+            weights: &mut wts,
+            td: &mut td,
+        };
+        let Ok(mut trainer) = Trainer::new(settings, Progress::start(self.seed, &settings), memory)
+        else {
+            return;
+        };
+        for t in 0..self.length {
+            let Ok(ep) = trainer.episode(&mut env, Start::Default, &w) else {
+                return;
+            };
+            let outcome = match ep.outcome {
+                Some(pitch::env::Outcome::Goal) => 0,
+                Some(pitch::env::Outcome::Conceded) => 1,
+                Some(pitch::env::Outcome::Lost) => 2,
+                Some(pitch::env::Outcome::Offside) => 3,
+                Some(pitch::env::Outcome::Out) => 4,
+                _ => 5,
+            };
+            let n16 = |x: u32| x.min(u16::MAX as u32) as u16;
+            let rec = StepRecord {
+                t,
+                actions: [n16(ep.steps), outcome, n16(ep.updates), n16(ep.shots)]
+                    .into_iter()
+                    .collect(),
+                rewards: [
+                    ep.basic_return,
+                    ep.irl_return,
+                    ep.loss_sum,
+                    ep.q_sum,
+                    ep.epsilon,
+                ]
+                .iter()
+                .map(|x| x.to_bits())
+                .collect(),
+                status: 0,
+                digest: trace::digest_f32s(trainer.params()),
+                reset_seed: 0,
+            };
+            sink(Record::Step(&rec));
+        }
+        // μ(1) of the greedy network, one projection step per attacker.
+        let Some((mu_1, goals)) = random(&mut env, Some(trainer.params()), 300) else {
+            return;
+        };
+        let mut h = trace::Fnv64::new();
+        let mut codes = [0u16; K + 1];
+        let mut t2 = [0.0f32; K];
+        for k in 0..K {
+            let Some(p) = projections[k].as_mut() else {
+                return;
+            };
+            let Ok(status) = p.step(&mu_1[k]) else {
+                return;
+            };
+            codes[k] = match status {
+                Status::Running => 0,
+                Status::Converged => 1,
+                Status::Stalled => 2,
+                Status::Cap => 3,
+            };
+            t2[k] = p.t();
+            h.f32s(p.w());
+        }
+        codes[K] = goals.min(u16::MAX as u32) as u16;
+        let rec = StepRecord {
+            t: self.length,
+            actions: codes.into_iter().collect(),
+            rewards: t1.iter().chain(&t2).map(|x| x.to_bits()).collect(),
+            status: 0,
+            digest: h.finish(),
+            reset_seed: 0,
+        };
+        sink(Record::Step(&rec));
     }
 }
 

@@ -79,12 +79,17 @@ pub fn generate(s: &Scenario) -> Result<(Vec<u8>, String)> {
     .unwrap();
     writeln!(text, "# regenerate: soccerlab fixtures bless").unwrap();
     let ppo = s.name.contains("-train-ppo");
-    let training = s.name.contains("-train-") && !ppo;
+    let ddqn = s.name.contains("-train-ddqn");
+    let training = s.name.contains("-train-") && !ppo && !ddqn;
     if training {
         writeln!(text, "# one record per game: result (0 win, 1 loss, 2 draw), steps, epsilon, summed reward, Q-table digest").unwrap();
     }
     if ppo {
         writeln!(text, "# one record per update: games, wins as red, wins as blue, draws, losses; policy loss, value loss, entropy, approx KL, clip fraction, grad norm; parameters digest").unwrap();
+    }
+    if ddqn {
+        writeln!(text, "# one record per episode: steps, outcome (0 goal .. 5 truncated), updates, shots; mean basic return, learned return, summed losses, summed mean Q, epsilon; parameters digest").unwrap();
+        writeln!(text, "# last record: projection status per attacker (0 running, 1 converged, 2 stalled, 3 cap), roll-out goals; t(1) x 4, t(2) x 4; digest of w(2)").unwrap();
     }
     let mut render_iter = renders.into_iter().peekable();
     for r in &records {
@@ -97,7 +102,28 @@ pub fn generate(s: &Scenario) -> Result<(Vec<u8>, String)> {
                 writeln!(text, "    {line}").unwrap();
             }
         }
-        if ppo {
+        if ddqn {
+            let f: Vec<String> = r
+                .rewards
+                .iter()
+                .map(|b| format!("{:?}", f32::from_bits(*b)))
+                .collect();
+            let a: Vec<String> = r.actions.iter().map(|a| a.to_string()).collect();
+            let what = if r.t == h.steps {
+                "projection"
+            } else {
+                "episode"
+            };
+            writeln!(
+                text,
+                "{what} {:>3} [{}] [{}] {:016x}",
+                r.t,
+                a.join(" "),
+                f.join(" "),
+                r.digest
+            )
+            .unwrap();
+        } else if ppo {
             let f: Vec<String> = r
                 .rewards
                 .iter()

@@ -119,7 +119,9 @@ fn training_fixtures_replay_with_two_threads() {
     let mut checked = 0;
     for (name, bytes) in FIXTURES {
         let s = fixture::find(name).unwrap();
-        if !name.contains("-train-ppo") {
+        // The pitch DDQN scenario has no data-parallel jobs (one learner, sequential
+        // episodes): checked here too, so that a runner it ever takes keeps the bits.
+        if !(name.contains("-train-ppo") || name.contains("-train-ddqn")) {
             continue;
         }
         s.check_with(bytes, &mut scratch, &mut TwoThreads)

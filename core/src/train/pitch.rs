@@ -558,7 +558,8 @@ impl<'a> Trainer<'a> {
         let mut obs = [[0.0f32; OBS]; ATTACKERS];
         let mut next = [[0.0f32; OBS]; ATTACKERS];
         for (k, o) in obs.iter_mut().enumerate() {
-            env.observe(k, o).map_err(|_| Error::Memory("observation"))?;
+            env.observe(k, o)
+                .map_err(|_| Error::Memory("observation"))?;
         }
         let mut q = [0.0f32; ACTIONS];
         let mut r = [0.0f32; ATTACKERS];
@@ -653,7 +654,9 @@ impl<'a> Trainer<'a> {
         self.per
             .sample(&mut self.progress.sample, beta, idx, wts)
             .map_err(Error::Replay)?;
-        self.replay.gather(idx, &mut self.batch).map_err(Error::Dqn)?;
+        self.replay
+            .gather(idx, &mut self.batch)
+            .map_err(Error::Dqn)?;
         let view = self.batch.batch(b);
         let stats = if s.supervision > 0.0 {
             let mut sup = Supervision::new(s.supervision, ACTIONS, &self.batch.expert[..b])
@@ -740,7 +743,11 @@ pub fn feature_expectations(
         one(env, &mut e)?;
     }
     for (i, p) in starts.iter().enumerate() {
-        reset(env, Rng::derive_seed(seed, i as u64), Start::Frame(p, holder))?;
+        reset(
+            env,
+            Rng::derive_seed(seed, i as u64),
+            Start::Frame(p, holder),
+        )?;
         one(env, &mut e)?;
     }
     Ok((e, goals))

@@ -204,7 +204,8 @@ pub enum TrainAlgo {
 fn read_run_config(path: &std::path::Path) -> Result<soccerlab_std::pitch::train::RunConfig> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{} is not a pitch run configuration", path.display()))
+    serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a pitch run configuration", path.display()))
 }
 
 /// Runs a `pitch` subcommand.
@@ -239,7 +240,9 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
                     let text = std::fs::read_to_string(p)
                         .with_context(|| format!("reading {}", p.display()))?;
                     let w: soccerlab_std::pitch::irl::WeightsFile = serde_json::from_str(&text)
-                        .with_context(|| format!("{} is not a weights.json of `pitch irl`", p.display()))?;
+                        .with_context(|| {
+                            format!("{} is not a weights.json of `pitch irl`", p.display())
+                        })?;
                     cfg.weights = Some(w.weights);
                 }
                 (Some(_), _) => bail!("--weights is for --algo ddqn-irl"),
@@ -262,7 +265,11 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
                 last.map_or(0, |r| r.goals),
                 last.map_or(0, |r| r.window)
             );
-            println!("wrote {} (policy: qnet:{})", out.display(), out.join("qnet.slq").display());
+            println!(
+                "wrote {} (policy: qnet:{})",
+                out.display(),
+                out.join("qnet.slq").display()
+            );
             Ok(())
         }
         PitchCommand::Irl {
@@ -301,13 +308,31 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
                 "{} iterations in {:.1} s; per attacker (assister, shooter, 3rd, 4th): t = [{}], status [{}]",
                 state.iterations.len(),
                 t0.elapsed().as_secs_f64(),
-                cur.t.iter().map(|t| format!("{t:.4}")).collect::<Vec<_>>().join(", "),
-                cur.status.iter().map(|s| format!("{s:?}")).collect::<Vec<_>>().join(", ")
+                cur.t
+                    .iter()
+                    .map(|t| format!("{t:.4}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                cur.status
+                    .iter()
+                    .map(|s| format!("{s:?}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
-            if cur.status.iter().any(|s| *s == soccerlab_core::learn::irl::Status::Cap) {
-                println!("not converged within the cap of {iterations} iterations for some attackers: their last w is kept (every iteration is in iterations.csv)");
+            if cur
+                .status
+                .iter()
+                .any(|s| *s == soccerlab_core::learn::irl::Status::Cap)
+            {
+                println!(
+                    "not converged within the cap of {iterations} iterations for some attackers: their last w is kept (every iteration is in iterations.csv)"
+                );
             }
-            println!("wrote {} (weights: {})", out.display(), out.join("weights.json").display());
+            println!(
+                "wrote {} (weights: {})",
+                out.display(),
+                out.join("weights.json").display()
+            );
             Ok(())
         }
         PitchCommand::Demos {

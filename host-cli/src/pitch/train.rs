@@ -88,7 +88,10 @@ impl Folder {
             }
             None if self.last_print.elapsed().as_secs() >= 10 => {
                 self.last_print = Instant::now();
-                eprintln!("{what}: step {}/{}: {msg}", s.progress.steps, s.config.steps);
+                eprintln!(
+                    "{what}: step {}/{}: {msg}",
+                    s.progress.steps, s.config.steps
+                );
             }
             None => {}
         }
@@ -178,7 +181,8 @@ pub fn train_to_folder(
 ) -> Result<(RunState, f64)> {
     let ckpt = dir.join("state.slrun");
     let (mut state, prepared) = if resume {
-        let s = RunState::load(&ckpt).with_context(|| format!("cannot resume {}", dir.display()))?;
+        let s =
+            RunState::load(&ckpt).with_context(|| format!("cannot resume {}", dir.display()))?;
         if s.done() {
             bail!(
                 "{} is already complete ({} steps); nothing to resume",
@@ -252,7 +256,10 @@ impl IrlObserver for IrlFolder {
             let line = format!(
                 "iteration {}: t = [{}], roll-out goals {}/{}",
                 it.i,
-                it.t.iter().map(|t| format!("{t:.4}")).collect::<Vec<_>>().join(", "),
+                it.t.iter()
+                    .map(|t| format!("{t:.4}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
                 it.goals,
                 it.episodes
             );
@@ -285,7 +292,8 @@ pub fn irl_to_folder(
 ) -> Result<IrlState> {
     let ckpt = dir.join("state.slrun");
     let mut state = if resume {
-        let s = IrlState::load(&ckpt).with_context(|| format!("cannot resume {}", dir.display()))?;
+        let s =
+            IrlState::load(&ckpt).with_context(|| format!("cannot resume {}", dir.display()))?;
         if s.done()? {
             bail!("{} is already complete; nothing to resume", dir.display());
         }

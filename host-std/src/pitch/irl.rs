@@ -131,7 +131,10 @@ fn in_subset(subset: &str, d: &super::prep::Demo) -> Result<bool> {
     Ok(match subset {
         "train_goal" => !d.test && d.goal,
         "train" => !d.test,
-        _ => bail!("unknown IRL subset {:?} (known: train_goal, train)", crate::clip(subset)),
+        _ => bail!(
+            "unknown IRL subset {:?} (known: train_goal, train)",
+            crate::clip(subset)
+        ),
     })
 }
 
@@ -215,7 +218,8 @@ impl IrlState {
                 if p.status().is_done() {
                     break;
                 }
-                p.step(&it.mu[k]).map_err(|e| anyhow!("attacker {k}: {e}"))?;
+                p.step(&it.mu[k])
+                    .map_err(|e| anyhow!("attacker {k}: {e}"))?;
             }
             cur.w[k].copy_from_slice(p.w());
             cur.t[k] = p.t();
@@ -498,9 +502,9 @@ mod tests {
         assert_eq!(whole.sequences, 5);
         let w1 = whole.current().unwrap().w;
         // w(1) = μ_E − μ(0).
-        for k in 0..ATTACKERS {
-            for j in 0..FEATURES {
-                assert_eq!(w1[k][j], whole.mu_e[k][j] - whole.mu_0[k][j]);
+        for (k, row) in w1.iter().enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                assert_eq!(v, whole.mu_e[k][j] - whole.mu_0[k][j]);
             }
         }
         drive(&mut whole, &set, None, &mut Quiet).unwrap();

@@ -18,8 +18,8 @@
 
 pub mod demos;
 pub mod features;
-pub mod metrica;
 pub mod irl;
+pub mod metrica;
 pub mod prep;
 pub mod qnet;
 pub mod shotgrid;

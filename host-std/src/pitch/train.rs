@@ -147,11 +147,15 @@ impl RunConfig {
     /// The reward weights (zero unless `ddqn-irl`), checked.
     pub fn reward_weights(&self) -> Result<Weights> {
         match (&self.weights, self.algo) {
-            (None, Algo::DdqnIrl) => bail!("ddqn-irl needs the reward weights of a `pitch irl` run (--weights)"),
+            (None, Algo::DdqnIrl) => {
+                bail!("ddqn-irl needs the reward weights of a `pitch irl` run (--weights)")
+            }
             (None, _) => Ok(NO_WEIGHTS),
             (Some(w), _) => {
                 if w.len() != ATTACKERS || w.iter().any(|r| r.len() != FEATURES) {
-                    bail!("reward weights must be {ATTACKERS} rows of {FEATURES} (one per attacker and feature)");
+                    bail!(
+                        "reward weights must be {ATTACKERS} rows of {FEATURES} (one per attacker and feature)"
+                    );
                 }
                 let mut out = NO_WEIGHTS;
                 for (o, r) in out.iter_mut().zip(w) {
@@ -276,8 +280,14 @@ pub fn check_demos(set: &DemoSet) -> Result<()> {
     for (i, d) in set.sequences.iter().enumerate() {
         e.reset_to(0, &d.start, Some(1))
             .map_err(|err| anyhow!("demonstration {i} ({}): {err}", d.game))?;
-        if d.steps.iter().any(|s| s.actions.iter().any(|&a| a as u32 >= env::ACTIONS)) {
-            bail!("demonstration {i} ({}): an action past the 12 of the environment", d.game);
+        if d.steps
+            .iter()
+            .any(|s| s.actions.iter().any(|&a| a as u32 >= env::ACTIONS))
+        {
+            bail!(
+                "demonstration {i} ({}): an action past the 12 of the environment",
+                d.game
+            );
         }
     }
     Ok(())
@@ -486,7 +496,8 @@ impl RunState {
             if prepared.demo.is_empty() {
                 bail!("dqaas needs demonstrations (none in the training split)");
             }
-            u32::try_from(prepared.demo.len()).map_err(|_| anyhow!("too many demonstration rows"))?
+            u32::try_from(prepared.demo.len())
+                .map_err(|_| anyhow!("too many demonstration rows"))?
         } else {
             0
         };
@@ -749,7 +760,8 @@ pub fn drive(
                 let start = if prepared.starts.is_empty() {
                     Start::Default
                 } else {
-                    let i = Rng::stream(seed, 0, Purpose::SCRIPT).below(prepared.starts.len() as u32);
+                    let i =
+                        Rng::stream(seed, 0, Purpose::SCRIPT).below(prepared.starts.len() as u32);
                     Start::Frame(&prepared.starts[i as usize], Some(1))
                 };
                 let ep = t.episode(&mut env, start, &w).map_err(|err| {
@@ -771,8 +783,8 @@ pub fn drive(
                 p.loss += ep.loss_sum;
                 p.mean_q += ep.q_sum;
                 p.extra += ep.extra_sum;
-                let row_updates = shadow.progress.updates
-                    - shadow.rows.last().map_or(0, |r| r.updates);
+                let row_updates =
+                    shadow.progress.updates - shadow.rows.last().map_or(0, |r| r.updates);
                 let done_row = shadow.progress.steps / LOG_EVERY
                     > shadow.rows.last().map_or(0, |r| r.steps / LOG_EVERY)
                     || shadow.progress.steps >= state.config.steps;
@@ -969,12 +981,19 @@ mod dqaas_tests {
         assert_eq!(s.replay.expert[..4], [5, 5, 5, 5]);
         drive(&mut s, &prep, None, &mut Silent).unwrap();
         // The demonstrations are still there, and the supervised term was paid.
-        assert_eq!(s.replay.expert[..100], prep.demo.iter().map(|r| r.action).collect::<Vec<_>>()[..]);
+        assert_eq!(
+            s.replay.expert[..100],
+            prep.demo.iter().map(|r| r.action).collect::<Vec<_>>()[..]
+        );
         assert!(s.replay.expert[100..].iter().all(|&e| e == dqn::NO_EXPERT));
         assert!(s.rows.iter().any(|r| r.extra > 0.0));
         // The shot step terminates with the shot and goal reward.
         // (one 1-step row per attacker and sequence: the shot step itself).
-        let shots = prep.demo.iter().filter(|r| r.done && r.reward == 11.0).count();
+        let shots = prep
+            .demo
+            .iter()
+            .filter(|r| r.done && r.reward == 11.0)
+            .count();
         assert_eq!(shots, 4 * 5);
         // n = 4 over 5 steps: step 0 leaves with a bootstrap, steps 1..5 at the end.
         assert_eq!(prep.demo.iter().filter(|r| !r.done).count(), 4 * 5);
