@@ -17,6 +17,7 @@
 
 mod envs;
 mod pypolicy;
+mod pyqnet;
 mod vec;
 
 use envs::Envs;
@@ -543,6 +544,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vec::PyVecEnv>()?;
     m.add_class::<pypolicy::PyPolicy>()?;
     m.add_class::<pypolicy::PyElo>()?;
+    m.add_class::<pyqnet::PyQNet>()?;
     m.add_function(wrap_pyfunction!(pypolicy::elo_expected, m)?)?;
     m.add_function(wrap_pyfunction!(fixtures, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;

@@ -167,3 +167,38 @@ def test_elo_follows_the_core():
         elo.game(0, 5, 1.0)
     with pytest.raises(ValueError):
         elo.game(0, 1, 0.7)
+
+
+def test_a_trained_pitch_q_network_acts_on_pitch_observations(tmp_path):
+    # A tiny DDQN run by the CLI (default start, a few hundred steps), loaded from Python:
+    # its greedy actions are the argmax of its Q-values on the environment's observations.
+    cfg = {
+        "algo": "ddqn", "steps": 300, "seed": 1, "hidden": [16], "batch": 16, "lr": 1e-3,
+        "gamma": 0.99, "n_step": 4, "warmup": 50, "epsilon_start": 1.0, "epsilon_end": 0.1,
+        "epsilon_steps": 200, "target_every": 100, "update_every": 2, "capacity": 2000,
+        "alpha": 0.6, "beta0": 0.4, "lambda1": 0.04, "lambda2": 1.0,
+        "checkpoint_every": 100, "weights": None,
+    }
+    c = tmp_path / "cfg.json"
+    c.write_text(__import__("json").dumps(cfg))
+    out = tmp_path / "run"
+    subprocess.run(
+        [cli(), "pitch", "train", "--algo", "ddqn", "--out", str(out), "--steps", "300",
+         "--config", str(c)],
+        check=True, capture_output=True,
+    )
+    q = soccerlab.QNet.load(str(out))
+    assert q.algo == "ddqn" and q.hidden == [16] and q.steps >= 300
+    assert len(q.weights) == 4 and all(len(w) == 26 for w in q.weights)
+    env = Env.pitch()
+    env.reset(3)
+    obs = env.observe_all()
+    acts = q.act_batch(obs)
+    for k in range(4):
+        values = q.q_values(obs[k])
+        assert values.shape == (12,)
+        assert acts[k] == int(np.argmax(values)) == q.act(obs[k])
+    with pytest.raises(ValueError):
+        q.act(np.zeros(60, dtype=np.float32))
+    with pytest.raises(ValueError):
+        soccerlab.QNet.load(str(tmp_path / "cfg.json"))

@@ -125,9 +125,11 @@ pub enum PitchCommand {
         /// The method: ddqn, ddqn-irl or dqaas.
         #[arg(long, value_enum)]
         algo: TrainAlgo,
-        /// A demonstration set (demos.sldm from `pitch demos`).
+        /// A demonstration set (demos.sldm from `pitch demos`): episodes start from its
+        /// training split's reception frames. Without it (ddqn, ddqn-irl), from the
+        /// environment's default start.
         #[arg(long)]
-        demos: PathBuf,
+        demos: Option<PathBuf>,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
@@ -251,9 +253,21 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
                 }
                 _ => {}
             }
-            let set = pitch::train::load_demos(&demos)?;
-            let (state, wall) =
-                pitch::train::train_to_folder(&cfg, &set, &out, resume, force, ui.progress)?;
+            let set = match &demos {
+                Some(p) => Some(pitch::train::load_demos(p)?),
+                None if algo == Algo::Dqaas => {
+                    bail!("--algo dqaas needs --demos (the demonstrations go into the replay)")
+                }
+                None => None,
+            };
+            let (state, wall) = pitch::train::train_to_folder(
+                &cfg,
+                set.as_ref(),
+                &out,
+                resume,
+                force,
+                ui.progress,
+            )?;
             let last = state.rows.last();
             println!(
                 "{}: {} steps, {} episodes, {} updates in {:.1} s of this process; last 1,000 steps: {} goals in {} episodes",

@@ -169,11 +169,18 @@ pub fn load_demos(path: &Path) -> Result<DemoSet> {
         .with_context(|| format!("reading the demonstrations {}", path.display()))
 }
 
+fn prepare(set: Option<&DemoSet>, config: &RunConfig) -> Result<train::Prepared> {
+    match set {
+        Some(s) => train::prepare(s, config),
+        None => Ok(train::Prepared::default()),
+    }
+}
+
 /// `pitch train`: trains into `dir` (fresh, or `resume`), returns the state and the wall
 /// time of this process.
 pub fn train_to_folder(
     config: &RunConfig,
-    set: &DemoSet,
+    set: Option<&DemoSet>,
     dir: &Path,
     resume: bool,
     force: bool,
@@ -190,12 +197,12 @@ pub fn train_to_folder(
                 s.progress.steps
             );
         }
-        let p = train::prepare(set, &s.config)?;
+        let p = prepare(set, &s.config)?;
         (s, p)
     } else {
         config.settings(0)?;
         config.reward_weights()?;
-        let p = train::prepare(set, config)?;
+        let p = prepare(set, config)?;
         (RunState::new(config, &p)?, p)
     };
     fsutil::prepare_run_dir(dir, resume, force)?;

@@ -9,7 +9,8 @@ Three systems, one engine (see the repository's README):
 ``soccerlab.Env`` and ``soccerlab.VecEnv`` are the core's environments as they are (every
 agent's action each step, NumPy rewards and observations). ``soccerlab.Policy`` loads a
 trained Pen Football policy (``soccerlab pen train`` writes them) and acts on NumPy
-observations; ``soccerlab.Elo`` rates players. ``soccerlab.gym`` has Gymnasium
+observations; ``soccerlab.QNet`` loads a trained pitch Q-network (``soccerlab pitch train``
+writes ``qnet.slq``) and acts greedily on pitch observations; ``soccerlab.Elo`` rates players. ``soccerlab.gym`` has Gymnasium
 environments for the single-agent settings and ``soccerlab.pettingzoo`` PettingZoo parallel
 environments for the multi-agent ones; both are imported lazily, so NumPy is the only
 required dependency. Importing ``soccerlab`` registers the Gymnasium ids (``soccerlab/...``)
@@ -23,6 +24,7 @@ from ._core import (
     Elo,
     Env,
     Policy,
+    QNet,
     VecEnv,
     __version__,
     copy_root,
@@ -37,6 +39,7 @@ __all__ = [
     "Elo",
     "Env",
     "Policy",
+    "QNet",
     "VecEnv",
     "__version__",
     "copy_root",

@@ -409,6 +409,9 @@ pub struct RunState {
     pub config: RunConfig,
     /// Demonstration rows in the replay (DQAAS).
     pub keep: u32,
+    /// Episode start frames the run draws from (0: the default start); a resume must be
+    /// given the same demonstrations.
+    pub starts: u32,
     /// The core's counters and streams.
     pub progress: Progress,
     /// Online parameters.
@@ -511,6 +514,7 @@ impl RunState {
         let mut state = RunState {
             config: config.clone(),
             keep,
+            starts: prepared.starts.len() as u32,
             progress: Progress::start(config.seed, &settings),
             params,
             target,
@@ -745,6 +749,13 @@ pub fn drive(
 ) -> Result<()> {
     let settings = state.validate()?;
     let w = state.config.reward_weights()?;
+    if prepared.starts.len() != state.starts as usize {
+        bail!(
+            "the run started from {} demonstration frames, these demonstrations give {}: resume with the same --demos",
+            state.starts,
+            prepared.starts.len()
+        );
+    }
     let stop = until.map_or(state.config.steps, |u| u.min(state.config.steps));
     let mut env = env::Env::new(env::Config::DEFAULT).map_err(|e| anyhow!("{e}"))?;
     let every = state.config.checkpoint_every;
