@@ -57,7 +57,7 @@ enum Kind {
     /// Train a small Pen Football PPO agent against `atul` on both sides
     /// ([`crate::train::pen::update`]): one record per update.
     TrainPenPpo,
-    /// A short pitch DDQN run on the first projection-IRL weights, then one IRL step
+    /// A short pitch DDQN run on the first projection-IRL weights (unit norm), then one IRL step
     /// ([`crate::train::pitch`]): one record per episode and one for the projection.
     TrainPitchDdqnIrl,
     /// Step a Pen Football environment whose blue is a built-in bot (the versus wrapper);
@@ -292,7 +292,7 @@ pub const SCENARIOS: &[Scenario] = &[
     Scenario {
         name: "pitch-default-train-ddqn-irl",
         env: "pitch",
-        about: "pitch 4 v 8 default start: mu_E of the scripted attack, mu(0) of random play, w(1) = mu_E - mu(0); DDQN (61-8-12, batch 8, 4-step returns, prioritized replay of 128) on R_basic + w(1).phi for 10 episodes; mu(1) of its greedy play and one projection step per attacker",
+        about: "pitch 4 v 8 default start: mu_E of the scripted attack, mu(0) of random play, w(1) = mu_E - mu(0); DDQN (61-8-12, batch 8, 4-step returns, prioritized replay of 128) on R_basic + w(1).phi / |w(1)| for 10 episodes; mu(1) of its greedy play and one projection step per attacker",
         seed: 41,
         length: 10,
         kind: Kind::TrainPitchDdqnIrl,
@@ -1041,6 +1041,7 @@ impl Scenario {
             w[k].copy_from_slice(p.w());
             t1[k] = p.t();
         }
+        let w = tp::unit_weights(&w);
         // DDQN on R_basic + w(1)·φ.
         let (mut params, mut target) = ([0.0f32; PARAMS], [0.0f32; PARAMS]);
         let (mut m, mut v) = ([0.0f32; PARAMS], [0.0f32; PARAMS]);
@@ -1097,6 +1098,7 @@ impl Scenario {
             indices: &mut idx,
             weights: &mut wts,
             td: &mut td,
+            trace: None,
         };
         let Ok(mut trainer) = Trainer::new(settings, Progress::start(self.seed, &settings), memory)
         else {

@@ -77,6 +77,28 @@ pub type Weights = [[f32; FEATURES]; ATTACKERS];
 /// No learned reward: plain DDQN.
 pub const NO_WEIGHTS: Weights = [[0.0; FEATURES]; ATTACKERS];
 
+/// Each attacker's weights scaled to unit L2 norm (a zero row stays zero): the reward
+/// `w·φ` of the projection method's setting `‖w‖₂ ≤ 1` (`reference/pitch-irl.md` §8). The raw
+/// `w = μ_E − μ̄` has the scale of the discounted feature sums (tens), which would swamp the
+/// basic reward; the direction, which is all the projection fixes, is kept. The norm is
+/// summed in `f64` in index order, each weight divided by it in `f64` and rounded once.
+pub fn unit_weights(w: &Weights) -> Weights {
+    let mut out = NO_WEIGHTS;
+    for (o, row) in out.iter_mut().zip(w) {
+        let mut sq = 0.0f64;
+        for &v in row {
+            sq += v as f64 * v as f64;
+        }
+        let n = crate::math::sqrt_f64(sq);
+        if n > 0.0 {
+            for (x, &v) in o.iter_mut().zip(row) {
+                *x = (v as f64 / n) as f32;
+            }
+        }
+    }
+    out
+}
+
 /// The run's hyperparameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
@@ -240,6 +262,22 @@ pub struct Memory<'a> {
     pub weights: &'a mut [f32],
     /// New TD errors.
     pub td: &'a mut [f32],
+    /// Where the last episode's transitions went, for DQAAS's DTW supervision (`None`:
+    /// not recorded).
+    pub trace: Option<Trace<'a>>,
+}
+
+/// The last episode's record (each slice sized for episodes of up to `max_steps` steps).
+#[derive(Debug)]
+pub struct Trace<'a> {
+    /// `ATTACKERS × max_steps`: the replay row of attacker `k`'s step `t` at
+    /// `k·max_steps + t`.
+    pub slots: &'a mut [u32],
+    /// `max_steps × ATTACKERS × 2`: attacker `k`'s position (GRF units) before step `t` at
+    /// `(t·ATTACKERS + k)·2`.
+    pub positions: &'a mut [f32],
+    /// The longest episode recorded.
+    pub max_steps: usize,
 }
 
 /// The scalar state of a run between episodes (with the [`Memory`] contents, the whole of
@@ -411,6 +449,7 @@ pub struct Trainer<'a> {
     indices: &'a mut [u32],
     weights: &'a mut [f32],
     td: &'a mut [f32],
+    trace: Option<Trace<'a>>,
 }
 
 fn check(what: &'static str, needed: usize, got: usize) -> Result<(), Error> {
@@ -445,7 +484,16 @@ impl<'a> Trainer<'a> {
             indices,
             weights,
             td,
+            trace,
         } = memory;
+        if let Some(t) = &trace {
+            check("trace slots", ATTACKERS * t.max_steps, t.slots.len())?;
+            check(
+                "trace positions",
+                ATTACKERS * 2 * t.max_steps,
+                t.positions.len(),
+            )?;
+        }
         check("params", z.params, params.len())?;
         check("target", z.params, target.len())?;
         check("adam_m", z.params, adam_m.len())?;
@@ -499,6 +547,7 @@ impl<'a> Trainer<'a> {
             indices,
             weights,
             td,
+            trace,
         })
     }
 
@@ -543,6 +592,36 @@ impl<'a> Trainer<'a> {
         self.replay.write(slot, t, expert).map_err(Error::Dqn)
     }
 
+    /// The last episode's trace (if recorded): the attackers' positions before each step,
+    /// `steps × ATTACKERS × 2` values (the [`Trace`] layout).
+    pub fn trace_positions(&self, steps: usize) -> Option<&[f32]> {
+        let t = self.trace.as_ref()?;
+        t.positions.get(..steps * ATTACKERS * 2)
+    }
+
+    /// DQAAS's adaptive supervision of the last episode: `expert[t]` becomes the expert
+    /// action of attacker `k`'s transition of step `t` (`expert.len()` = the episode's
+    /// steps; e.g. [`crate::learn::dqaas::aligned_actions`] against a demonstration).
+    pub fn supervise(&mut self, k: usize, expert: &[u32]) -> Result<(), Error> {
+        let Some(t) = &self.trace else {
+            return Err(Error::Memory("trace (not recorded)"));
+        };
+        if k >= ATTACKERS || expert.len() > t.max_steps {
+            return Err(Error::Memory("supervision"));
+        }
+        if expert.iter().any(|&a| a as usize >= ACTIONS) {
+            return Err(Error::Supervision);
+        }
+        for (i, &a) in expert.iter().enumerate() {
+            let slot = t.slots[k * t.max_steps + i] as usize;
+            if slot >= self.replay.capacity() {
+                return Err(Error::Memory("trace slots"));
+            }
+            self.replay.expert[slot] = a;
+        }
+        Ok(())
+    }
+
     /// Plays one episode from `start` with reward weights `w`, learning as it goes (module
     /// docs). On error the run must resume from its last saved progress.
     pub fn episode(
@@ -552,8 +631,14 @@ impl<'a> Trainer<'a> {
         w: &Weights,
     ) -> Result<Episode, Error> {
         let seed = self.progress.episode_seed(self.progress.episodes);
+        if let Some(t) = &self.trace
+            && t.max_steps < env.config().max_steps as usize
+        {
+            return Err(Error::Memory("trace (shorter than the episodes)"));
+        }
         reset(env, seed, start)?;
         let s = self.settings;
+        let mut emitted = [0usize; ATTACKERS];
         let mut ep = Episode::default();
         let mut obs = [[0.0f32; OBS]; ATTACKERS];
         let mut next = [[0.0f32; OBS]; ATTACKERS];
@@ -572,7 +657,14 @@ impl<'a> Trainer<'a> {
                 mlp::forward_one(&s.shape, self.params, o, &mut q).map_err(Error::Shape)?;
                 *a = dqn::epsilon_greedy(&q, eps, &mut self.progress.explore);
             }
-            features::extract_all(&env.positions(), &mut phi);
+            let pos = env.positions();
+            features::extract_all(&pos, &mut phi);
+            if let Some(tr) = self.trace.as_mut() {
+                let at = ep.steps as usize * ATTACKERS * 2;
+                for (k, a) in pos.attackers.iter().enumerate() {
+                    tr.positions[at + 2 * k..at + 2 * k + 2].copy_from_slice(a);
+                }
+            }
             let status = env.step(&actions, &mut r).map_err(Error::Step)?;
             if env.events().shot.is_some() {
                 ep.shots += 1;
@@ -592,6 +684,8 @@ impl<'a> Trainer<'a> {
                 basic += r[k];
                 learned += extra;
                 let (per, replay) = (&mut self.per, &mut self.replay);
+                let mut trace = self.trace.as_mut();
+                let count = &mut emitted[k];
                 let mut failed = None;
                 self.nstep
                     .push(
@@ -606,6 +700,10 @@ impl<'a> Trainer<'a> {
                             if let Err(e) = replay.write(slot, &t, NO_EXPERT) {
                                 failed = Some(e);
                             }
+                            if let Some(tr) = trace.as_mut() {
+                                tr.slots[k * tr.max_steps + *count] = slot;
+                            }
+                            *count += 1;
                         },
                     )
                     .map_err(Error::NStep)?;

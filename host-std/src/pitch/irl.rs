@@ -17,7 +17,10 @@
 //! An attacker whose iteration is over keeps its last `w` while the others go on (one
 //! network trains on all four rewards). Every iteration's `w`, `t`, `μ` and `μ̄` is kept.
 //! The learned weights `w*[k]` are each attacker's last `w`; DDQN_IRL is
-//! `pitch train --algo ddqn-irl` on them.
+//! `pitch train --algo ddqn-irl` on them. The reward of every DDQN run uses each attacker's
+//! `w` scaled to unit L2 norm ([`tp::unit_weights`], §8's `‖w‖₂ ≤ 1`): the raw
+//! `w = μ_E − μ̄` has the scale of the discounted sums (tens) and would swamp `R_basic`.
+//! `iterations.csv` keeps the raw `w`; `weights.json` has both.
 //!
 //! The state ([`IrlState`], kind `PIRL`) holds the finished iterations and the DDQN run in
 //! progress, so a killed loop resumes bit for bit; the projections are recomputed from
@@ -302,7 +305,7 @@ pub fn drive(
                 let mut cfg = state.config.train.clone();
                 cfg.algo = Algo::DdqnIrl;
                 cfg.seed = Rng::derive_seed(state.config.train.seed, i as u64);
-                cfg.weights = Some(rows(&cur.w));
+                cfg.weights = Some(rows(&tp::unit_weights(&cur.w)));
                 let p = prepared.get_or_insert(train::prepare(set, &cfg)?);
                 RunState::new(&cfg, p)?
             }
@@ -363,8 +366,11 @@ pub fn drive(
 pub struct WeightsFile {
     /// The feature names.
     pub features: Vec<String>,
-    /// `w*` per attacker slot (assister, shooter, attacker3, attacker4).
+    /// `w* / ‖w*‖₂` per attacker slot (assister, shooter, attacker3, attacker4): the reward
+    /// weights DDQN_IRL trains on.
     pub weights: Vec<Vec<f32>>,
+    /// `w*` as the projection left it (`t = ‖w*‖₂`).
+    pub raw: Vec<Vec<f32>>,
     /// `t` per attacker.
     pub t: Vec<f32>,
     /// The status per attacker.
@@ -382,7 +388,8 @@ impl IrlState {
                 .iter()
                 .map(|s| s.to_string())
                 .collect(),
-            weights: rows(&c.w),
+            weights: rows(&tp::unit_weights(&c.w)),
+            raw: rows(&c.w),
             t: c.t.to_vec(),
             status: c.status.iter().map(|s| format!("{s:?}")).collect(),
             iterations: self.iterations.len() as u32,

@@ -21,8 +21,11 @@
 //! pays `shot` (× the grid cell) and `goal` if it scored, to all four (team credit);
 //! the shot step terminates. The supervised cross-entropy (λ₁ = 0.04) applies to those
 //! rows; the L2 term (λ₂ = 1.00, sum over every weight and bias) to the whole network.
-//! The DTW-aligned supervision of the agent's own transitions is not implemented (agent
-//! transitions carry no expert action).
+//! The agent's own transitions are supervised too (Fujii et al.'s adaptive supervision):
+//! after each episode, each attacker's positions before each step are aligned by DTW
+//! (Euclidean, GRF units) with the same attacker's positions in the demonstration the
+//! episode started from, and each transition gets the demonstrated action of its
+//! DTW-nearest demonstration step ([`dqaas::aligned_actions`]) as its expert action.
 
 use super::demos::DemoSet;
 use crate::checkpoint;
@@ -237,8 +240,35 @@ impl RunConfig {
 pub struct Prepared {
     /// Reception frames of the training split (episode starts).
     pub starts: Vec<Positions>,
+    /// DQAAS: each start's demonstration, per attacker (empty otherwise).
+    pub tracks: Vec<Track>,
     /// DQAAS's demonstration transitions, in order (empty unless prepared for DQAAS).
     pub demo: Vec<DemoRow>,
+}
+
+/// One demonstration's attackers, for the DTW supervision.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Track {
+    /// Per attacker, the positions of every step (`T′ × 2`, GRF units).
+    pub positions: [Vec<f32>; ATTACKERS],
+    /// Per attacker, the demonstrated action of every step.
+    pub actions: [Vec<u32>; ATTACKERS],
+}
+
+/// The training split's demonstrations as DTW tracks (the order of [`train_starts`]).
+pub fn train_tracks(set: &DemoSet) -> Vec<Track> {
+    set.sequences
+        .iter()
+        .filter(|d| !d.test)
+        .map(|d| {
+            let mut t = Track::default();
+            for k in 0..ATTACKERS {
+                t.positions[k] = d.steps.iter().flat_map(|s| s.pos.attackers[k]).collect();
+                t.actions[k] = d.steps.iter().map(|s| s.actions[k] as u32).collect();
+            }
+            t
+        })
+        .collect()
 }
 
 /// One demonstration transition (an n-step transition with its expert action).
@@ -636,6 +666,13 @@ struct Live {
     indices: Vec<u32>,
     weights: Vec<f32>,
     td: Vec<f32>,
+    trace_slots: Vec<u32>,
+    trace_positions: Vec<f32>,
+}
+
+/// The longest episode of the environment (its `max_steps`).
+fn max_steps() -> usize {
+    env::Config::DEFAULT.max_steps as usize
 }
 
 impl Live {
@@ -663,6 +700,16 @@ impl Live {
             indices: vec![0; z.batch_rows],
             weights: vec![0.0; z.batch_rows],
             td: vec![0.0; z.batch_rows],
+            trace_slots: if s.config.algo == Algo::Dqaas {
+                vec![0; ATTACKERS * max_steps()]
+            } else {
+                Vec::new()
+            },
+            trace_positions: if s.config.algo == Algo::Dqaas {
+                vec![0.0; ATTACKERS * 2 * max_steps()]
+            } else {
+                Vec::new()
+            },
         }
     }
 
@@ -686,6 +733,11 @@ impl Live {
             indices: &mut self.indices,
             weights: &mut self.weights,
             td: &mut self.td,
+            trace: (!self.trace_slots.is_empty()).then(|| tp::Trace {
+                slots: &mut self.trace_slots,
+                positions: &mut self.trace_positions,
+                max_steps: max_steps(),
+            }),
         };
         Trainer::new(*settings, progress, memory).map_err(|e| anyhow!("{e}"))
     }
@@ -768,12 +820,12 @@ pub fn drive(
             while shadow.progress.steps < next_ckpt.min(stop) {
                 let e = shadow.progress.episodes;
                 let seed = shadow.progress.episode_seed(e);
-                let start = if prepared.starts.is_empty() {
-                    Start::Default
+                let (start, index) = if prepared.starts.is_empty() {
+                    (Start::Default, None)
                 } else {
-                    let i =
-                        Rng::stream(seed, 0, Purpose::SCRIPT).below(prepared.starts.len() as u32);
-                    Start::Frame(&prepared.starts[i as usize], Some(1))
+                    let i = Rng::stream(seed, 0, Purpose::SCRIPT)
+                        .below(prepared.starts.len() as u32) as usize;
+                    (Start::Frame(&prepared.starts[i], Some(1)), Some(i))
                 };
                 let ep = t.episode(&mut env, start, &w).map_err(|err| {
                     anyhow!(
@@ -782,6 +834,11 @@ pub fn drive(
                         state.progress.steps
                     )
                 })?;
+                if let (Some(i), Some(track)) = (index, index.and_then(|i| prepared.tracks.get(i)))
+                {
+                    supervise(&mut t, ep.steps as usize, track)
+                        .with_context(|| format!("DTW supervision of episode {e} (start {i})"))?;
+                }
                 shadow.progress = t.progress();
                 let p = &mut shadow.pending;
                 p.window += 1;
@@ -828,6 +885,35 @@ pub fn drive(
     Ok(())
 }
 
+/// DQAAS's adaptive supervision of the episode just played (module docs).
+fn supervise(t: &mut Trainer<'_>, steps: usize, track: &Track) -> Result<()> {
+    let all = t
+        .trace_positions(steps)
+        .ok_or_else(|| anyhow!("no trace recorded"))?
+        .to_vec();
+    let mut agent = vec![0.0f32; 2 * steps];
+    let mut out = vec![0u32; steps];
+    for k in 0..ATTACKERS {
+        for s in 0..steps {
+            let at = (s * ATTACKERS + k) * 2;
+            agent[2 * s..2 * s + 2].copy_from_slice(&all[at..at + 2]);
+        }
+        let mut scratch = vec![0.0f32; 2 * track.actions[k].len()];
+        dqaas::aligned_actions(
+            &agent,
+            &track.positions[k],
+            &track.actions[k],
+            2,
+            soccerlab_core::learn::dtw::Cost::Euclidean,
+            &mut scratch,
+            &mut out,
+        )
+        .map_err(|e| anyhow!("{e}"))?;
+        t.supervise(k, &out).map_err(|e| anyhow!("{e}"))?;
+    }
+    Ok(())
+}
+
 /// `metrics.csv`.
 pub fn metrics_csv(rows: &[Row]) -> String {
     let mut s = String::from(
@@ -868,12 +954,19 @@ pub fn prepare(set: &DemoSet, config: &RunConfig) -> Result<Prepared> {
     if starts.is_empty() {
         bail!("the demonstration set has no training-split sequences");
     }
-    let demo = if config.algo == Algo::Dqaas {
-        demo_rows(set, config.gamma, config.n_step)?
+    let (demo, tracks) = if config.algo == Algo::Dqaas {
+        (
+            demo_rows(set, config.gamma, config.n_step)?,
+            train_tracks(set),
+        )
     } else {
-        Vec::new()
+        (Vec::new(), Vec::new())
     };
-    Ok(Prepared { starts, demo })
+    Ok(Prepared {
+        starts,
+        tracks,
+        demo,
+    })
 }
 
 #[cfg(test)]
@@ -996,7 +1089,9 @@ mod dqaas_tests {
             s.replay.expert[..100],
             prep.demo.iter().map(|r| r.action).collect::<Vec<_>>()[..]
         );
-        assert!(s.replay.expert[100..].iter().all(|&e| e == dqn::NO_EXPERT));
+        // Every agent transition got its DTW-aligned demonstration action.
+        let len = s.progress.replay_len as usize;
+        assert!(len > 100 && s.replay.expert[100..len].iter().all(|&e| e < 12));
         assert!(s.rows.iter().any(|r| r.extra > 0.0));
         // The shot step terminates with the shot and goal reward.
         // (one 1-step row per attacker and sequence: the shot step itself).
@@ -1008,5 +1103,40 @@ mod dqaas_tests {
         assert_eq!(shots, 4 * 5);
         // n = 4 over 5 steps: step 0 leaves with a bootstrap, steps 1..5 at the end.
         assert_eq!(prep.demo.iter().filter(|r| !r.done).count(), 4 * 5);
+    }
+}
+
+#[cfg(test)]
+mod dqaas_resume_tests {
+    use super::tests_support::*;
+    use super::*;
+
+    #[test]
+    fn a_dqaas_run_from_demonstrations_resumes_bit_for_bit() {
+        let set = crate::pitch::irl::tests_support::tiny_set();
+        let cfg = tiny(Algo::Dqaas, 400);
+        let prep = prepare(&set, &cfg).unwrap();
+        let mut whole = RunState::new(&cfg, &prep).unwrap();
+        drive(&mut whole, &prep, None, &mut Silent).unwrap();
+        let mut part = RunState::new(&cfg, &prep).unwrap();
+        drive(&mut part, &prep, Some(160), &mut Silent).unwrap();
+        assert!(part.progress.steps < 400);
+        let b = checkpoint::encode(KIND, &part).unwrap();
+        let mut resumed: RunState = checkpoint::decode(&b, KIND, "part").unwrap();
+        // Resuming with other demonstrations is refused.
+        assert!(
+            drive(
+                &mut resumed.clone(),
+                &Prepared::default(),
+                None,
+                &mut Silent
+            )
+            .is_err()
+        );
+        drive(&mut resumed, &prep, None, &mut Silent).unwrap();
+        assert_eq!(
+            checkpoint::encode(KIND, &resumed).unwrap(),
+            checkpoint::encode(KIND, &whole).unwrap()
+        );
     }
 }
