@@ -335,8 +335,7 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
             );
             if cur
                 .status
-                .iter()
-                .any(|s| *s == soccerlab_core::learn::irl::Status::Cap)
+                .contains(&soccerlab_core::learn::irl::Status::Cap)
             {
                 println!(
                     "not converged within the cap of {iterations} iterations for some attackers: their last w is kept (every iteration is in iterations.csv)"
