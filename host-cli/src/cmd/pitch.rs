@@ -133,12 +133,13 @@ pub enum PitchCommand {
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
-        /// Environment steps (the run ends at the first episode end from then on).
-        #[arg(long, default_value_t = 20_000)]
-        steps: u64,
-        /// Seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
+        /// Environment steps (the run ends at the first episode end from then on) [default:
+        /// 20000].
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Seed [default: 1].
+        #[arg(long)]
+        seed: Option<u64>,
         /// ddqn-irl: the learned weights (weights.json of a `pitch irl` run).
         #[arg(long)]
         weights: Option<PathBuf>,
@@ -230,6 +231,25 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
                 TrainAlgo::DdqnIrl => Algo::DdqnIrl,
                 TrainAlgo::Dqaas => Algo::Dqaas,
             };
+            if resume {
+                // A resumed run keeps its own configuration; flags that disagree are refused.
+                let st = soccerlab_std::pitch::train::RunState::load(&out.join("state.slrun"))
+                    .with_context(|| format!("cannot resume {}", out.display()))?;
+                let c = &st.config;
+                if c.algo != algo
+                    || steps.is_some_and(|x| x != c.steps)
+                    || seed.is_some_and(|x| x != c.seed)
+                {
+                    bail!(
+                        "{} holds a {} run of {} steps with seed {}; --resume continues it as it is (drop --steps/--seed or match them)",
+                        out.display(),
+                        c.algo.name(),
+                        c.steps,
+                        c.seed
+                    );
+                }
+            }
+            let (steps, seed) = (steps.unwrap_or(20_000), seed.unwrap_or(1));
             let mut cfg = match &config {
                 Some(p) => read_run_config(p)?,
                 None => RunConfig::paper(algo, steps, seed),

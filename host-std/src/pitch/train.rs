@@ -112,6 +112,10 @@ pub struct RunConfig {
     pub lambda1: f32,
     /// DQAAS λ₂ (1.00).
     pub lambda2: f32,
+    /// DQAAS: the L2 term as the mean square over the parameters instead of the sum (the
+    /// paper's λ₂ = 1 on the sum crushes a 61-256-256-12 network; off by default).
+    #[serde(default)]
+    pub l2_mean: bool,
     /// Steps between checkpoints.
     pub checkpoint_every: u64,
     /// Reward weights per attacker (`ddqn-irl`; 4 × 26).
@@ -142,6 +146,7 @@ impl RunConfig {
             beta0: 0.4,
             lambda1: dqaas::Config::PAPER.lambda1,
             lambda2: dqaas::Config::PAPER.lambda2,
+            l2_mean: false,
             checkpoint_every: 5_000,
             weights: None,
         }
@@ -183,11 +188,15 @@ impl RunConfig {
             ..dqn::Config::PAPER
         };
         let cfg = if supervised {
-            dqaas::Config {
+            let mut c = dqaas::Config {
                 lambda1: self.lambda1,
                 lambda2: self.lambda2,
             }
-            .learner(base)
+            .learner(base);
+            if self.l2_mean {
+                c.l2.scale = dqn::L2Scale::Mean;
+            }
+            c
         } else {
             base
         };
