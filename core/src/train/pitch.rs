@@ -850,3 +850,199 @@ pub fn feature_expectations(
     }
     Ok((e, goals))
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::vec;
+    use std::vec::Vec;
+
+    struct Owned {
+        v: [Vec<f32>; 5],
+        r: [Vec<f32>; 2],
+        ra: Vec<u32>,
+        rr: Vec<f32>,
+        rd: Vec<u8>,
+        rdi: Vec<f32>,
+        re: Vec<u32>,
+        tree: [Vec<f64>; 2],
+        ring_o: Vec<f32>,
+        ring_a: Vec<u32>,
+        ring_r: Vec<f32>,
+        ring_c: Vec<u32>,
+        b: [Vec<f32>; 2],
+        ba: Vec<u32>,
+        br: Vec<f32>,
+        bd: Vec<u8>,
+        bdi: Vec<f32>,
+        be: Vec<u32>,
+        idx: Vec<u32>,
+        w: Vec<f32>,
+        td: Vec<f32>,
+    }
+
+    fn settings() -> Settings {
+        Settings {
+            shape: Shape::new(61, &[8], 12).unwrap(),
+            dqn: dqn::Config {
+                batch: 8,
+                lr: 1e-3,
+                ..dqn::Config::PAPER
+            },
+            warmup: 10,
+            n_step: 4,
+            update_every: 2,
+            target_every: 20,
+            capacity: 256,
+            ..Settings::paper(200)
+        }
+    }
+
+    fn owned(s: &Settings) -> Owned {
+        let z = s.sizes();
+        let rows = z.replay_rows;
+        let b = z.batch_rows;
+        Owned {
+            v: [
+                vec![0.0; z.params],
+                vec![0.0; z.params],
+                vec![0.0; z.params],
+                vec![0.0; z.params],
+                vec![0.0; z.work],
+            ],
+            r: [vec![0.0; rows * OBS], vec![0.0; rows * OBS]],
+            ra: vec![0; rows],
+            rr: vec![0.0; rows],
+            rd: vec![0; rows],
+            rdi: vec![0.0; rows],
+            re: vec![0; rows],
+            tree: [vec![0.0; z.tree], vec![0.0; z.tree]],
+            ring_o: vec![0.0; z.ring_obs],
+            ring_a: vec![0; z.ring_steps],
+            ring_r: vec![0.0; z.ring_steps],
+            ring_c: vec![0; z.ring_cursors],
+            b: [vec![0.0; b * OBS], vec![0.0; b * OBS]],
+            ba: vec![0; b],
+            br: vec![0.0; b],
+            bd: vec![0; b],
+            bdi: vec![0.0; b],
+            be: vec![0; b],
+            idx: vec![0; b],
+            w: vec![0.0; b],
+            td: vec![0.0; b],
+        }
+    }
+
+    fn memory(o: &mut Owned) -> Memory<'_> {
+        let [p, t, m, v, work] = &mut o.v;
+        let [ro, rn] = &mut o.r;
+        let [sum, min] = &mut o.tree;
+        let [bo, bn] = &mut o.b;
+        Memory {
+            params: p,
+            target: t,
+            adam_m: m,
+            adam_v: v,
+            work,
+            replay: Store {
+                obs_dim: OBS,
+                obs: ro,
+                actions: &mut o.ra,
+                rewards: &mut o.rr,
+                next_obs: rn,
+                done: &mut o.rd,
+                discounts: &mut o.rdi,
+                expert: &mut o.re,
+            },
+            sum,
+            min,
+            ring: nstep::Storage {
+                obs: &mut o.ring_o,
+                actions: &mut o.ring_a,
+                rewards: &mut o.ring_r,
+                cursors: &mut o.ring_c,
+            },
+            batch: Store {
+                obs_dim: OBS,
+                obs: bo,
+                actions: &mut o.ba,
+                rewards: &mut o.br,
+                next_obs: bn,
+                done: &mut o.bd,
+                discounts: &mut o.bdi,
+                expert: &mut o.be,
+            },
+            indices: &mut o.idx,
+            weights: &mut o.w,
+            td: &mut o.td,
+            trace: None,
+        }
+    }
+
+    #[test]
+    fn unit_weights_have_unit_norm_and_keep_zero_rows() {
+        let mut w = NO_WEIGHTS;
+        w[1][0] = 3.0;
+        w[1][5] = -4.0;
+        let u = unit_weights(&w);
+        assert_eq!((u[1][0], u[1][5]), (0.6, -0.8));
+        assert_eq!(u[0], [0.0; FEATURES]);
+    }
+
+    #[test]
+    fn training_learns_and_two_runs_agree_bit_for_bit() {
+        let s = settings();
+        let run = || {
+            let mut o = owned(&s);
+            {
+                let [p, t, ..] = &mut o.v;
+                init(&s.shape, 9, p, t).unwrap();
+            }
+            let before = o.v[0].clone();
+            let mut env = pitch::Env::new(pitch::env::Config::DEFAULT).unwrap();
+            let (eps, prog) = {
+                let mut t = Trainer::new(s, Progress::start(9, &s), memory(&mut o)).unwrap();
+                let mut eps = Vec::new();
+                for _ in 0..8 {
+                    eps.push(t.episode(&mut env, Start::Default, &NO_WEIGHTS).unwrap());
+                }
+                (eps, t.progress())
+            };
+            assert_ne!(o.v[0], before);
+            (eps, prog, o.v[0].clone())
+        };
+        let (a, pa, wa) = run();
+        let (b, pb, wb) = run();
+        assert_eq!((a, pa.clone(), wa), (b, pb, wb));
+        assert!(pa.updates > 0 && pa.replay_len as u64 == 4 * pa.steps);
+    }
+
+    #[test]
+    fn wrong_storage_and_a_nan_network_are_errors() {
+        let s = settings();
+        let mut o = owned(&s);
+        o.td.pop();
+        assert_eq!(
+            Trainer::new(s, Progress::start(1, &s), memory(&mut o)).unwrap_err(),
+            Error::Memory("td")
+        );
+        let mut o = owned(&s);
+        o.v[0][0] = f32::NAN;
+        let mut env = pitch::Env::new(pitch::env::Config::DEFAULT).unwrap();
+        let mut t = Trainer::new(s, Progress::start(1, &s), memory(&mut o)).unwrap();
+        let mut err = None;
+        for _ in 0..20 {
+            if let Err(e) = t.episode(&mut env, Start::Default, &NO_WEIGHTS) {
+                err = Some(e);
+                break;
+            }
+        }
+        assert_eq!(err, Some(Error::Dqn(dqn::Error::NonFinite)));
+        let bad = Settings {
+            capacity: 4,
+            ..settings()
+        };
+        assert_eq!(bad.validate(), Err(Error::Settings));
+    }
+}
