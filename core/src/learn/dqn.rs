@@ -417,17 +417,9 @@ fn split<'w>(work: &'w mut [f32], shape: &Shape, batch: usize, b: usize) -> Part
     }
 }
 
-/// The index of the largest value, the first on ties (NaN never wins; 0 for an empty or
-/// all-NaN slice).
-pub fn greedy(q: &[f32]) -> u32 {
-    let mut best = 0usize;
-    for (i, &v) in q.iter().enumerate().skip(1) {
-        if v > q[best] || q[best].is_nan() {
-            best = i;
-        }
-    }
-    best as u32
-}
+/// The greedy action of a row of action values ([`crate::policy::greedy`]: the first on
+/// ties, NaN never wins); here for the learners, whose targets take it.
+pub use crate::policy::greedy;
 
 /// ε-greedy: one [`Rng::unit_f32`] draw; below `epsilon`, one [`Rng::below`]`(q.len())`
 /// draw for a uniform action, else [`greedy`].

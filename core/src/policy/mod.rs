@@ -158,3 +158,15 @@ impl<E: ?Sized, P: Policy<E> + ?Sized> Policy<E> for &mut P {
         (**self).rng()
     }
 }
+
+/// The index of the largest value, the first on ties (NaN never wins; 0 for an empty or
+/// all-NaN slice).
+pub fn greedy(q: &[f32]) -> u32 {
+    let mut best = 0usize;
+    for (i, &v) in q.iter().enumerate().skip(1) {
+        if v > q[best] || q[best].is_nan() {
+            best = i;
+        }
+    }
+    best as u32
+}

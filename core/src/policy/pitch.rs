@@ -102,7 +102,7 @@ impl<P: AsRef<[f32]>> QNet<P> {
     pub fn act_on(&self, obs: &[f32]) -> Option<u32> {
         let mut q = [0.0f32; 12];
         self.q_values(obs, &mut q)?;
-        Some(crate::learn::dqn::greedy(&q))
+        Some(super::greedy(&q))
     }
 }
 

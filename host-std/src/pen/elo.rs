@@ -10,7 +10,10 @@
 //!    previous one's rating; each plays `games` games against pool players drawn uniformly,
 //!    K = 16, the pool's ratings updated too and re-pinned after every game.
 //!
-//! Differences from the original, on purpose: sides alternate (game `g` puts the rated
+//! Differences from the original, on purpose: the round robin is played round by round
+//! (every pair's game g before any pair's game g + 1; the original's order is not stated,
+//! and pair after pair rated random and dummy above atul in a pool with strong networks),
+//! sides alternate (game `g` puts the rated
 //! player on red when `g` is even; the original always put it on red, and with blue
 //! winning kick ties in `classic` that biased every rating), and winners are match results
 //! (a goal, or the winner when a game is cut at `cap` ticks: the original's 500; unfinished
@@ -154,9 +157,14 @@ pub fn baseline(players: Vec<Player>, s: &Settings) -> Result<Pool> {
         .collect::<Result<_>>()?;
     let root = Rng::derive_seed(s.seed, 0x7001);
     let mut jobs = Vec::new();
-    for a in 0..players.len() {
-        for b in a + 1..players.len() {
-            for g in 0..s.pool_games {
+    // Round by round: every pair plays its game g before any pair plays g + 1. With
+    // sequential updates the order matters, and pair after pair (all of atul's games
+    // first) let the first pairs' results be read against ratings that had not moved yet:
+    // players who never meet the strong ones inherit their wins over the pinned bot
+    // through the re-pinning shifts (random and dummy were rated above atul that way).
+    for g in 0..s.pool_games {
+        for a in 0..players.len() {
+            for b in a + 1..players.len() {
                 let k = jobs.len() as u64;
                 jobs.push((a, b, g % 2 == 0, episode_seed(root, k)));
             }
@@ -259,4 +267,39 @@ pub fn run_policies(dir: &std::path::Path) -> Result<Vec<(u64, Spec)>> {
     }
     out.sort_by_key(|(n, _)| *n);
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// atul beats dummy and random (it wins every game against dummy and most against
+    /// random), so a pool of the three rates it highest, pinned at 1,500.
+    #[test]
+    fn the_baseline_pool_rates_atul_above_the_bots_it_beats() {
+        let players = ["atul", "random", "dummy"]
+            .iter()
+            .map(|n| Player {
+                name: n.to_string(),
+                spec: n.parse().unwrap(),
+            })
+            .collect();
+        let s = Settings {
+            preset: pen::Preset::Default,
+            pool_games: 40,
+            games: 0,
+            cap: 500,
+            seed: 1,
+            threads: 2,
+        };
+        let pool = baseline(players, &s).unwrap();
+        assert_eq!(pool.ratings[0], 1500.0);
+        assert!(
+            pool.ratings[1] < 1500.0 && pool.ratings[2] < 1500.0,
+            "{:?}",
+            pool.ratings
+        );
+        let again = baseline(pool.players.clone(), &Settings { threads: 1, ..s }).unwrap();
+        assert_eq!(again.ratings, pool.ratings, "threads change nothing");
+    }
 }
