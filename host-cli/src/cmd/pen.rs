@@ -339,28 +339,13 @@ impl TrainArgs {
             ),
         };
         if let Some(a) = &self.algo {
-            c.algo = match a.as_str() {
-                "ppo" => soccerlab_std::pen::train::Algo::Ppo,
-                "reinforce" => soccerlab_std::pen::train::Algo::Reinforce,
-                _ => bail!(
-                    "unknown algorithm {:?} (known: ppo, reinforce)",
-                    soccerlab_std::clip(a)
-                ),
-            };
+            c.algo = soccerlab_std::pen::train::Algo::from_name(a)?;
         }
         if self.lr.is_some() {
             c.lr = self.lr;
         }
         if let Some(l) = &self.league {
-            c.league = match l.as_str() {
-                "none" => LeagueKind::None,
-                "recent" => LeagueKind::Recent,
-                "pfsp" => LeagueKind::Pfsp,
-                _ => bail!(
-                    "unknown league {:?} (known: none, recent, pfsp)",
-                    soccerlab_std::clip(l)
-                ),
-            };
+            c.league = LeagueKind::from_name(l)?;
         }
         macro_rules! set {
             ($($f:ident),*) => {$(if let Some(v) = &self.$f { c.$f = v.clone(); })*};

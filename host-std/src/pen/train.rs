@@ -108,13 +108,36 @@ impl Default for FeudalConfig {
 }
 
 impl Algo {
-    /// The name used on the command line and in config files.
+    /// Every algorithm with the name the command line and config files use.
+    pub const ALL: [(Algo, &'static str); 2] = [(Algo::Ppo, "ppo"), (Algo::Reinforce, "reinforce")];
+
+    /// Its name.
     pub fn name(self) -> &'static str {
-        match self {
-            Algo::Ppo => "ppo",
-            Algo::Reinforce => "reinforce",
-        }
+        named(&Self::ALL, self)
     }
+
+    /// The algorithm called `name`, or an error listing the known ones.
+    pub fn from_name(name: &str) -> Result<Algo> {
+        by_name(&Self::ALL, name, "algorithm")
+    }
+}
+
+fn named<T: PartialEq + Copy>(all: &[(T, &'static str)], v: T) -> &'static str {
+    all.iter().find(|(x, _)| *x == v).map_or("?", |(_, n)| n)
+}
+
+fn by_name<T: Copy>(all: &[(T, &'static str)], name: &str, what: &str) -> Result<T> {
+    all.iter()
+        .find(|(_, n)| *n == name)
+        .map(|(v, _)| *v)
+        .ok_or_else(|| {
+            let known: Vec<&str> = all.iter().map(|(_, n)| *n).collect();
+            anyhow!(
+                "unknown {what} {:?} (known: {})",
+                clip(name),
+                known.join(", ")
+            )
+        })
 }
 
 impl FeudalConfig {
@@ -149,13 +172,21 @@ pub enum LeagueKind {
 }
 
 impl LeagueKind {
-    /// The name used on the command line and in config files.
+    /// Every league kind with the name the command line and config files use.
+    pub const ALL: [(LeagueKind, &'static str); 3] = [
+        (LeagueKind::None, "none"),
+        (LeagueKind::Recent, "recent"),
+        (LeagueKind::Pfsp, "pfsp"),
+    ];
+
+    /// Its name.
     pub fn name(self) -> &'static str {
-        match self {
-            LeagueKind::None => "none",
-            LeagueKind::Recent => "recent",
-            LeagueKind::Pfsp => "pfsp",
-        }
+        named(&Self::ALL, self)
+    }
+
+    /// The league kind called `name`, or an error listing the known ones.
+    pub fn from_name(name: &str) -> Result<LeagueKind> {
+        by_name(&Self::ALL, name, "league")
     }
 }
 
