@@ -149,14 +149,65 @@ pub enum PitchCommand {
         /// ddqn-irl: the learned weights (weights.json of a `pitch irl` run).
         #[arg(long)]
         weights: Option<PathBuf>,
+        /// ddqn-irl: the L2 norm each attacker's unit weights are scaled to [default: 0.14,
+        /// the norm of the weights the paper prints].
+        #[arg(long)]
+        weight_norm: Option<f32>,
+        /// dqaas: the L2 regulariser as the mean square of the parameters instead of the
+        /// paper's sum (lambda2 = 1 on the sum flattens a 61-256-256-12 network).
+        #[arg(long)]
+        l2_mean: bool,
         /// A run configuration (JSON, every field of config.json) instead of the defaults;
         /// --algo, --steps and --seed still apply.
         #[arg(long)]
         config: Option<PathBuf>,
         /// Continue the run in --out from its last checkpoint.
-        #[arg(long, conflicts_with_all = ["force", "config", "weights"])]
+        #[arg(long, conflicts_with_all = ["force", "config", "weights", "weight_norm", "l2_mean"])]
         resume: bool,
         /// Replace an existing run in --out.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Evaluate agents as the seed paper does: episodes from the demonstrations' test starts,
+    /// KL divergence of the position (5 x 8 half-court grid) and action distributions from
+    /// the demonstrations' (all, on-ball, off-ball; Tables 3-4), the shooting distance
+    /// (Table 5), goals per episode, the IRL weights (Tables 6-7), trajectories (Figure 2)
+    /// and off-ball to on-ball distances (Figure 3). Writes report.md, eval.json,
+    /// distributions.csv and figures; the heuristic, random and replay baselines are
+    /// played beside the agents.
+    Eval {
+        /// A demonstration set (demos.sldm from `pitch demos`); its test split is used.
+        #[arg(long)]
+        demos: PathBuf,
+        /// An agent as NAME=SPEC (SPEC: a `pitch train` run folder, qnet:FILE, heuristic,
+        /// random or replay); repeat a NAME for several seeds of one method (mean +- s.d.).
+        /// Names DDQN, DDQN_IRL and DQAAS get the paper's numbers beside them.
+        #[arg(long = "agent", value_name = "NAME=SPEC")]
+        agents: Vec<String>,
+        /// The weights.json of a `pitch irl` run (or its folder) for Tables 6-7; repeatable.
+        #[arg(long)]
+        irl: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "runs/pitch-eval")]
+        out: PathBuf,
+        /// Episodes per test start and agent.
+        #[arg(long, default_value_t = 4)]
+        repeats: u32,
+        /// Seed of the episodes (every agent plays the same ones).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Pseudo-counts added to every cell of both distributions before the KL.
+        #[arg(long, default_value_t = 0.5)]
+        smoothing: f64,
+        /// Test starts drawn per method (Figure 2).
+        #[arg(long, default_value_t = 3)]
+        trajectories: usize,
+        /// Leave out the heuristic, random and replay baselines.
+        #[arg(long)]
+        no_baselines: bool,
+        #[command(flatten)]
+        jobs: Jobs,
+        /// Replace an existing output folder.
         #[arg(long)]
         force: bool,
     },
@@ -190,8 +241,12 @@ pub enum PitchCommand {
         /// A run configuration (JSON) for each iteration's DDQN instead of the defaults.
         #[arg(long)]
         config: Option<PathBuf>,
+        /// The L2 norm each attacker's unit weights are scaled to in the iterations' DDQN
+        /// [default: 0.14, the norm of the weights the paper prints].
+        #[arg(long)]
+        weight_norm: Option<f32>,
         /// Continue the loop in --out.
-        #[arg(long, conflicts_with_all = ["force", "config"])]
+        #[arg(long, conflicts_with_all = ["force", "config", "weight_norm"])]
         resume: bool,
         /// Replace an existing run in --out.
         #[arg(long)]
@@ -228,6 +283,8 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
             steps,
             seed,
             weights,
+            weight_norm,
+            l2_mean,
             config,
             resume,
             force,
@@ -263,6 +320,18 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
             cfg.algo = algo;
             cfg.steps = steps;
             cfg.seed = seed;
+            if let Some(w) = weight_norm {
+                if algo != Algo::DdqnIrl {
+                    bail!("--weight-norm is for --algo ddqn-irl");
+                }
+                cfg.weight_norm = w;
+            }
+            if l2_mean {
+                if algo != Algo::Dqaas {
+                    bail!("--l2-mean is for --algo dqaas");
+                }
+                cfg.l2_mean = true;
+            }
             match (&weights, algo) {
                 (Some(p), Algo::DdqnIrl) => {
                     let text = std::fs::read_to_string(p)
@@ -319,6 +388,47 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
             );
             Ok(())
         }
+        PitchCommand::Eval {
+            demos,
+            agents,
+            irl,
+            out,
+            repeats,
+            seed,
+            smoothing,
+            trajectories,
+            no_baselines,
+            jobs,
+            force,
+        } => {
+            let agents = agents
+                .iter()
+                .map(|a| match a.split_once('=') {
+                    Some((n, s)) if !n.is_empty() && !s.is_empty() => {
+                        Ok((n.to_string(), s.to_string()))
+                    }
+                    Some(_) => bail!("--agent {a:?}: give NAME=SPEC"),
+                    None => Ok((a.clone(), a.clone())),
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let args = pitch::eval::EvalArgs {
+                demos,
+                agents,
+                irl,
+                out: out.clone(),
+                repeats,
+                seed,
+                smoothing,
+                trajectories,
+                baselines: !no_baselines,
+                jobs: jobs.get()?,
+                force,
+            };
+            let report = pitch::eval::run(&args)?;
+            print!("{report}");
+            println!("wrote {}", out.display());
+            Ok(())
+        }
         PitchCommand::Irl {
             demos,
             out,
@@ -328,6 +438,7 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
             seed,
             subset,
             config,
+            weight_norm,
             resume,
             force,
         } => {
@@ -340,6 +451,9 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
             let mut cfg = soccerlab_std::pitch::irl::IrlConfig::paper(steps, seed);
             if let Some(p) = &config {
                 cfg.train = read_run_config(p)?;
+            }
+            if let Some(w) = weight_norm {
+                cfg.train.weight_norm = w;
             }
             cfg.train.algo = Algo::DdqnIrl;
             cfg.train.steps = steps;

@@ -11,12 +11,14 @@
 //! | [`features`] | the demonstrations' discounted feature expectations μ_E per attacker |
 //! | [`train`] | DDQN / DDQN_IRL / DQAAS training runs (state, driver, metrics) that resume bit for bit |
 //! | [`irl`] | the projection-method IRL loop per attacker over DDQN runs |
+//! | [`eval`] | the seed paper's evaluation: agents from the test starts against the demonstrations (KL tables, shooting distance, goals) |
 //! | [`qnet`] | Q-network files (`PQNT`) and their loader as a pitch policy (`qnet:FILE`) |
 //!
 //! The data: `../shared/data/grf-builtin` (260 GRF built-in-AI games in the Metrica layout,
 //! 10 Hz) is the default; a user's own Metrica game is given as three files.
 
 pub mod demos;
+pub mod eval;
 pub mod features;
 pub mod irl;
 pub mod metrica;

@@ -120,6 +120,23 @@ pub struct RunConfig {
     pub checkpoint_every: u64,
     /// Reward weights per attacker (`ddqn-irl`; 4 × 26).
     pub weights: Option<Vec<Vec<f32>>>,
+    /// The L2 norm the learned reward weights are scaled to before training (each
+    /// attacker's row of `weights`, unit norm from `pitch irl`, times this). §8 only bounds
+    /// ‖w‖₂ ≤ 1; at norm 1 the learned term `w·φ` (φ ∈ [0, 1]²⁶) averages about +3 per
+    /// step and outweighs the basic reward (goal +10 per episode), so the default is
+    /// [`PAPER_WEIGHT_NORM`], the norm of the weights the paper prints. A configuration
+    /// without the field (run folders before it) keeps 1.
+    #[serde(default = "unit_norm")]
+    pub weight_norm: f32,
+}
+
+/// The L2 norm of the weights printed in the paper's Tables 6–7 (the 13 features they
+/// give, agent 1: 0.136; the other 13 are not published, so the whole vector is at least
+/// this long), rounded: the default scale of the learned reward.
+pub const PAPER_WEIGHT_NORM: f32 = 0.14;
+
+fn unit_norm() -> f32 {
+    1.0
 }
 
 impl RunConfig {
@@ -149,6 +166,7 @@ impl RunConfig {
             l2_mean: false,
             checkpoint_every: 5_000,
             weights: None,
+            weight_norm: PAPER_WEIGHT_NORM,
         }
     }
 
@@ -165,9 +183,17 @@ impl RunConfig {
                         "reward weights must be {ATTACKERS} rows of {FEATURES} (one per attacker and feature)"
                     );
                 }
+                if !(self.weight_norm.is_finite() && self.weight_norm > 0.0) {
+                    bail!(
+                        "weight_norm must be a positive number, got {}",
+                        self.weight_norm
+                    );
+                }
                 let mut out = NO_WEIGHTS;
                 for (o, r) in out.iter_mut().zip(w) {
-                    o.copy_from_slice(r);
+                    for (o, v) in o.iter_mut().zip(r) {
+                        *o = v * self.weight_norm;
+                    }
                 }
                 if out.iter().flatten().any(|v| !v.is_finite()) {
                     bail!("a reward weight is NaN or infinite");
