@@ -546,6 +546,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pypolicy::PyElo>()?;
     m.add_class::<pyqnet::PyQNet>()?;
     m.add_function(wrap_pyfunction!(pypolicy::elo_expected, m)?)?;
+    m.add_function(wrap_pyfunction!(pyqnet::pitch_eval, m)?)?;
     m.add_function(wrap_pyfunction!(fixtures, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
     m.add_function(wrap_pyfunction!(episode_seed, m)?)?;

@@ -111,3 +111,50 @@ impl PyQNet {
         )
     }
 }
+
+/// The seed paper's evaluation of one agent (`soccerlab pitch eval`'s numbers, Python:
+/// `soccerlab.pitch_eval`): the agent (`heuristic`, `random`, `replay`, `qnet:FILE` or a
+/// run folder) played `repeats` times from every test start of the demonstration set
+/// `demos`, against the demonstrations' test split. Returns plain data: the KL divergences
+/// (lists `[all, on-ball, off-ball]`), goals per episode, the shooting distance, and the
+/// demonstrations' own values; the counting rules are `soccerlab_std::pitch::eval`'s.
+#[pyfunction]
+#[pyo3(signature = (demos, agent, repeats = 4, seed = 1, smoothing = 0.5))]
+pub fn pitch_eval<'py>(
+    py: Python<'py>,
+    demos: std::path::PathBuf,
+    agent: &str,
+    repeats: u32,
+    seed: u64,
+    smoothing: f64,
+) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    use pyo3::types::PyDict;
+    use soccerlab_std::pitch::eval;
+    if !(smoothing.is_finite() && smoothing > 0.0) {
+        return Err(value_error(format!(
+            "smoothing must be a positive number of pseudo-counts, got {smoothing}"
+        )));
+    }
+    fn err(e: impl std::fmt::Display) -> PyErr {
+        value_error(format!("{e:#}"))
+    }
+    let set = soccerlab_std::pitch::demos::load(&demos).map_err(err)?;
+    let a = eval::Agent::parse(agent).map_err(err)?;
+    let real = eval::demo_counts(&set).map_err(err)?;
+    let (c, _) = py
+        .detach(|| eval::play(&a, &set, repeats, seed, 0))
+        .map_err(err)?;
+    let d = eval::divergences(&real, &c, smoothing);
+    let out = PyDict::new(py);
+    out.set_item("position_kl", d.positions.to_vec())?;
+    out.set_item("action_kl", d.actions.to_vec())?;
+    out.set_item("relative_distance_kl", d.relative)?;
+    out.set_item("goals_per_episode", c.goal_rate())?;
+    out.set_item("shot_share", c.shots as f64 / c.episodes.max(1) as f64)?;
+    out.set_item("shooting_distance", c.shot_distance())?;
+    out.set_item("episodes", c.episodes)?;
+    out.set_item("demos_goals_per_episode", real.goal_rate())?;
+    out.set_item("demos_shooting_distance", real.shot_distance())?;
+    out.set_item("groups", eval::GROUPS.to_vec())?;
+    Ok(out)
+}

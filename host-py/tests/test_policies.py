@@ -252,3 +252,52 @@ def test_a_trained_pitch_q_network_acts_on_pitch_observations(tmp_path):
         q.act(np.zeros(60, dtype=np.float32))
     with pytest.raises(ValueError):
         soccerlab.QNet.load(str(tmp_path / "cfg.json"))
+
+
+def test_pitch_eval_gives_the_cli_numbers(tmp_path):
+    # Demonstrations of five GRF built-in games (the fifth is the test split's), a tiny
+    # DDQN run on them; soccerlab.pitch_eval and `soccerlab pitch eval` score it the same.
+    import json
+    import shutil
+
+    data = ROOT.parent / "shared" / "data" / "grf-builtin"
+    for g in ["Game_1", "Game_2", "Game_3", "Game_4", "Game_5"]:
+        shutil.copytree(data / g, tmp_path / "data" / g)
+    subprocess.run(
+        [cli(), "pitch", "demos", "--data", str(tmp_path / "data"), "--out",
+         str(tmp_path / "demos"), "--mapping", "grf", "--trajectories", "0"],
+        check=True, capture_output=True,
+    )
+    demos = str(tmp_path / "demos" / "demos.sldm")
+    cfg = {
+        "algo": "ddqn", "steps": 300, "seed": 1, "hidden": [16], "batch": 16, "lr": 1e-3,
+        "gamma": 0.99, "n_step": 4, "warmup": 50, "epsilon_start": 1.0, "epsilon_end": 0.1,
+        "epsilon_steps": 200, "target_every": 100, "update_every": 2, "capacity": 2000,
+        "alpha": 0.6, "beta0": 0.4, "lambda1": 0.04, "lambda2": 1.0,
+        "checkpoint_every": 100, "weights": None,
+    }
+    (tmp_path / "cfg.json").write_text(json.dumps(cfg))
+    run = tmp_path / "run"
+    subprocess.run(
+        [cli(), "pitch", "train", "--algo", "ddqn", "--demos", demos, "--out", str(run),
+         "--steps", "300", "--config", str(tmp_path / "cfg.json")],
+        check=True, capture_output=True,
+    )
+    subprocess.run(
+        [cli(), "pitch", "eval", "--demos", demos, "--agent", f"DDQN={run}", "--repeats", "2",
+         "--seed", "5", "--no-baselines", "--trajectories", "0", "--out",
+         str(tmp_path / "eval")],
+        check=True, capture_output=True,
+    )
+    want = json.loads((tmp_path / "eval" / "eval.json").read_text())["methods"][0]
+    got = soccerlab.pitch_eval(demos, str(run), repeats=2, seed=5)
+    assert got["position_kl"] == want["position_kl"][0]
+    assert got["action_kl"] == want["action_kl"][0]
+    assert got["goals_per_episode"] == want["goals_per_episode"][0]
+    assert got["episodes"] == want["episodes"][0] > 0
+    base = soccerlab.pitch_eval(demos, "heuristic", repeats=1)
+    assert all(v >= 0.0 for v in base["position_kl"] + base["action_kl"])
+    with pytest.raises(ValueError, match="does not exist"):
+        soccerlab.pitch_eval(demos, str(tmp_path / "nothing"))
+    with pytest.raises(ValueError, match="smoothing"):
+        soccerlab.pitch_eval(demos, "random", smoothing=0.0)

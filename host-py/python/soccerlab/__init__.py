@@ -10,7 +10,8 @@ Three systems, one engine (see the repository's README):
 agent's action each step, NumPy rewards and observations). ``soccerlab.Policy`` loads a
 trained Pen Football policy (``soccerlab pen train`` writes them) and acts on NumPy
 observations; ``soccerlab.QNet`` loads a trained pitch Q-network (``soccerlab pitch train``
-writes ``qnet.slq``) and acts greedily on pitch observations; ``soccerlab.Elo`` rates players. ``soccerlab.gym`` has Gymnasium
+writes ``qnet.slq``) and acts greedily on pitch observations, and ``soccerlab.pitch_eval`` scores
+an agent as ``soccerlab pitch eval`` does (the paper's KL divergences, goals, shooting distance); ``soccerlab.Elo`` rates players. ``soccerlab.gym`` has Gymnasium
 environments for the single-agent settings and ``soccerlab.pettingzoo`` PettingZoo parallel
 environments for the multi-agent ones; both are imported lazily, so NumPy is the only
 required dependency. Importing ``soccerlab`` registers the Gymnasium ids (``soccerlab/...``)
@@ -33,6 +34,7 @@ from ._core import (
     episode_seed,
     fixtures,
     load_trajectory,
+    pitch_eval,
 )
 
 __all__ = [
@@ -48,6 +50,7 @@ __all__ = [
     "episode_seed",
     "fixtures",
     "load_trajectory",
+    "pitch_eval",
 ]
 
 
