@@ -624,6 +624,8 @@ pub fn dqn_figures(min_time: Duration) -> Result<Vec<Figure>> {
         });
     }
 
+    out.push(ddqn_training_figure(min_time)?);
+
     let cap = 100_000usize;
     let (mut sum, mut min) = (
         vec![0f64; replay::tree_len(cap)],
@@ -664,6 +666,33 @@ pub fn dqn_figures(min_time: Duration) -> Result<Vec<Figure>> {
         ),
     });
     Ok(out)
+}
+
+/// Environment steps per second of a whole DDQN run at the paper's settings (one update at
+/// batch 500 every 4 steps, acting on the 61-256-256-12 network, n-step pushes, target
+/// syncs), from the environment's default start, after the 2,000 warm-up steps (which have
+/// no updates and are not timed): what `pitch train` does per second.
+fn ddqn_training_figure(min_time: Duration) -> Result<Figure> {
+    use soccerlab_std::pitch::train::{self, Algo, Prepared, RunConfig, RunState};
+    let cfg = RunConfig::paper(Algo::Ddqn, u64::MAX / 2, 1);
+    let prepared = Prepared::default();
+    let mut state = RunState::new(&cfg, &prepared)?;
+    train::drive(&mut state, &prepared, Some(cfg.warmup), &mut train::Silent)?;
+    let (s0, u0) = (state.progress.steps, state.progress.updates);
+    // About 300 steps per second here: enough steps for `min_time`, at least 1,000.
+    let steps = (min_time.as_secs_f64() * 300.0).max(1_000.0) as u64;
+    let t = Instant::now();
+    train::drive(&mut state, &prepared, Some(s0 + steps), &mut train::Silent)?;
+    let secs = t.elapsed().as_secs_f64();
+    let (ds, du) = (state.progress.steps - s0, state.progress.updates - u0);
+    Ok(Figure {
+        name: "DDQN training, paper settings (pitch train)".into(),
+        value: ds as f64 / secs,
+        unit: "env steps/s",
+        note: format!(
+            "{ds} environment steps and {du} updates after the warm-up in {secs:.2} s, one thread"
+        ),
+    })
 }
 
 /// Which systems a benchmark run measures.
