@@ -168,6 +168,29 @@ pub enum PitchCommand {
         #[arg(long)]
         force: bool,
     },
+    /// The seed paper's whole pipeline on the embedded defaults (a few minutes): the
+    /// demonstrations of ../shared/data/grf-builtin, the projection-method IRL, DDQN,
+    /// DDQN_IRL and DQAAS at the same step budget, then `pitch eval`'s tables (OUT/report.md).
+    Demo {
+        /// Output folder.
+        #[arg(long, default_value = "runs/pitch-demo")]
+        out: PathBuf,
+        /// Environment steps of each method's run.
+        #[arg(long, default_value_t = pitch::demo::Budget::DEFAULT.steps)]
+        steps: u64,
+        /// DDQN steps of each IRL iteration.
+        #[arg(long, default_value_t = pitch::demo::Budget::DEFAULT.irl_steps)]
+        irl_steps: u64,
+        /// Values of w per attacker (the IRL's cap).
+        #[arg(long, default_value_t = pitch::demo::Budget::DEFAULT.irl_iterations)]
+        irl_iterations: u32,
+        /// Seed of every run.
+        #[arg(long, default_value_t = pitch::demo::Budget::DEFAULT.seed)]
+        seed: u64,
+        /// Replace an existing output folder.
+        #[arg(long)]
+        force: bool,
+    },
     /// Evaluate agents as the seed paper does: episodes from the demonstrations' test starts,
     /// KL divergence of the position (5 x 8 half-court grid) and action distributions from
     /// the demonstrations' (all, on-ball, off-ball; Tables 3-4), the shooting distance
@@ -386,6 +409,24 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
                 out.display(),
                 out.join("qnet.slq").display()
             );
+            Ok(())
+        }
+        PitchCommand::Demo {
+            out,
+            steps,
+            irl_steps,
+            irl_iterations,
+            seed,
+            force,
+        } => {
+            let budget = pitch::demo::Budget {
+                steps,
+                irl_steps,
+                irl_iterations,
+                seed,
+            };
+            print!("{}", pitch::demo::run(&out, budget, force)?);
+            println!("wrote {}", out.display());
             Ok(())
         }
         PitchCommand::Eval {

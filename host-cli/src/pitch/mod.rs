@@ -10,9 +10,11 @@
 //! | `soccerlab pitch features` | the demonstrations' discounted feature expectations μ_E per attacker | `soccerlab_std::pitch::features` |
 //! | `soccerlab pitch rollout` | the environment from demonstration starts, against GRF's outcomes | [`rollout`] |
 //! | `soccerlab pitch train` | DDQN / DDQN_IRL / DQAAS run folders that resume bit for bit | [`train`], `soccerlab_std::pitch::train` |
+//! | `soccerlab pitch demo` | the whole pipeline (demonstrations, IRL, the three methods, the evaluation) on the embedded defaults | [`demo`] |
 //! | `soccerlab pitch eval` | trained agents from the test starts against the demonstrations: the paper's Tables 3–7, Figures 2–3 | [`eval`], `soccerlab_std::pitch::eval` |
 //! | `soccerlab pitch irl` | the projection-method IRL loop per attacker | [`train`], `soccerlab_std::pitch::irl` |
 
+pub mod demo;
 pub mod eval;
 pub mod figures;
 pub mod rollout;
