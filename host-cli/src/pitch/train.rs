@@ -239,6 +239,28 @@ impl IrlFolder {
     fn write(&self, s: &IrlState) -> Result<()> {
         s.save(&self.f.dir.join("state.slrun"))?;
         fsutil::write_text(&self.f.dir.join("iterations.csv"), &s.iterations_csv())?;
+        if !s.iterations.is_empty() {
+            // t per attacker against the iteration: the projection's distance to mu_E.
+            let chart = crate::plot::Chart {
+                title: "Projection IRL: t = |mu_E - mu_bar| per attacker".into(),
+                x_label: "iteration".into(),
+                y_label: "t".into(),
+                series: soccerlab_std::pitch::features::SLOTS
+                    .iter()
+                    .enumerate()
+                    .map(|(k, name)| crate::plot::Series {
+                        label: name.to_string(),
+                        points: s
+                            .iterations
+                            .iter()
+                            .filter_map(|it| it.t.get(k).map(|t| (it.i as f64, *t as f64)))
+                            .collect(),
+                    })
+                    .collect(),
+                y_range: None,
+            };
+            crate::plot::write_png(&chart, &self.f.dir.join("irl.png"))?;
+        }
         fsutil::write_text(
             &self.f.dir.join("weights.json"),
             &(serde_json::to_string_pretty(&s.weights_file()?)? + "\n"),
