@@ -470,7 +470,7 @@ fn report(
                     .collect();
                 let _ = writeln!(
                     s,
-                    "| {paper_name} (`{ours}`) | {} | {} | {} | {} | {} / {} / {} / {} |",
+                    "| {paper_name} (`{ours}`) | {} | {} | {} | {} | {:.3} / {:.3} / {:.3} / {:.3} |",
                     cols[0], cols[1], cols[2], cols[3], p[0], p[1], p[2], p[3]
                 );
             }
