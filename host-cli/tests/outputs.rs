@@ -434,3 +434,126 @@ fn pitch_demos_on_an_existing_folder_names_force_not_resume() {
         );
     }
 }
+
+/// Names in `dir` that a staged writer leaves while it runs (`.NAME.PID-N.staging`, or
+/// `.replaced` during a commit).
+fn staging_leftovers(dir: &Path) -> Vec<String> {
+    files_in(dir)
+        .into_iter()
+        .filter(|n| n.ends_with(".staging") || n.ends_with(".replaced"))
+        .collect()
+}
+
+#[test]
+fn outputs_that_cannot_resume_appear_whole_or_not_at_all() {
+    let d = scratch("staged");
+    let set = d.join("gp");
+    let paper = |games: &str, extra: &[&str]| {
+        let mut a = vec![
+            "grid",
+            "paper",
+            "--jobs",
+            "1",
+            "--games",
+            games,
+            "--out",
+            s(&set),
+        ];
+        a.extend_from_slice(extra);
+        a.iter().map(|x| x.to_string()).collect::<Vec<_>>()
+    };
+    let run = |v: Vec<String>| succeeds(&v.iter().map(String::as_str).collect::<Vec<_>>());
+    run(paper("100", &[]));
+    // A file of the old set the new one does not write, in the top folder and in a run's.
+    std::fs::write(set.join("stale.txt"), "old").unwrap();
+    std::fs::write(set.join("vs-hc").join("stale.png"), "old").unwrap();
+    let report = std::fs::read(set.join("report.md")).unwrap();
+
+    // A forced run that is killed: the old set is as it was, no half-written one anywhere.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_soccerlab"))
+        .args(paper("100000000", &["--force"]))
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while staging_leftovers(&d).is_empty() {
+        assert!(t0.elapsed().as_secs() < 60, "the run never started");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(std::fs::read(set.join("report.md")).unwrap(), report);
+    assert!(set.join("stale.txt").exists() && set.join("vs-hc/stale.png").exists());
+    assert!(
+        !staging_leftovers(&d).is_empty(),
+        "the killed run's staging folder"
+    );
+
+    // A complete forced run: the new set whole, no stale file of the old one, and the
+    // killed run's staging folder is gone.
+    run(paper("200", &["--force"]));
+    assert!(!set.join("stale.txt").exists(), "{:?}", files_in(&set));
+    assert!(!set.join("vs-hc/stale.png").exists());
+    assert_ne!(std::fs::read(set.join("report.md")).unwrap(), report);
+    assert!(set.join("vs-hc-tackle08/qtable.slq").exists());
+    assert_eq!(files_in(&d), ["gp"], "no staging folder left");
+
+    // pitch demos failing on bad data with --force: the old folder is left as it was.
+    let data = d.join("data");
+    let game = data.join("Game_1");
+    std::fs::create_dir_all(&game).unwrap();
+    for f in [
+        "Game_1_RawTrackingData_Home_Team.csv",
+        "Game_1_RawTrackingData_Away_Team.csv",
+        "Game_1_RawEventsData.csv",
+    ] {
+        std::fs::write(game.join(f), "not,a\nmetrica,file\n").unwrap();
+    }
+    let demos = d.join("demos");
+    std::fs::create_dir_all(&demos).unwrap();
+    std::fs::write(demos.join("demos.sldm"), "the last good set").unwrap();
+    refused(
+        &[
+            "pitch",
+            "demos",
+            "--data",
+            s(&data),
+            "--out",
+            s(&demos),
+            "--force",
+        ],
+        &[],
+    );
+    assert_eq!(files_in(&demos), ["demos.sldm"]);
+    assert_eq!(
+        std::fs::read_to_string(demos.join("demos.sldm")).unwrap(),
+        "the last good set"
+    );
+    assert!(staging_leftovers(&d).is_empty(), "{:?}", files_in(&d));
+}
+
+#[test]
+fn a_training_run_started_over_with_force_keeps_no_file_of_the_old_run() {
+    let d = scratch("start-over");
+    let run = d.join("run");
+    let train = |games: &str, force: bool| {
+        let mut a = vec![
+            "grid",
+            "train",
+            "--quiet",
+            "--games",
+            games,
+            "--out",
+            s(&run),
+        ];
+        if force {
+            a.push("--force");
+        }
+        succeeds(&a);
+    };
+    train("300", false);
+    std::fs::write(run.join("stale.png"), "old").unwrap();
+    train("100", true);
+    assert!(!run.join("stale.png").exists(), "{:?}", files_in(&run));
+    assert!(run.join("qtable.slq").exists() && run.join("config.json").exists());
+}

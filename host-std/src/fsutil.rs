@@ -85,7 +85,10 @@ fn resolved(p: &Path) -> PathBuf {
 /// 4. `--resume` and `--force` together are refused (one continues a run, the other
 ///    replaces it);
 /// 5. a run folder this command created, or found empty, is removed again when the command
-///    fails before the run became resumable ([`RunDir`]);
+///    fails before the run became resumable ([`RunDir`]); a command that cannot resume
+///    writes into a staging folder and renames it into place when complete
+///    ([`Outputs::staged_dir`]): a failure or a kill leaves the previous folder as it was,
+///    and `--force` replaces it whole;
 /// 6. temporary files of a writer that died (`NAME.PID-N.tmp`, left by a kill during
 ///    [`write_atomic`]) are removed by the next write of the same file.
 ///
@@ -188,7 +191,10 @@ impl Outputs {
     /// Prepares a run folder given with `flag` (created when missing). `resume` is `None`
     /// for a command without `--resume`, else whether it was given: a folder that already
     /// holds files is only used with `--resume` (continue it, the caller checks it holds a
-    /// run) or `--force` (start over; files of the old run the new one does not write stay).
+    /// run) or `--force` (start over: a command with `--resume` empties the folder first, so
+    /// no file of the old run stays among the new run's; one without, such as the page of
+    /// `pen web --out`, replaces its own files and leaves the rest). A command that writes
+    /// its whole output at the end uses [`Outputs::staged_dir`] instead.
     pub fn run_dir(&mut self, flag: &str, dir: &Path, resume: Option<bool>) -> Result<RunDir> {
         let resuming = resume == Some(true);
         refuse_resume_with_force(resuming, self.force)?;
@@ -225,9 +231,17 @@ impl Outputs {
                     names[..shown].join(", ")
                 );
             }
+            // A resumable run started over with --force: the old run's files go first, so
+            // none the new run does not write (a longer run's saved policies, its figures)
+            // is taken for the new run's. (Such a run writes into its folder as it goes, so
+            // it cannot be staged the way `staged_dir` stages a finished output.)
+            let start_over = !empty && self.force && resume == Some(false);
+            if start_over {
+                remove_contents(dir)?;
+            }
             Ok(RunDir {
                 path: dir.to_path_buf(),
-                cleanup: if empty {
+                cleanup: if empty || start_over {
                     Cleanup::Contents
                 } else {
                     Cleanup::None
@@ -250,6 +264,241 @@ impl Outputs {
                 path: dir.to_path_buf(),
                 cleanup: Cleanup::Folder(top),
             })
+        }
+    }
+}
+
+impl Outputs {
+    /// Prepares the output folder of a command that cannot resume (a paper set, a
+    /// demonstration set, an Elo table, a page): the same checks as
+    /// [`Outputs::run_dir`] without `--resume`, but the command writes into a staging folder
+    /// beside the target (`.NAME.PID-N.staging`, [`Staged::path`]) and
+    /// [`Staged::commit`] renames it into place once every file is written. Until then the
+    /// target is untouched: a failure or a kill leaves the previous folder as it was (with
+    /// `--force` too) and no half-written one, and a forced folder is replaced whole, so no
+    /// file of the old output stays among the new ones.
+    ///
+    /// A staging folder of a process that is no longer running is removed here, and a
+    /// folder such a process had moved aside to replace it (`.NAME.PID-N.replaced`, a kill
+    /// between the two renames of [`Staged::commit`]) is put back first.
+    ///
+    /// ```
+    /// # let d = std::env::temp_dir().join(format!("soccerlab-staged-doc-{}", std::process::id()));
+    /// # std::fs::create_dir_all(&d).unwrap();
+    /// use soccerlab_std::fsutil::{Outputs, write_text};
+    /// let out = d.join("set");
+    /// std::fs::create_dir_all(&out).unwrap();
+    /// write_text(&out.join("old.csv"), "from the last run").unwrap();
+    /// let staged = Outputs::new(true).staged_dir("--out", &out).unwrap(); // --force
+    /// write_text(&staged.path().join("new.csv"), "1").unwrap();
+    /// assert!(out.join("old.csv").exists(), "the old set stays until the new one is whole");
+    /// staged.commit().unwrap();
+    /// assert!(out.join("new.csv").exists() && !out.join("old.csv").exists());
+    /// # std::fs::remove_dir_all(&d).unwrap();
+    /// ```
+    pub fn staged_dir(&mut self, flag: &str, dir: &Path) -> Result<Staged> {
+        if dir.file_name().is_none() {
+            bail!("{flag} {}: not a folder name", dir.display());
+        }
+        let target = resolved(dir);
+        let parent = target.parent().unwrap_or(Path::new("/")).to_path_buf();
+        let name = target
+            .file_name()
+            .with_context(|| format!("{flag} {}: not a folder name", dir.display()))?
+            .to_string_lossy()
+            .into_owned();
+        recover_dead_stagings(&parent, &name, &target);
+        self.claim(flag, dir, true)?;
+        if target.exists() {
+            if !target.is_dir() {
+                bail!("{flag} {}: exists and is not a folder", dir.display());
+            }
+            let mut names: Vec<String> = std::fs::read_dir(&target)
+                .with_context(|| format!("reading {}", dir.display()))?
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect();
+            if !names.is_empty() && !self.force {
+                names.sort();
+                let shown = names.len().min(3);
+                let more = if names.len() > shown { ", …" } else { "" };
+                let what = if names.iter().any(|n| n == "config.json") {
+                    "a run"
+                } else {
+                    "files"
+                };
+                bail!(
+                    "{flag} {}: the folder already holds {what} ({}{more}); pass --force to replace its contents, or choose another {flag}",
+                    dir.display(),
+                    names[..shown].join(", ")
+                );
+            }
+        }
+        // Remember the highest folder that does not exist yet: a failure removes it all.
+        let mut created = None;
+        if !parent.exists() {
+            let mut top = parent.clone();
+            while let Some(p) = top.parent() {
+                if p.as_os_str().is_empty() || p.exists() {
+                    break;
+                }
+                top = p.to_path_buf();
+            }
+            std::fs::create_dir_all(&parent)
+                .with_context(|| format!("creating {}", parent.display()))?;
+            created = Some(top);
+        }
+        let staging = parent.join(format!(".{name}.{}.staging", unique_suffix()));
+        if let Err(e) = std::fs::create_dir(&staging) {
+            if let Some(top) = &created {
+                let _ = std::fs::remove_dir_all(top);
+            }
+            return Err(e).with_context(|| format!("creating {}", staging.display()));
+        }
+        Ok(Staged {
+            shown: dir.to_path_buf(),
+            target,
+            staging,
+            created,
+            committed: false,
+        })
+    }
+}
+
+/// `PID-N`: this process and a per-process counter, for names no other writer uses.
+fn unique_suffix() -> String {
+    static SEQ: AtomicU64 = AtomicU64::new(0);
+    format!(
+        "{}-{}",
+        std::process::id(),
+        SEQ.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+/// The process id in `.NAME.PID-N.SUFFIX` when `file` is such a name for `name`.
+fn leftover_pid(file: &str, name: &str, suffix: &str) -> Option<u32> {
+    let rest = file
+        .strip_prefix('.')?
+        .strip_prefix(name)?
+        .strip_prefix('.')?
+        .strip_suffix(suffix)?
+        .strip_suffix('.')?;
+    let (pid, seq) = rest.split_once('-')?;
+    (!seq.is_empty() && seq.bytes().all(|b| b.is_ascii_digit()))
+        .then(|| pid.parse().ok())
+        .flatten()
+}
+
+/// Cleans up after a staged writer of `name` in `parent` that died: its staging folder is
+/// removed; a folder it had moved aside (`.replaced`) goes back to `target` when `target`
+/// is missing (the kill came between the two renames), else it is removed.
+fn recover_dead_stagings(parent: &Path, name: &str, target: &Path) {
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    let me = std::process::id();
+    let dead = |pid: u32| pid != me && process_alive(pid) == Some(false);
+    for e in entries.flatten() {
+        let file = e.file_name();
+        let Some(file) = file.to_str() else { continue };
+        if leftover_pid(file, name, "staging").is_some_and(dead) {
+            let _ = std::fs::remove_dir_all(e.path());
+        } else if leftover_pid(file, name, "replaced").is_some_and(dead) {
+            if target.exists() {
+                let _ = std::fs::remove_dir_all(e.path());
+            } else {
+                let _ = std::fs::rename(e.path(), target);
+            }
+        }
+    }
+}
+
+/// An output folder being written by a command that cannot resume
+/// ([`Outputs::staged_dir`]). Dropping it without [`Staged::commit`] (the command failed)
+/// removes the staging folder and any parent folder made for it; the target is untouched.
+#[derive(Debug)]
+pub struct Staged {
+    /// The folder as the user named it (for messages).
+    shown: PathBuf,
+    /// Where it goes (resolved: a symbolic link to a folder is followed).
+    target: PathBuf,
+    staging: PathBuf,
+    created: Option<PathBuf>,
+    committed: bool,
+}
+
+impl Staged {
+    /// The staging folder: write every file of the output here.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// The folder as the user named it, for messages (`wrote runs/paper`).
+    pub fn target(&self) -> &Path {
+        &self.shown
+    }
+
+    /// Every file is written: the staging folder becomes the target. An empty or missing
+    /// target is replaced in one rename; a forced one is first moved aside
+    /// (`.NAME.PID-N.replaced`), then removed once the new folder is in place.
+    pub fn commit(mut self) -> Result<()> {
+        let parent = self.target.parent().unwrap_or(Path::new("/"));
+        let empty = |p: &Path| std::fs::read_dir(p).is_ok_and(|mut d| d.next().is_none());
+        let aside = if self.target.is_dir() && !empty(&self.target) {
+            let name = self
+                .target
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy();
+            let aside = parent.join(format!(".{name}.{}.replaced", unique_suffix()));
+            std::fs::rename(&self.target, &aside).with_context(|| {
+                format!(
+                    "cannot replace {}: moving it aside to {}",
+                    self.shown.display(),
+                    aside.display()
+                )
+            })?;
+            Some(aside)
+        } else {
+            None
+        };
+        if let Err(e) = std::fs::rename(&self.staging, &self.target) {
+            if let Some(a) = &aside {
+                let _ = std::fs::rename(a, &self.target);
+            }
+            return Err(e).with_context(|| {
+                format!(
+                    "cannot write {}: renaming {} into place",
+                    self.shown.display(),
+                    self.staging.display()
+                )
+            });
+        }
+        self.committed = true;
+        if let Ok(d) = std::fs::File::open(parent) {
+            let _ = d.sync_all();
+        }
+        if let Some(a) = aside {
+            std::fs::remove_dir_all(&a).with_context(|| {
+                format!(
+                    "{} is written; removing the old one ({}) failed",
+                    self.shown.display(),
+                    a.display()
+                )
+            })?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if self.committed {
+            return;
+        }
+        let _ = std::fs::remove_dir_all(&self.staging);
+        if let Some(top) = &self.created {
+            let _ = std::fs::remove_dir_all(top);
         }
     }
 }
@@ -301,19 +550,26 @@ impl Drop for RunDir {
                 let _ = std::fs::remove_dir_all(top);
             }
             Cleanup::Contents => {
-                if let Ok(entries) = std::fs::read_dir(&self.path) {
-                    for e in entries.flatten() {
-                        let p = e.path();
-                        let _ = if p.is_dir() && !p.is_symlink() {
-                            std::fs::remove_dir_all(&p)
-                        } else {
-                            std::fs::remove_file(&p)
-                        };
-                    }
-                }
+                let _ = remove_contents(&self.path);
             }
         }
     }
+}
+
+/// Removes everything inside `dir` (a symbolic link is removed, not followed).
+fn remove_contents(dir: &Path) -> Result<()> {
+    for e in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
+        let p = e
+            .with_context(|| format!("reading {}", dir.display()))?
+            .path();
+        if p.is_dir() && !p.is_symlink() {
+            std::fs::remove_dir_all(&p)
+        } else {
+            std::fs::remove_file(&p)
+        }
+        .with_context(|| format!("removing {} to start over", p.display()))?;
+    }
+    Ok(())
 }
 
 /// Whether process `pid` is alive, where the platform says (Linux's `/proc`); `None` where
@@ -528,6 +784,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("not a folder"), "{err}");
+        // A resumable run started over: the old run's files go, none stays among the new.
+        std::fs::create_dir_all(run.join("policies")).unwrap();
+        write_text(&run.join("policies/step-9.slpol"), "old").unwrap();
+        {
+            let mut r = Outputs::new(true)
+                .run_dir("--out", &run, Some(false))
+                .unwrap();
+            assert_eq!(std::fs::read_dir(&run).unwrap().count(), 0);
+            write_text(&r.path().join("config.json"), "{}").unwrap();
+            r.keep();
+        }
+        assert_eq!(names(&run), ["config.json"]);
         std::fs::remove_dir_all(&d).unwrap();
     }
 
@@ -557,6 +825,102 @@ mod tests {
             0,
             "and empty again"
         );
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn a_staged_folder_replaces_the_old_one_whole_and_only_when_complete() {
+        let d = scratch("staged");
+        let out = d.join("set");
+        // New: nothing at the target until the commit; a failure leaves nothing at all.
+        {
+            let s = Outputs::new(false)
+                .staged_dir("--out", &d.join("a").join("set"))
+                .unwrap();
+            write_text(&s.path().join("x.csv"), "1").unwrap();
+            assert!(!d.join("a").join("set").exists());
+        }
+        assert!(!d.join("a").exists(), "the parents it made are gone too");
+        let s = Outputs::new(false).staged_dir("--out", &out).unwrap();
+        write_text(&s.path().join("old.csv"), "old").unwrap();
+        write_text(&s.path().join("keep.csv"), "old").unwrap();
+        s.commit().unwrap();
+        assert_eq!(names(&out), ["keep.csv", "old.csv"]);
+        assert_eq!(names(&d), ["set"], "no staging folder left");
+        // Without --force: refused, as a run folder would be.
+        let err = Outputs::new(false)
+            .staged_dir("--out", &out)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("already holds files") && err.contains("--force"),
+            "{err}"
+        );
+        assert!(!err.contains("--resume"), "{err}");
+        // --force, then a failure: the old folder is as it was.
+        {
+            let s = Outputs::new(true).staged_dir("--out", &out).unwrap();
+            write_text(&s.path().join("keep.csv"), "new").unwrap();
+        }
+        assert_eq!(names(&out), ["keep.csv", "old.csv"]);
+        assert_eq!(
+            std::fs::read_to_string(out.join("keep.csv")).unwrap(),
+            "old"
+        );
+        assert_eq!(names(&d), ["set"]);
+        // --force, complete: the new folder whole, no stale file of the old one.
+        let s = Outputs::new(true).staged_dir("--out", &out).unwrap();
+        write_text(&s.path().join("keep.csv"), "new").unwrap();
+        s.commit().unwrap();
+        assert_eq!(names(&out), ["keep.csv"]);
+        assert_eq!(
+            std::fs::read_to_string(out.join("keep.csv")).unwrap(),
+            "new"
+        );
+        assert_eq!(names(&d), ["set"]);
+        // An empty folder found is replaced by the staged one.
+        let empty = d.join("empty");
+        std::fs::create_dir_all(&empty).unwrap();
+        let s = Outputs::new(false).staged_dir("--out", &empty).unwrap();
+        write_text(&s.path().join("y.csv"), "1").unwrap();
+        s.commit().unwrap();
+        assert_eq!(names(&empty), ["y.csv"]);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_dead_staged_writers_leftovers_are_cleaned_up_or_put_back() {
+        let d = scratch("staged-dead");
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        // Killed while writing: its staging folder goes with the next run.
+        let out = d.join("set");
+        std::fs::create_dir_all(&out).unwrap();
+        write_text(&out.join("a.csv"), "old").unwrap();
+        let staging = d.join(format!(".set.{dead}-0.staging"));
+        std::fs::create_dir_all(&staging).unwrap();
+        let s = Outputs::new(true).staged_dir("--out", &out).unwrap();
+        assert!(!staging.exists());
+        drop(s);
+        // Killed between the two renames of a commit: the old folder is put back.
+        std::fs::rename(&out, d.join(format!(".set.{dead}-1.replaced"))).unwrap();
+        let err = Outputs::new(false)
+            .staged_dir("--out", &out)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("already holds files (a.csv)"), "{err}");
+        assert_eq!(names(&d), ["set"]);
         std::fs::remove_dir_all(&d).unwrap();
     }
 

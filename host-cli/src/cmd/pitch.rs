@@ -499,13 +499,16 @@ pub fn run(cmd: PitchCommand, ui: Ui) -> Result<()> {
             let es = pitch::features::all_subsets(&set, gamma);
             let mut outputs = fsutil::Outputs::new(force);
             outputs.input(&demos);
-            let mut folder = outputs.run_dir("--out", &out, None)?;
-            fsutil::write_text(&out.join("features.csv"), &pitch::features::to_csv(&es))?;
+            let staged = outputs.staged_dir("--out", &out)?;
             fsutil::write_text(
-                &out.join("features.json"),
+                &staged.path().join("features.csv"),
+                &pitch::features::to_csv(&es),
+            )?;
+            fsutil::write_text(
+                &staged.path().join("features.json"),
                 &serde_json::to_string_pretty(&es)?,
             )?;
-            folder.keep();
+            staged.commit()?;
             for e in &es {
                 println!("{}: {} sequences", e.subset, e.sequences);
             }

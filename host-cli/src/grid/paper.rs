@@ -79,7 +79,9 @@ pub fn run(
             .validate()
             .with_context(|| format!("run {}", v.name))?;
     }
-    let mut folder = crate::fsutil::Outputs::new(force).run_dir("--out", out, None)?;
+    // Written beside `out` and renamed into place when complete (the set cannot resume).
+    let staged = crate::fsutil::Outputs::new(force).staged_dir("--out", out)?;
+    let out = staged.path();
     let bar = crate::progress::bar(games * vars.len() as u64, "paper set", "games");
     if !progress {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -127,7 +129,7 @@ pub fn run(
         done.push((v, s));
     }
     write_comparisons(out, &done)?;
-    folder.keep();
+    staged.commit()?;
     Ok(done)
 }
 

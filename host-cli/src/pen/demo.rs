@@ -38,7 +38,10 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
     if steps == 0 {
         bail!("--steps must be at least 1");
     }
-    let mut out_dir = fsutil::Outputs::new(force).run_dir("--out", out, None)?;
+    // Written beside `out` and renamed into place when complete (the demo cannot resume).
+    let staged = fsutil::Outputs::new(force).staged_dir("--out", out)?;
+    let shown = out;
+    let out = staged.path();
     let cfg = config(steps);
     let run_dir = out.join("run");
     let folder = super::train::Folder::new(&run_dir, 0);
@@ -62,7 +65,10 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
         "# Pen Football demo\n\nPPO from scratch against atul (both sides), {} steps in {:.0} s on {threads} thread(s); the agent below is `{}` (the best evaluation during training).\n\n",
         state.steps,
         wall.as_secs_f64(),
-        best.display()
+        shown
+            .join("run")
+            .join(best.file_name().unwrap_or_default())
+            .display()
     );
     let _ = writeln!(
         report,
@@ -124,6 +130,6 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
         "\nGames to watch: `red.gif` (the agent on red) and `blue.gif` (on blue). The training run's own report: `run/report.md`."
     );
     fsutil::write_text(&out.join("report.md"), &report)?;
-    out_dir.keep();
+    staged.commit()?;
     Ok(report)
 }

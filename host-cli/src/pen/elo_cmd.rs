@@ -63,13 +63,15 @@ pub fn run(a: &Args) -> Result<String> {
             outputs.input(path);
         }
     }
-    let mut out_dir = outputs.run_dir("--out", &a.out, None)?;
+    // Written beside --out and renamed into place when complete (a rating cannot resume).
+    let staged = outputs.staged_dir("--out", &a.out)?;
+    let out = staged.path();
     let mut pool = elo::baseline(players, &a.settings)?;
     let mut pool_csv = String::from("player,rating\n");
     for (p, r) in pool.players.iter().zip(&pool.ratings) {
         let _ = writeln!(pool_csv, "{},{r:.1}", p.name);
     }
-    fsutil::write_text(&a.out.join("pool.csv"), &pool_csv)?;
+    fsutil::write_text(&out.join("pool.csv"), &pool_csv)?;
     let mut csv = String::from("run,steps,rating,score\n");
     let mut series = Vec::new();
     let mut report = format!(
@@ -116,7 +118,7 @@ pub fn run(a: &Args) -> Result<String> {
                 .collect(),
         });
     }
-    fsutil::write_text(&a.out.join("ratings.csv"), &csv)?;
+    fsutil::write_text(&out.join("ratings.csv"), &csv)?;
     crate::plot::write_png(
         &Chart {
             title: "Elo against the baseline pool (atul = 1,500)".into(),
@@ -125,9 +127,9 @@ pub fn run(a: &Args) -> Result<String> {
             series,
             y_range: None,
         },
-        &a.out.join("elo.png"),
+        &out.join("elo.png"),
     )?;
-    fsutil::write_text(&a.out.join("report.md"), &report)?;
-    out_dir.keep();
+    fsutil::write_text(&out.join("report.md"), &report)?;
+    staged.commit()?;
     Ok(report)
 }

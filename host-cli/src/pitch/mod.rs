@@ -114,7 +114,8 @@ pub fn run_demos(a: &DemosArgs) -> Result<String> {
             outputs.input(home).input(away).input(events);
         }
     }
-    let mut out_dir = outputs.run_dir("--out", &a.out, None)?;
+    // Written beside --out and renamed into place when complete (the set cannot resume).
+    let staged = outputs.staged_dir("--out", &a.out)?;
     let opts = demos::Options {
         prep: Prep {
             mapping: a.mapping,
@@ -124,7 +125,7 @@ pub fn run_demos(a: &DemosArgs) -> Result<String> {
         jobs: a.jobs,
     };
     let built = demos::build(&games, index.as_deref(), &source, &opts)?;
-    let out = &a.out;
+    let out = staged.path();
     let cfg = ConfigJson {
         command: "pitch demos",
         source: source.clone(),
@@ -152,6 +153,6 @@ pub fn run_demos(a: &DemosArgs) -> Result<String> {
     )?;
     fsutil::write_text(&out.join("shot_grid.csv"), &built.grid.to_csv(a.prior))?;
     figures::write_all(&built.set, out, a.trajectories)?;
-    out_dir.keep();
+    staged.commit()?;
     Ok(report)
 }
