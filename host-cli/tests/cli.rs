@@ -119,6 +119,24 @@ fn exit_status_is_0_for_help_2_for_usage_errors_1_for_failed_work() {
 }
 
 #[test]
+fn a_closed_standard_output_stops_the_command_quietly_with_1() {
+    use std::io::Read;
+    // Enough frames to fill the pipe: the command is still printing when the reader goes.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_soccerlab"))
+        .args(["grid", "play", "--games", "2000", "--delay-ms", "0"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 16];
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.is_empty(), "no panic, no message:\n{err}");
+}
+
+#[test]
 fn echoed_user_strings_are_clipped_to_64_characters_and_a_byte_count() {
     // One argument is at most 128 KiB on Linux (MAX_ARG_STRLEN), so the command line carries
     // 100,000 bytes; the 50 MB name arrives through a configuration file below.

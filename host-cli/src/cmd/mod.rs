@@ -29,6 +29,9 @@
 //!   on its settings (an unknown grid preset, `--games 0`, `--every 0`, a configuration file's
 //!   fields), or a runtime error. The message starts `error: ` and names the problem.
 //!
+//! A closed standard output (`| head`) ends the command quietly with 1; a panic (status
+//! 101) is a bug.
+//!
 //! `soccerlab --help` ends with the rule ([`AFTER_HELP`]).
 //!
 //! # Echoed user strings
@@ -66,7 +69,8 @@ Exit status:
   1  the work failed: a missing or damaged input file, an output it refuses to overwrite, a
      setting it rejects (an unknown grid preset, --games 0), a runtime error
   2  usage error: the command line was refused before any work began (an unknown subcommand
-     or flag, a missing or unparsable value, conflicting flags)";
+     or flag, a missing or unparsable value, conflicting flags)
+A closed standard output (| head) stops the command quietly with 1.";
 
 /// The `soccerlab` command line.
 #[derive(Parser)]
@@ -171,6 +175,7 @@ pub fn run(cli: Cli, ui: Ui) -> anyhow::Result<()> {
 /// [`USAGE`]; `--help` and `--version` print and exit 0), runs it, and on failure prints
 /// `error: …` with its causes and exits [`FAILURE`].
 pub fn main() -> ExitCode {
+    exit_quietly_on_a_closed_pipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(mut e) => {
@@ -185,6 +190,23 @@ pub fn main() -> ExitCode {
             ExitCode::from(FAILURE)
         }
     }
+}
+
+/// Standard output or error closed by its reader (`soccerlab grid play | head`): `print!`
+/// panics there, which would end the command with a panic's status 101 and a backtrace.
+/// Instead the command stops quietly with [`FAILURE`] (its output was not all delivered;
+/// there is no one left to tell). Any other panic keeps the default report.
+fn exit_quietly_on_a_closed_pipe() {
+    let report = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let closed = info
+            .payload_as_str()
+            .is_some_and(|m| m.starts_with("failed printing to std") && m.contains("Broken pipe"));
+        if closed {
+            std::process::exit(i32::from(FAILURE));
+        }
+        report(info)
+    }));
 }
 
 /// `message` with every echo of the user's string `input` (quoted as `{:?}` prints it, or
