@@ -433,11 +433,6 @@ impl Staged {
         &self.staging
     }
 
-    /// The folder as the user named it, for messages (`wrote runs/paper`).
-    pub fn target(&self) -> &Path {
-        &self.shown
-    }
-
     /// Every file is written: the staging folder becomes the target. An empty or missing
     /// target is replaced in one rename; a forced one is first moved aside
     /// (`.NAME.PID-N.replaced`), then removed once the new folder is in place.
