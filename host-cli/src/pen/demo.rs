@@ -115,7 +115,7 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
         } else {
             (Spec::Atul, me.clone())
         };
-        let t = play::record(
+        let mut t = play::record(
             soccerlab_core::pen::Preset::Default,
             3,
             &r,
@@ -123,6 +123,9 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
             Mode::FirstGoal,
             1800,
         )?;
+        // The label names the policy where it will be, not in the staging folder.
+        let label = if red { &mut t.red } else { &mut t.blue };
+        *label = shown_label(shown, &best);
         super::render_trajectory(&t, "the demo game", 1, Some(&out.join(file)), None)?;
     }
     let _ = writeln!(
@@ -132,4 +135,23 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
     fsutil::write_text(&out.join("report.md"), &report)?;
     staged.commit()?;
     Ok(report)
+}
+
+/// `net:OUT/run/FILE`, the trained agent as the finished demo folder holds it, for a GIF's
+/// label (at most a recording's 64 bytes: a long path keeps its end).
+fn shown_label(out: &Path, best: &Path) -> String {
+    let n = Spec::Net {
+        path: out.join("run").join(best.file_name().unwrap_or_default()),
+        sample: false,
+    }
+    .name();
+    let max = soccerlab_std::pen::trajectory::MAX_NAME;
+    if n.len() <= max {
+        return n;
+    }
+    let mut cut = n.len() - (max - 3);
+    while !n.is_char_boundary(cut) {
+        cut += 1;
+    }
+    format!("...{}", &n[cut..])
 }
