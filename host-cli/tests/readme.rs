@@ -4,9 +4,11 @@
 //! expanded), and runs it against this build's binary, in README order, in a scratch
 //! checkout whose `../shared` is the real one (the README's commands assume both).
 //!
-//! Sizes are the only change: each command is listed in [`COMMANDS`] with the size flags
-//! that make it quick (a flag the command already has gets the new value, another is
-//! appended), or as run exactly as written, or as not runnable here with the reason. A
+//! Sizes are the only change (and flags that only make a command quicker or quieter:
+//! `--quiet`, `--delay-ms 0`, `--threads 1`, `--split test`; the README's seed loop runs for
+//! one seed): each command is listed in [`COMMANDS`] with the flags that make it quick (a
+//! flag the command already has gets the new value, another is appended), or as run exactly
+//! as written, or as not runnable here with the reason. A
 //! command the README gains and the list lacks fails the test (add it), and so does an entry
 //! the README no longer shows (remove it), so the two cannot drift apart.
 
