@@ -38,7 +38,10 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
     if steps == 0 {
         bail!("--steps must be at least 1");
     }
-    let mut out_dir = fsutil::Outputs::new(force).run_dir("--out", out, None)?;
+    // Written beside `out` and renamed into place when complete (the demo cannot resume).
+    let staged = fsutil::Outputs::new(force).staged_dir("--out", out)?;
+    let shown = out;
+    let out = staged.path();
     let cfg = config(steps);
     let run_dir = out.join("run");
     let folder = super::train::Folder::new(&run_dir, 0);
@@ -62,7 +65,10 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
         "# Pen Football demo\n\nPPO from scratch against atul (both sides), {} steps in {:.0} s on {threads} thread(s); the agent below is `{}` (the best evaluation during training).\n\n",
         state.steps,
         wall.as_secs_f64(),
-        best.display()
+        shown
+            .join("run")
+            .join(best.file_name().unwrap_or_default())
+            .display()
     );
     let _ = writeln!(
         report,
@@ -109,7 +115,7 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
         } else {
             (Spec::Atul, me.clone())
         };
-        let t = play::record(
+        let mut t = play::record(
             soccerlab_core::pen::Preset::Default,
             3,
             &r,
@@ -117,6 +123,9 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
             Mode::FirstGoal,
             1800,
         )?;
+        // The label names the policy where it will be, not in the staging folder.
+        let label = if red { &mut t.red } else { &mut t.blue };
+        *label = shown_label(shown, &best);
         super::render_trajectory(&t, "the demo game", 1, Some(&out.join(file)), None)?;
     }
     let _ = writeln!(
@@ -124,6 +133,25 @@ pub fn run(out: &Path, steps: u64, threads: usize, force: bool, progress: bool) 
         "\nGames to watch: `red.gif` (the agent on red) and `blue.gif` (on blue). The training run's own report: `run/report.md`."
     );
     fsutil::write_text(&out.join("report.md"), &report)?;
-    out_dir.keep();
+    staged.commit()?;
     Ok(report)
+}
+
+/// `net:OUT/run/FILE`, the trained agent as the finished demo folder holds it, for a GIF's
+/// label (at most a recording's 64 bytes: a long path keeps its end).
+fn shown_label(out: &Path, best: &Path) -> String {
+    let n = Spec::Net {
+        path: out.join("run").join(best.file_name().unwrap_or_default()),
+        sample: false,
+    }
+    .name();
+    let max = soccerlab_std::pen::trajectory::MAX_NAME;
+    if n.len() <= max {
+        return n;
+    }
+    let mut cut = n.len() - (max - 3);
+    while !n.is_char_boundary(cut) {
+        cut += 1;
+    }
+    format!("...{}", &n[cut..])
 }
