@@ -54,8 +54,12 @@ pub fn run(out: &Path, b: Budget, force: bool) -> Result<String> {
     if b.steps == 0 || b.irl_steps == 0 || b.irl_iterations == 0 {
         bail!("--steps, --irl-steps and --irl-iterations must be at least 1");
     }
+    // Everything is written into a staging folder beside --out and renamed into place when
+    // complete (the demo cannot resume): a failure or a kill leaves the previous output.
     let mut outputs = fsutil::Outputs::new(force);
-    let mut folder = outputs.run_dir("--out", out, None)?;
+    let staged = outputs.staged_dir("--out", out)?;
+    let (shown, out) = (out, staged.path().to_path_buf());
+    let out = out.as_path();
     let t0 = Instant::now();
     let demos_dir = out.join("demos");
     let demos = super::DemosArgs {
@@ -147,8 +151,18 @@ pub fn run(out: &Path, b: Budget, force: bool) -> Result<String> {
         t0.elapsed().as_secs_f64()
     );
     s.push_str(report.trim_start_matches("# Pitch evaluation against the demonstrations\n"));
+    // The reports name the runs by the paths they were read from, inside the staging folder;
+    // they are shown under the folder they are renamed to.
+    let (from, to) = (out.display().to_string(), shown.display().to_string());
+    let s = s.replace(&from, &to);
     fsutil::write_text(&out.join("report.md"), &s)?;
-    folder.keep();
+    for f in ["eval/report.md", "eval/eval.json"] {
+        let p = out.join(f);
+        let text =
+            std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+        fsutil::write_text(&p, &text.replace(&from, &to))?;
+    }
+    staged.commit()?;
     Ok(s)
 }
 

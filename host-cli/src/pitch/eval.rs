@@ -254,7 +254,9 @@ pub fn run(a: &EvalArgs) -> Result<String> {
         .flat_map(|(m, (_, specs))| specs.iter().map(move |s| (m, s)))
         .map(|(m, s)| Agent::parse(s).map(|ag| (m, ag)))
         .collect::<Result<_>>()?;
-    let mut folder = outputs.run_dir("--out", &a.out, None)?;
+    // Written beside --out and renamed into place when complete (an evaluation cannot
+    // resume): a failure or a kill leaves the previous output as it was.
+    let staged = outputs.staged_dir("--out", &a.out)?;
     let demos = eval::demo_counts(&set)?;
     let t0 = std::time::Instant::now();
     let results = play_all(&jobs, &set, a)?;
@@ -279,9 +281,10 @@ pub fn run(a: &EvalArgs) -> Result<String> {
     }
     let played = t0.elapsed().as_secs_f64();
     let report = report(a, &set, &demos, &methods, &weights, played);
-    write_outputs(a, &set, &demos, &methods)?;
-    fsutil::write_text(&a.out.join("report.md"), &report)?;
-    folder.keep();
+    let dir = staged.path();
+    write_outputs(a, dir, &set, &demos, &methods)?;
+    fsutil::write_text(&dir.join("report.md"), &report)?;
+    staged.commit()?;
     Ok(report)
 }
 
@@ -504,7 +507,13 @@ fn shares(h: &[u64]) -> Vec<f64> {
     h.iter().map(|&c| c as f64 / n).collect()
 }
 
-fn write_outputs(a: &EvalArgs, set: &DemoSet, demos: &Counts, methods: &[Method]) -> Result<()> {
+fn write_outputs(
+    a: &EvalArgs,
+    out: &Path,
+    set: &DemoSet,
+    demos: &Counts,
+    methods: &[Method],
+) -> Result<()> {
     // Every distribution as counts and shares.
     let mut csv = String::from("method,kind,group,bin,count,share\n");
     let mut rows = |name: &str, c: &Counts| {
@@ -526,7 +535,7 @@ fn write_outputs(a: &EvalArgs, set: &DemoSet, demos: &Counts, methods: &[Method]
     for m in methods {
         rows(&m.name, &m.pooled());
     }
-    fsutil::write_text(&a.out.join("distributions.csv"), &csv)?;
+    fsutil::write_text(&out.join("distributions.csv"), &csv)?;
     // The numbers as JSON.
     let json = EvalJson {
         demos: a.demos.display().to_string(),
@@ -560,7 +569,7 @@ fn write_outputs(a: &EvalArgs, set: &DemoSet, demos: &Counts, methods: &[Method]
             .collect(),
     };
     fsutil::write_text(
-        &a.out.join("eval.json"),
+        &out.join("eval.json"),
         &(serde_json::to_string_pretty(&json)? + "\n"),
     )?;
     // Figure 3 and the action shares.
@@ -582,7 +591,7 @@ fn write_outputs(a: &EvalArgs, set: &DemoSet, demos: &Counts, methods: &[Method]
         }),
         y_range: None,
     };
-    crate::plot::write_svg(&rel, &a.out.join("relative_distances.svg"))?;
+    crate::plot::write_svg(&rel, &out.join("relative_distances.svg"))?;
     let act = Chart {
         title: format!(
             "Action shares, all attackers (0 idle, 1-8 directions, {} high pass, {} short pass, {} shot)",
@@ -595,10 +604,10 @@ fn write_outputs(a: &EvalArgs, set: &DemoSet, demos: &Counts, methods: &[Method]
         series: series(&|c| shares(&c.actions[0]), &|i| i as f64),
         y_range: None,
     };
-    crate::plot::write_svg(&act, &a.out.join("actions.svg"))?;
+    crate::plot::write_svg(&act, &out.join("actions.svg"))?;
     // Figure 2: the same test starts played by each method, and the demonstrations.
     if a.trajectories > 0 {
-        let dir = a.out.join("trajectories");
+        let dir = out.join("trajectories");
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         let starts = eval::test_sequences(set)?;
         let mpu = set.mapping.metres_per_unit();
