@@ -140,6 +140,18 @@ const COMMANDS: &[(&str, Run)] = &[
         "soccerlab pitch rollout --demos runs/pitch-demos/demos.sldm",
         Smaller(&["--split", "test"]),
     ),
+    (
+        "soccerlab pitch demo",
+        Not(
+            "trains three 61-256-256-12 Q-networks at batch 500, minutes in a debug build; .ci/test runs it in release on a tiny budget",
+        ),
+    ),
+    (
+        "soccerlab pitch eval --demos runs/pitch-demos/demos.sldm --agent DDQN=runs/pitch-demo/ddqn",
+        Not(
+            "needs the Q-network of `pitch demo` (not run here); tests/pitch_train_cli.rs runs pitch eval on trained agents",
+        ),
+    ),
     ("soccerlab fixtures check", AsWritten),
     (
         "soccerlab bench",
