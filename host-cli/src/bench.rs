@@ -353,6 +353,19 @@ fn clock_ghz(latency: f64) -> f64 {
     latency * n as f64 / best / 1e9
 }
 
+/// One core's measured clock (GHz), the f32 lanes of the code the build emits, and the f32
+/// peak in GFLOP/s: (2 multiplies + 2 adds) × lanes per cycle.
+fn f32_peak() -> (f64, f64, f64) {
+    // Zen 3's f32 FADD latency is 3 cycles.
+    let ghz = clock_ghz(3.0);
+    let lanes = if cfg!(target_feature = "avx") {
+        8.0
+    } else {
+        4.0
+    };
+    (ghz, lanes, ghz * lanes * 4.0)
+}
+
 /// The MLP figures: forward and forward + backward at batch 1 and 256 for Pen Football's
 /// actor-critic (12 → 128 → 128 → 7) and the pitch Q-network (61 → 256 → 256 → 12), as time
 /// per call and GFLOP/s (2 flops per multiply-add; backward counts the weight gradients of
@@ -363,14 +376,7 @@ fn clock_ghz(latency: f64) -> f64 {
 pub fn mlp_figures(min_time: Duration) -> Result<Vec<Figure>> {
     use soccerlab_core::policy::mlp;
     let mut out = Vec::new();
-    // Zen 3's f32 FADD latency is 3 cycles.
-    let ghz = clock_ghz(3.0);
-    let lanes = if cfg!(target_feature = "avx") {
-        8.0
-    } else {
-        4.0
-    };
-    let peak = ghz * lanes * 4.0; // GFLOP/s: (2 mul + 2 add) × lanes per cycle
+    let (ghz, lanes, peak) = f32_peak();
     out.push(Figure {
         name: "core clock (dependent f32 adds, 3-cycle latency)".into(),
         value: ghz,
@@ -557,6 +563,7 @@ pub fn dqn_figures(min_time: Duration) -> Result<Vec<Figure>> {
     let err = |e: &dyn std::fmt::Display| anyhow!("{e}");
     let mut out = Vec::new();
     let shape = mlp::Shape::new(61, &[256, 256], 12).map_err(|e| err(&e))?;
+    let (_, _, peak) = f32_peak();
     let (n_in, n_out) = (61usize, 12u32);
     let b = dqn::PAPER.batch as usize;
     let count = shape.param_count();
@@ -617,8 +624,9 @@ pub fn dqn_figures(min_time: Duration) -> Result<Vec<Figure>> {
             value: 1e9 / ns,
             unit: "updates/s",
             note: format!(
-                "{calls} updates, {:.2} ms each; {gflops:.2} GFLOP/s ({} forwards + backward, Huber, Adam)",
+                "{calls} updates, {:.2} ms each; {gflops:.2} GFLOP/s, {:.0} % of the f32 peak ({} forwards + backward, Huber, Adam)",
                 ns / 1e6,
+                100.0 * gflops / peak,
                 forwards as u32
             ),
         });
