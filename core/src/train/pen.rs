@@ -663,14 +663,78 @@ impl core::fmt::Display for UpdateError {
 
 /// One worker's job in [`update`].
 struct Job<'a> {
+    worker: u32,
     arenas: &'a mut [Arena],
-    rollout: Rollout<'a>,
-    advantages: &'a mut [f32],
-    returns: &'a mut [f32],
-    scratch: &'a mut [f32],
+    part: Part<'a>,
     opponent: Opponent<'a>,
     tally: Tally,
     error: Option<UpdateError>,
+}
+
+/// The rollout half of an update for **one** logical worker: its copies (`arenas`) step
+/// `horizon` times against `opponent` with the learner's frozen `params` ([`collect`]),
+/// rewards are scaled by the settings' reward scale, and GAE fills the part's advantages
+/// and returns ([`advantages`]). [`update`] runs exactly this for every worker, so a host
+/// that runs the workers elsewhere (other processes, other machines) and hands the parts to
+/// [`learn`] in worker order gets the same bits as [`update`]. `worker` only names the
+/// worker in errors; which copies it owns is in `arenas` (see [`copies_of`]).
+pub fn collect_part(
+    settings: &Settings,
+    worker: u32,
+    params: &[f32],
+    opponent: Opponent<'_>,
+    arenas: &mut [Arena],
+    part: &mut Part<'_>,
+    tally: &mut Tally,
+) -> Result<(), UpdateError> {
+    collect(
+        &settings.shape,
+        params,
+        opponent,
+        arenas,
+        &mut part.rollout,
+        part.scratch,
+        tally,
+    )
+    .map_err(|e| UpdateError::Rollout(worker, e))?;
+    let scale = settings.reward_scale;
+    if scale != 1.0 {
+        for x in part.rollout.rewards.iter_mut() {
+            *x *= scale;
+        }
+    }
+    advantages(
+        &settings.gae,
+        &part.rollout,
+        arenas.len(),
+        part.advantages,
+        part.returns,
+    )
+    .map_err(|e| UpdateError::Gae(worker, e))
+}
+
+/// The learner half of an update: one PPO update of `params` over the merged rollout in
+/// `storage` (the workers' parts, worker after worker, as [`collect_part`] left them; its
+/// rewards, flags and scratch are not read). [`update`] ends with exactly this call.
+pub fn learn<R: crate::learn::par::Runner>(
+    learner: &mut crate::learn::ppo::Learner<'_>,
+    params: &mut [f32],
+    shuffle: &mut Rng,
+    storage: &mut Storage<'_>,
+    progress: f32,
+    runner: &mut R,
+) -> Result<crate::learn::ppo::Stats, UpdateError> {
+    let rollout = crate::learn::ppo::Rollout {
+        obs: storage.obs,
+        actions: storage.actions,
+        logp: storage.logp,
+        values: storage.values,
+        advantages: storage.advantages,
+        returns: storage.returns,
+    };
+    learner
+        .update_with(params, &rollout, storage.indices, shuffle, progress, runner)
+        .map_err(UpdateError::Learner)
 }
 
 /// One PPO update: every worker (worker `w` against `opponents[w]`, its arenas
@@ -705,13 +769,13 @@ pub fn update<R: crate::learn::par::Runner>(
         let mut parts: heapless::Vec<Part<'_>, MAX_JOBS> = heapless::Vec::new();
         split_parts(storage, workers, per, scr, &mut parts)?;
         let mut jobs: heapless::Vec<Job<'_>, MAX_JOBS> = heapless::Vec::new();
-        for ((arenas, &opponent), part) in arenas.chunks_mut(per).zip(opponents).zip(parts) {
+        for (w, ((arenas, &opponent), part)) in
+            arenas.chunks_mut(per).zip(opponents).zip(parts).enumerate()
+        {
             let job = Job {
+                worker: w as u32,
                 arenas,
-                rollout: part.rollout,
-                advantages: part.advantages,
-                returns: part.returns,
-                scratch: part.scratch,
+                part,
                 opponent,
                 tally: Tally::default(),
                 error: None,
@@ -720,64 +784,41 @@ pub fn update<R: crate::learn::par::Runner>(
                 return Err(UpdateError::Length);
             }
         }
-        let scale = settings.reward_scale;
-        let gae_cfg = settings.gae;
         runner.run(&mut jobs, |job: &mut Job<'_>| {
-            if let Err(e) = collect(
-                shape,
+            if let Err(e) = collect_part(
+                settings,
+                job.worker,
                 p,
                 job.opponent,
                 job.arenas,
-                &mut job.rollout,
-                job.scratch,
+                &mut job.part,
                 &mut job.tally,
             ) {
-                job.error = Some(UpdateError::Rollout(0, e));
-                return;
-            }
-            if scale != 1.0 {
-                for x in job.rollout.rewards.iter_mut() {
-                    *x *= scale;
-                }
-            }
-            if let Err(e) = advantages(
-                &gae_cfg,
-                &job.rollout,
-                job.arenas.len(),
-                job.advantages,
-                job.returns,
-            ) {
-                job.error = Some(UpdateError::Gae(0, e));
+                job.error = Some(e);
             }
         });
-        for (w, (job, t)) in jobs.iter().zip(tallies.iter_mut()).enumerate() {
+        for (job, t) in jobs.iter().zip(tallies.iter_mut()) {
             match job.error {
-                Some(UpdateError::Rollout(_, e)) => return Err(UpdateError::Rollout(w as u32, e)),
-                Some(UpdateError::Gae(_, e)) => return Err(UpdateError::Gae(w as u32, e)),
                 Some(e) => return Err(e),
                 None => *t = job.tally,
             }
         }
     }
-    let rollout = crate::learn::ppo::Rollout {
-        obs: storage.obs,
-        actions: storage.actions,
-        logp: storage.logp,
-        values: storage.values,
-        advantages: storage.advantages,
-        returns: storage.returns,
-    };
-    learner
-        .update_with(params, &rollout, storage.indices, shuffle, progress, runner)
-        .map_err(UpdateError::Learner)
+    learn(learner, params, shuffle, storage, progress, runner)
 }
 
-/// One worker's part of a [`Storage`].
-pub(crate) struct Part<'a> {
-    pub(crate) rollout: Rollout<'a>,
-    pub(crate) advantages: &'a mut [f32],
-    pub(crate) returns: &'a mut [f32],
-    pub(crate) scratch: &'a mut [f32],
+/// One worker's part of a [`Storage`] ([`split_parts`] cuts them), or a worker's own
+/// buffers when it runs apart from the learner ([`collect_part`]).
+#[derive(Debug)]
+pub struct Part<'a> {
+    /// Its rollout.
+    pub rollout: Rollout<'a>,
+    /// Its advantages (one per sample).
+    pub advantages: &'a mut [f32],
+    /// Its value targets (one per sample).
+    pub returns: &'a mut [f32],
+    /// Its scratch ([`scratch_len`] values).
+    pub scratch: &'a mut [f32],
 }
 
 /// Checks that `storage` holds `workers × per × horizon` samples for some horizon and

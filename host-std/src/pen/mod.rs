@@ -12,6 +12,7 @@ pub mod drills;
 pub mod elo;
 pub mod play;
 pub mod policy;
+pub mod remote;
 pub mod train;
 pub mod trajectory;
 

@@ -760,19 +760,10 @@ impl RunState {
                 feudal::init(fs, &mut params, &mut init_rng).map_err(|e| anyhow!("{e}"))?
             }
         }
-        let env = pen::Env::new(r.env).map_err(|e| anyhow!("{e}"))?;
         let per = config.copies as usize;
         let mut copies = Vec::with_capacity(config.workers as usize * per);
         for w in 0..config.workers {
-            for c in 0..per {
-                let k = w as u64 * per as u64 + c as u64;
-                copies.push(Arena::new(
-                    env.clone(),
-                    soccerlab_core::rng::copy_root(config.seed, k),
-                    r.sides.learner(c),
-                    r.bot.clone(),
-                ));
-            }
+            copies.extend(worker_arenas(config, &r, w)?);
         }
         let cap = if r.sampling.is_some() {
             config.pool as usize
@@ -866,6 +857,26 @@ impl RunState {
     pub fn done(&self) -> bool {
         self.steps >= self.config.steps
     }
+}
+
+/// The copies of logical worker `worker` at the start of a run: copy `c` is copy
+/// `worker * copies + c` of the run's batch, rooted by the seed rule
+/// ([`soccerlab_core::train::pen`]'s module docs). [`RunState::new`] builds every worker's
+/// copies with it, and [`super::remote::Worker::new`] one worker's.
+pub fn worker_arenas(config: &RunConfig, r: &Resolved, worker: u32) -> Result<Vec<Arena>> {
+    let env = pen::Env::new(r.env).map_err(|e| anyhow!("{e}"))?;
+    let per = config.copies as usize;
+    Ok((0..per)
+        .map(|c| {
+            let k = worker as u64 * per as u64 + c as u64;
+            Arena::new(
+                env.clone(),
+                soccerlab_core::rng::copy_root(config.seed, k),
+                r.sides.learner(c),
+                r.bot.clone(),
+            )
+        })
+        .collect())
 }
 
 /// Hooks the driver calls while it trains.
@@ -1025,15 +1036,7 @@ pub fn drive(
     let mut done_here = 0u64;
     while !state.done() && max_updates.is_none_or(|m| done_here < m) {
         // 1. Opponents, drawn in worker order from the league's stream.
-        let choices: Vec<Choice> = (0..cfg.workers).map(|_| draw_opponent(state, &r)).collect();
-        let mut counts = [0u32; 3];
-        for c in &choices {
-            counts[match c {
-                Choice::Slot(_) => 0,
-                Choice::SelfPlay => 1,
-                Choice::Empty => 2,
-            }] += 1;
-        }
+        let choices = plan_opponents(state, &r);
         // 2. Rollouts and the update, in the core. The update works on copies of the
         // parameters, moments and shuffle stream, so that a diverged update leaves the state
         // as it was (the last checkpoint stays the run's last good point).
@@ -1143,6 +1146,70 @@ pub fn drive(
                 }
             }
         };
+        let learned = Learned {
+            params,
+            shuffle,
+            adam_m: m,
+            adam_v: v,
+            adam: adam_state,
+            row: stats,
+        };
+        finish_update(state, &r, &choices, learned, &tallies, threads, obs)?;
+        done_here += 1;
+    }
+    Ok(t0.elapsed())
+}
+
+/// What an update's learner produced, before [`finish_update`] makes it the run's state.
+pub(crate) struct Learned {
+    pub(crate) params: Vec<f32>,
+    pub(crate) shuffle: Rng,
+    pub(crate) adam_m: Vec<f32>,
+    pub(crate) adam_v: Vec<f32>,
+    pub(crate) adam: adam::State,
+    /// The learner's statistics (the rest of the row is filled here).
+    pub(crate) row: Row,
+}
+
+/// Every worker's opponent of the next update, drawn in worker order from the league's
+/// stream (the baseline bot without a league).
+pub(crate) fn plan_opponents(state: &mut RunState, r: &Resolved) -> Vec<Choice> {
+    (0..state.config.workers)
+        .map(|_| draw_opponent(state, r))
+        .collect()
+}
+
+/// The rest of an update after the learner: the new parameters (refused when not
+/// finite), the metrics row from the workers' tallies, league results and snapshots, the
+/// evaluation when due and the observer's hooks. The single-process driver ([`drive`]) and
+/// the distributed one ([`super::remote`]) both end every update here.
+pub(crate) fn finish_update(
+    state: &mut RunState,
+    r: &Resolved,
+    choices: &[Choice],
+    learned: Learned,
+    tallies: &[Tally],
+    threads: usize,
+    obs: &mut dyn Observer,
+) -> Result<()> {
+    let cfg = state.config.clone();
+    let Learned {
+        params,
+        shuffle,
+        adam_m,
+        adam_v,
+        adam,
+        row: stats,
+    } = learned;
+    let mut counts = [0u32; 3];
+    for c in choices {
+        counts[match c {
+            Choice::Slot(_) => 0,
+            Choice::SelfPlay => 1,
+            Choice::Empty => 2,
+        }] += 1;
+    }
+    {
         if params.iter().any(|x| !x.is_finite()) {
             return Err(Diverged {
                 update: state.updates + 1,
@@ -1152,23 +1219,22 @@ pub fn drive(
         }
         state.params = params;
         state.shuffle = shuffle;
-        state.adam_m = m;
-        state.adam_v = v;
-        state.adam = adam_state;
+        state.adam_m = adam_m;
+        state.adam_v = adam_v;
+        state.adam = adam;
         let mut tally = Tally::default();
-        for t in &tallies {
+        for t in tallies {
             tally.add(t);
         }
         // League results: every finished game against a snapshot, wins then draws then
         // losses of each worker, in worker order.
-        for (choice, t) in choices.iter().zip(&tallies) {
+        for (choice, t) in choices.iter().zip(tallies) {
             if let Choice::Slot(k) = *choice {
-                record(state, &r, k, t);
+                record(state, r, k, t);
             }
         }
         state.updates += 1;
         state.steps += cfg.samples();
-        done_here += 1;
         let games = tally.games();
         state.rows.push(Row {
             update: state.updates,
@@ -1192,12 +1258,12 @@ pub fn drive(
             ..stats
         });
         // 4. Snapshots into the league.
-        maybe_snapshot(state, &r, cfg.samples());
+        maybe_snapshot(state, r, cfg.samples());
         // 5. Evaluation.
         let eval_due =
             (cfg.eval_every > 0 && state.updates.is_multiple_of(cfg.eval_every)) || state.done();
         if eval_due && cfg.eval_games > 0 {
-            let e = evaluate(&cfg, &r, &state.params, state.updates, state.steps, threads)?;
+            let e = evaluate(&cfg, r, &state.params, state.updates, state.steps, threads)?;
             state.evals.push(e);
         }
         obs.update(state);
@@ -1205,7 +1271,7 @@ pub fn drive(
             obs.checkpoint(state)?;
         }
     }
-    Ok(t0.elapsed())
+    Ok(())
 }
 
 /// Draws the opponent of the next rollout or game from the league (or the bot).
