@@ -9,6 +9,10 @@
 //!   Rust ([`soccerlab_core::batch`]), with Gymnasium's same-step autoreset, filling
 //!   `(n, agents, observation_len)` observations in one call and allocating nothing per step.
 //!
+//! - [`pyrun::PyPenRun`] and [`pyrun::PyPenWorker`] (`PenRun`, `PenWorker`): a Pen Football
+//!   PPO run's learner and its logical workers apart, for distributed drivers
+//!   (`soccerlab.ray`), with `soccerlab pen train`'s bits.
+//!
 //! Errors of the core (an action out of range, a wrong number of actions, a bad
 //! configuration) become `ValueError` with the core's message; sizes past the stated limits
 //! are refused before anything is allocated; nothing panics on user input.
@@ -18,6 +22,7 @@
 mod envs;
 mod pypolicy;
 mod pyqnet;
+mod pyrun;
 mod vec;
 
 use envs::Envs;
@@ -545,6 +550,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pypolicy::PyPolicy>()?;
     m.add_class::<pypolicy::PyElo>()?;
     m.add_class::<pyqnet::PyQNet>()?;
+    m.add_class::<pyrun::PyPenRun>()?;
+    m.add_class::<pyrun::PyPenWorker>()?;
     m.add_function(wrap_pyfunction!(pypolicy::elo_expected, m)?)?;
     m.add_function(wrap_pyfunction!(fixtures, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;

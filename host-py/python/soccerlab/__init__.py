@@ -10,7 +10,9 @@ Three systems, one engine (see the repository's README):
 agent's action each step, NumPy rewards and observations). ``soccerlab.Policy`` loads a
 trained Pen Football policy (``soccerlab pen train`` writes them) and acts on NumPy
 observations; ``soccerlab.QNet`` loads a trained pitch Q-network (``soccerlab pitch train``
-writes ``qnet.slq``) and acts greedily on pitch observations; ``soccerlab.Elo`` rates players. ``soccerlab.gym`` has Gymnasium
+writes ``qnet.slq``) and acts greedily on pitch observations; ``soccerlab.Elo`` rates players. ``soccerlab.PenRun`` and ``soccerlab.PenWorker`` split a
+Pen Football PPO run into its learner and its logical workers, for distributed drivers
+(``soccerlab.ray`` runs the workers as Ray actors) with ``soccerlab pen train``'s bits. ``soccerlab.gym`` has Gymnasium
 environments for the single-agent settings and ``soccerlab.pettingzoo`` PettingZoo parallel
 environments for the multi-agent ones; both are imported lazily, so NumPy is the only
 required dependency. Importing ``soccerlab`` registers the Gymnasium ids (``soccerlab/...``)
@@ -23,6 +25,8 @@ Same seed, same actions: the same states, bit for bit, on every platform — the
 from ._core import (
     Elo,
     Env,
+    PenRun,
+    PenWorker,
     Policy,
     QNet,
     VecEnv,
@@ -38,6 +42,8 @@ from ._core import (
 __all__ = [
     "Elo",
     "Env",
+    "PenRun",
+    "PenWorker",
     "Policy",
     "QNet",
     "VecEnv",

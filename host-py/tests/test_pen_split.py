@@ -1,0 +1,156 @@
+"""A Pen Football PPO run driven from Python one logical worker at a time (``PenWorker``
+collects, ``PenRun`` learns) gives the weights of ``soccerlab pen train --workers W``, bit for
+bit: the policy.slpol bytes are compared with the CLI's own run folder's."""
+
+import json
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+
+import soccerlab
+from soccerlab import PenRun, PenWorker
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def cli():
+    """The release CLI (built by .ci/test before the Python tests; built here if not)."""
+    exe = ROOT / "target" / "release" / "soccerlab"
+    if not exe.exists():
+        subprocess.run(
+            ["cargo", "build", "--release", "-q", "-p", "soccerlab-cli"], cwd=ROOT, check=True
+        )
+    return str(exe)
+
+
+def tiny(**over):
+    """Three workers of two copies, 24 steps each: 144 samples an update, 4 updates."""
+    c = dict(hidden=[16, 16], workers=3, copies=2, horizon=24, epochs=2, minibatch=48,
+             steps=4 * 144, max_ticks=60, eval_games=2, eval_every=2, reward_scale=0.01,
+             seed=7)
+    c.update(over)
+    return c
+
+
+def by_hand(config, restart_every_update=False):
+    """The distributed driver's loop in one process: each worker collects with the frozen
+    weights, the learner merges in worker order. With restarts, every worker is rebuilt
+    from the learner's copy of its state before every update (what a lost worker gets)."""
+    text = json.dumps(config)
+    run = PenRun(text)
+    workers = [PenWorker(text, w) for w in range(run.workers)]
+    while not run.done:
+        opponents = run.begin_update()
+        params = run.params()
+        rollouts = []
+        for w, worker in enumerate(workers):
+            if restart_every_update:
+                worker = workers[w] = PenWorker(text, w, state=run.worker_state(w))
+            rollouts.append(worker.collect(run.updates, params, opponents[w]))
+        run.finish_update(rollouts)
+    return run
+
+
+def test_split_run_matches_the_cli_bit_for_bit(tmp_path):
+    config = tiny()
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    out = tmp_path / "cli"
+    subprocess.run([cli(), "pen", "train", "--config", str(tmp_path / "config.json"),
+                    "--out", str(out), "--quiet"], check=True, capture_output=True)
+    cli_policy = (out / "policy.slpol").read_bytes()
+    run = by_hand(config)
+    assert run.updates == 4
+    assert run.policy_bytes() == cli_policy
+    # The same run through the CLI's driver in this process, and with workers rebuilt.
+    same = PenRun(json.dumps(config))
+    same.train(threads=2)
+    assert same.policy_bytes() == cli_policy
+    assert by_hand(config, restart_every_update=True).policy_bytes() == cli_policy
+    # The run folder the split run writes is the CLI's: same state, resumable by the CLI.
+    run.save(str(tmp_path / "split"))
+    assert (tmp_path / "split" / "state.slrun").read_bytes() == (out / "state.slrun").read_bytes()
+    assert json.loads(run.metrics_json()) == json.loads(same.metrics_json())
+
+
+@pytest.mark.parametrize("league", ["recent", "pfsp"])
+def test_split_league_runs_match_the_single_process_driver(league):
+    config = tiny(league=league, pool=3, snapshot_every=144, seed=11)
+    whole = PenRun(json.dumps(config))
+    whole.train()
+    split = by_hand(config)
+    assert split.policy_bytes() == whole.policy_bytes()
+    rows = json.loads(split.metrics_json())
+    assert rows == json.loads(whole.metrics_json())
+    # The league was played: snapshots or self-play were drawn after the first update.
+    assert any(r["opponents"][0] + r["opponents"][1] > 0 for r in rows[1:]), rows
+
+
+def test_a_different_seed_gives_different_weights():
+    a = by_hand(tiny(steps=144))
+    b = by_hand(tiny(steps=144, seed=8))
+    assert a.policy_bytes() != b.policy_bytes()
+
+
+def test_rollouts_are_numpy_buffers_of_the_worker_share():
+    config = tiny()
+    text = json.dumps(config)
+    run = PenRun(text)
+    opp = run.begin_update()
+    assert opp == [None, None, None]
+    r = PenWorker(text, 1).collect(0, run.params())
+    n = config["copies"] * config["horizon"]
+    assert r["worker"] == 1 and r["update"] == 0
+    assert r["obs"].shape == (n, 12) and r["obs"].dtype == np.float32
+    assert r["actions"].shape == (n, 3) and r["actions"].dtype == np.uint32
+    assert set(np.unique(r["actions"])) <= {0, 1}
+    for k in ["logp", "values", "rewards", "advantages", "returns", "final_values"]:
+        assert r[k].shape == (n,) and r[k].dtype == np.float32 and np.isfinite(r[k]).all()
+    assert r["last_values"].shape == (config["copies"],)
+    assert np.all(r["logp"] <= 0.0)
+    assert isinstance(r["state"], bytes)
+    assert PenWorker(text, 1, state=r["state"]).update == 1
+
+
+def test_bad_input_is_refused_with_value_error_and_changes_nothing():
+    text = json.dumps(tiny())
+    with pytest.raises(ValueError, match="unknown field"):
+        PenRun(json.dumps({"wokers": 2}))
+    with pytest.raises(ValueError, match="not a valid"):
+        PenRun("[1, 2]")
+    with pytest.raises(ValueError, match="does not exist"):
+        PenWorker(text, 3)
+    with pytest.raises(ValueError, match="MLP policy only"):
+        PenWorker(json.dumps(tiny(policy="feudal")), 0)
+    with pytest.raises(ValueError, match="PPO only"):
+        PenWorker(json.dumps(tiny(algo="reinforce")), 0)
+    run = PenRun(text)
+    with pytest.raises(ValueError, match="no update begun"):
+        run.finish_update([])
+    params = run.params()
+    run.begin_update()
+    ws = [PenWorker(text, w) for w in range(3)]
+    rs = [w.collect(0, params) for w in ws]
+    with pytest.raises(ValueError, match="worker order"):
+        run.finish_update([rs[1], rs[0], rs[2]])
+    with pytest.raises(ValueError, match="expected 3 rollouts"):
+        run.finish_update(rs[:2])
+    bad = dict(rs[2], obs=rs[2]["obs"].astype(np.float64))
+    with pytest.raises(ValueError, match="obs"):
+        run.finish_update([rs[0], rs[1], bad])
+    short = dict(rs[2], logp=rs[2]["logp"][:-1])
+    with pytest.raises(ValueError, match="does not fit"):
+        run.finish_update([rs[0], rs[1], short])
+    with pytest.raises(ValueError, match="ready for update 1"):
+        ws[0].collect(0, params)
+    with pytest.raises(ValueError, match="parameters hold"):
+        PenWorker(text, 0).collect(0, params[:-1])
+    with pytest.raises(ValueError, match="not a soccerlab checkpoint"):
+        PenWorker(text, 0, state=b"nonsense")
+    with pytest.raises(ValueError, match="worker 0's, not worker 1's"):
+        PenWorker(text, 1, state=run.worker_state(0))
+    assert run.updates == 0 and np.array_equal(run.params(), params)
+    run.finish_update(rs)
+    assert run.updates == 1 and not np.array_equal(run.params(), params)
+    assert soccerlab.PenRun is PenRun
