@@ -202,8 +202,9 @@ impl PyPenRun {
         serde_json::to_string(&self.state.evals).map_err(value_error)
     }
 
-    /// Writes `config.json`, `state.slrun` and `policy.slpol` into the folder `dir` (made
-    /// if missing); `soccerlab pen train --resume` continues from it.
+    /// Writes a run folder into `dir` (made if missing): `config.json`, `state.slrun`,
+    /// `policy.slpol`, `metrics.csv` and `evals.csv`, as `soccerlab pen train` writes them
+    /// (its plots and report are the CLI's); `soccerlab pen train --resume` continues it.
     fn save(&self, dir: std::path::PathBuf) -> PyResult<()> {
         let s = &self.state;
         std::fs::create_dir_all(&dir)
@@ -214,7 +215,8 @@ impl PyPenRun {
         checkpoint::save(&dir.join("state.slrun"), train::KIND, s).map_err(anyhow_error)?;
         PolicyFile::of_run(s)
             .save(&dir.join("policy.slpol"))
-            .map_err(anyhow_error)
+            .map_err(anyhow_error)?;
+        train::write_tables(&dir, s).map_err(anyhow_error)
     }
 
     fn __repr__(&self) -> String {

@@ -70,7 +70,8 @@ def test_split_run_matches_the_cli_bit_for_bit(tmp_path):
     assert by_hand(config, restart_every_update=True).policy_bytes() == cli_policy
     # The run folder the split run writes is the CLI's: same state, resumable by the CLI.
     run.save(str(tmp_path / "split"))
-    assert (tmp_path / "split" / "state.slrun").read_bytes() == (out / "state.slrun").read_bytes()
+    for name in ["state.slrun", "policy.slpol", "metrics.csv", "evals.csv"]:
+        assert (tmp_path / "split" / name).read_bytes() == (out / name).read_bytes(), name
     assert json.loads(run.metrics_json()) == json.loads(same.metrics_json())
 
 

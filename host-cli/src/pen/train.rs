@@ -102,7 +102,7 @@ impl Observer for FolderObserver<'_> {
         let f = self.folder;
         checkpoint::save(&f.state_path(), KIND, s)?;
         PolicyFile::of_run(s).save(&f.dir.join("policy.slpol"))?;
-        write_tables(&f.dir, s)
+        train::write_tables(&f.dir, s)
     }
 }
 
@@ -165,56 +165,6 @@ pub fn train_to_folder(
     Ok(state)
 }
 
-/// `metrics.csv` and `evals.csv` from the state.
-pub fn write_tables(dir: &Path, s: &RunState) -> Result<()> {
-    let mut m = String::from(
-        "update,steps,games,wins_red,wins_blue,draws_red,draws_blue,losses_red,losses_blue,mean_ticks,mean_return,vs_snapshot,vs_self,vs_bot,policy_loss,value_loss,entropy,approx_kl,clip_fraction,grad_norm,lr,manager_policy_loss,manager_value_loss,manager_entropy,intrinsic\n",
-    );
-    for r in &s.rows {
-        let _ = writeln!(
-            m,
-            "{},{},{},{},{},{},{},{},{},{:.2},{:.4},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.4},{:.6},{:.3e},{:.6},{:.6},{:.6},{:.6}",
-            r.update,
-            r.steps,
-            r.games,
-            r.wins[0],
-            r.wins[1],
-            r.draws[0],
-            r.draws[1],
-            r.losses[0],
-            r.losses[1],
-            r.mean_ticks,
-            r.mean_return,
-            r.opponents[0],
-            r.opponents[1],
-            r.opponents[2],
-            r.policy_loss,
-            r.value_loss,
-            r.entropy,
-            r.approx_kl,
-            r.clip_fraction,
-            r.grad_norm,
-            r.lr,
-            r.manager_policy_loss,
-            r.manager_value_loss,
-            r.manager_entropy,
-            r.intrinsic
-        );
-    }
-    fsutil::write_text(&dir.join("metrics.csv"), &m)?;
-    let mut e = String::from(
-        "update,steps,games_per_side,greedy_wins_red,greedy_wins_blue,sampled_wins_red,sampled_wins_blue\n",
-    );
-    for v in &s.evals {
-        let _ = writeln!(
-            e,
-            "{},{},{},{},{},{},{}",
-            v.update, v.steps, v.per_side, v.greedy[0], v.greedy[1], v.sampled[0], v.sampled[1]
-        );
-    }
-    fsutil::write_text(&dir.join("evals.csv"), &e)
-}
-
 /// Tables, plots and the report of a finished (or stopped) run.
 pub fn write_outputs(
     dir: &Path,
@@ -222,7 +172,7 @@ pub fn write_outputs(
     wall: std::time::Duration,
     steps_here: u64,
 ) -> Result<()> {
-    write_tables(dir, s)?;
+    train::write_tables(dir, s)?;
     let pts = |f: &dyn Fn(&train::Eval) -> f64| -> Vec<(f64, f64)> {
         s.evals.iter().map(|e| (e.steps as f64, f(e))).collect()
     };

@@ -38,7 +38,7 @@ except ImportError as e:  # pragma: no cover - exercised only without ray
 
 from ._core import PenRun, PenWorker
 
-__all__ = ["Driver", "RolloutActor", "train", "assign_workers"]
+__all__ = ["Driver", "RolloutActor", "assign_workers", "sweep", "train", "trial_name"]
 
 
 def _config_text(config: Mapping[str, Any] | str) -> str:
@@ -147,6 +147,11 @@ class Driver:
         states = {w: self.run.worker_state(w) for w in self.blocks[a]}
         return RolloutActor.options(**self.actor_options).remote(self.config, states)
 
+    def ready(self) -> list[int]:
+        """Waits until every rollout actor has started (its process up, its workers built)
+        and returns their process ids; timing that should leave start-up out starts after."""
+        return ray.get([a.pid.remote() for a in self.actors])
+
     def step(self) -> None:
         """One update: opponents drawn, weights out, rollouts in (redone where an actor
         died), the learner's update on the rollouts in worker order."""
@@ -220,3 +225,167 @@ def train(
         return d.train(out=out)
     finally:
         d.shutdown()
+
+
+# --- Sweeps on Ray Tune ------------------------------------------------------------------
+
+
+def trial_name(params: Mapping[str, Any]) -> str:
+    """A trial's folder name from its settings, keys in sorted order: ``reward=paper-seed=2``."""
+    def text(v: Any) -> str:
+        if isinstance(v, (list, tuple)):
+            return "x".join(map(str, v))
+        return str(v)
+
+    parts = [f"{k}={text(params[k])}" for k in sorted(params)]
+    name = "-".join(parts)
+    return "".join(c if c.isalnum() or c in "=-_.x" else "_" for c in name)
+
+
+def _pen_trial(params: dict) -> None:
+    """One Tune trial: one ordinary Pen run, in the trial's process, written as a run folder
+    (``PenRun.save``) at every report."""
+    import os
+
+    from ray import tune
+
+    params = dict(params)
+    base = params.pop("__base__")
+    out = params.pop("__out__")
+    every = params.pop("__report_every__")
+    threads = params.pop("__threads__")
+    run = PenRun(json.dumps({**base, **params}))
+    folder = os.path.join(out, trial_name(params))
+    while not run.done:
+        run.train(threads=threads, max_updates=every)
+        run.save(folder)
+        tune.report(_trial_metrics(run, folder))
+
+
+def _trial_metrics(run: PenRun, folder: str) -> dict:
+    rows = json.loads(run.metrics_json())
+    evals = json.loads(run.evals_json())
+    last = rows[-10:]
+    m = {
+        "folder": folder,
+        "updates": run.updates,
+        "steps": run.steps,
+        "mean_return_last10": sum(r["mean_return"] for r in last) / max(1, len(last)),
+    }
+    if evals:
+        e = evals[-1]
+        games = max(1, e["per_side"])
+        m.update(
+            greedy_red=e["greedy"][0] / games,
+            greedy_blue=e["greedy"][1] / games,
+            sampled_red=e["sampled"][0] / games,
+            sampled_blue=e["sampled"][1] / games,
+        )
+    return m
+
+
+def sweep(
+    base: Mapping[str, Any],
+    grid: Mapping[str, list],
+    out: str,
+    *,
+    seeds: list[int] = (1, 2, 3),
+    cpus_per_trial: float = 1,
+    report_every: int = 10,
+    threads: int = 1,
+) -> list[dict]:
+    """Ray Tune over seeds and hyperparameters: every combination of ``grid``'s values
+    (``pen train`` configuration keys, e.g. ``{"reward": ["score", "paper"], "league":
+    ["recent", "pfsp"]}``) with every seed, over ``base``. Each trial is one ordinary run,
+    the same bits as ``soccerlab pen train`` with its configuration, written as a run folder
+    ``out/<key=value-...>`` (``config.json``, ``state.slrun``, ``policy.slpol``,
+    ``metrics.csv``, ``evals.csv``); Tune's own records go to ``out/_tune``. Writes
+    ``out/summary.csv`` (one row a trial) and ``out/summary.md`` (per arm: mean ± standard
+    deviation over seeds), and returns the rows. Ray must be initialised."""
+    import os
+
+    from ray import tune
+
+    if not ray.is_initialized():
+        raise ValueError("Ray is not initialised: call ray.init(...) first")
+    if not isinstance(grid, Mapping) or not all(
+        isinstance(v, (list, tuple)) and len(v) > 0 for v in grid.values()
+    ):
+        raise ValueError("grid maps configuration keys to non-empty lists of values")
+    if "seed" in grid:
+        raise ValueError("seeds go in seeds=..., not in the grid")
+    seeds = list(seeds)
+    if not seeds or not all(isinstance(s, int) and s >= 0 for s in seeds):
+        raise ValueError(f"seeds must be a non-empty list of non-negative integers, got {seeds!r}")
+    out = os.path.abspath(out)
+    # Every trial's configuration is checked here, before any trial starts.
+    import itertools
+
+    keys = sorted(grid)
+    for values in itertools.product(*(grid[k] for k in keys)):
+        PenRun(json.dumps({**dict(base), **dict(zip(keys, values)), "seed": seeds[0]}))
+    space = {k: tune.grid_search(list(grid[k])) for k in keys}
+    space["seed"] = tune.grid_search(seeds)
+    space.update(
+        __base__=dict(base), __out__=out, __report_every__=report_every, __threads__=threads
+    )
+    tuner = tune.Tuner(
+        tune.with_resources(_pen_trial, {"cpu": cpus_per_trial}),
+        param_space=space,
+        run_config=tune.RunConfig(
+            storage_path=os.path.join(out, "_tune"), name="pen", verbose=0
+        ),
+    )
+    results = tuner.fit()
+    rows = []
+    for r in results:
+        if r.error is not None:
+            raise RuntimeError(f"a trial failed: {r.error}")
+        cfg = {k: r.config[k] for k in keys + ["seed"]}
+        rows.append({**cfg, **{k: v for k, v in r.metrics.items() if k in _SUMMARY}})
+    rows.sort(key=lambda row: [str(row[k]) for k in keys + ["seed"]])
+    _write_summary(out, keys, rows)
+    return rows
+
+
+_SUMMARY = [
+    "folder", "updates", "steps", "mean_return_last10",
+    "greedy_red", "greedy_blue", "sampled_red", "sampled_blue",
+]
+
+
+def _write_summary(out: str, keys: list[str], rows: list[dict]) -> None:
+    import csv
+    import os
+    import statistics
+
+    cols = keys + ["seed"] + _SUMMARY
+    with open(os.path.join(out, "summary.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+        w.writeheader()
+        for row in rows:
+            w.writerow(row)
+    arms: dict[tuple, list[dict]] = {}
+    for row in rows:
+        arms.setdefault(tuple(str(row[k]) for k in keys), []).append(row)
+    figures = [k for k in _SUMMARY if k not in ("folder", "updates", "steps")]
+
+    def cell(vals: list) -> str:
+        vals = [v for v in vals if v is not None]
+        if not vals:
+            return "—"
+        if len(vals) == 1:
+            return f"{vals[0]:.3f}"
+        return f"{statistics.mean(vals):.3f} ± {statistics.stdev(vals):.3f}"
+
+    lines = [
+        "| " + " | ".join(keys + ["seeds"] + figures) + " |",
+        "|" + "---|" * (len(keys) + 1 + len(figures)),
+    ]
+    for arm, members in arms.items():
+        seeds = ",".join(str(m["seed"]) for m in members)
+        lines.append(
+            "| " + " | ".join(list(arm) + [seeds] + [cell([m.get(k) for m in members]) for k in figures]) + " |"
+        )
+    with open(os.path.join(out, "summary.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")

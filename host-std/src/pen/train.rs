@@ -1274,6 +1274,58 @@ pub(crate) fn finish_update(
     Ok(())
 }
 
+/// `metrics.csv` and `evals.csv` of a run folder from the state (the CLI's `pen train` and
+/// the Python host's `PenRun.save` write them alike).
+pub fn write_tables(dir: &std::path::Path, s: &RunState) -> Result<()> {
+    use std::fmt::Write as _;
+    let mut m = String::from(
+        "update,steps,games,wins_red,wins_blue,draws_red,draws_blue,losses_red,losses_blue,mean_ticks,mean_return,vs_snapshot,vs_self,vs_bot,policy_loss,value_loss,entropy,approx_kl,clip_fraction,grad_norm,lr,manager_policy_loss,manager_value_loss,manager_entropy,intrinsic\n",
+    );
+    for r in &s.rows {
+        let _ = writeln!(
+            m,
+            "{},{},{},{},{},{},{},{},{},{:.2},{:.4},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.4},{:.6},{:.3e},{:.6},{:.6},{:.6},{:.6}",
+            r.update,
+            r.steps,
+            r.games,
+            r.wins[0],
+            r.wins[1],
+            r.draws[0],
+            r.draws[1],
+            r.losses[0],
+            r.losses[1],
+            r.mean_ticks,
+            r.mean_return,
+            r.opponents[0],
+            r.opponents[1],
+            r.opponents[2],
+            r.policy_loss,
+            r.value_loss,
+            r.entropy,
+            r.approx_kl,
+            r.clip_fraction,
+            r.grad_norm,
+            r.lr,
+            r.manager_policy_loss,
+            r.manager_value_loss,
+            r.manager_entropy,
+            r.intrinsic
+        );
+    }
+    crate::fsutil::write_text(&dir.join("metrics.csv"), &m)?;
+    let mut e = String::from(
+        "update,steps,games_per_side,greedy_wins_red,greedy_wins_blue,sampled_wins_red,sampled_wins_blue\n",
+    );
+    for v in &s.evals {
+        let _ = writeln!(
+            e,
+            "{},{},{},{},{},{},{}",
+            v.update, v.steps, v.per_side, v.greedy[0], v.greedy[1], v.sampled[0], v.sampled[1]
+        );
+    }
+    crate::fsutil::write_text(&dir.join("evals.csv"), &e)
+}
+
 /// Draws the opponent of the next rollout or game from the league (or the bot).
 fn draw_opponent(state: &mut RunState, r: &Resolved) -> Choice {
     let mut entries = state.pool.entries.clone();
