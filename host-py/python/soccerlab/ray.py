@@ -96,6 +96,7 @@ class RolloutActorImpl:
         return ray.get_runtime_context().get_node_id()
 
     def pid(self) -> int:
+        """The actor's process id (the fault test kills that process's actor)."""
         import os
 
         return os.getpid()
