@@ -96,6 +96,8 @@ def test_a_killed_actor_is_restarted_and_the_result_does_not_change(local_ray):
     finally:
         d.shutdown()
     assert killed and new_pid != killed[0]
-    assert d.restarts >= 1
+    # Replaced once: at update 2 when the kill lands before the rollout is back, else at
+    # update 3 (the dead actor's next call).
+    assert d.restarts == 1 and d.restart_log[0][1] == 1 and d.restart_log[0][0] in (2, 3)
     assert run.updates == 6
     assert run.policy_bytes() == reference(config)

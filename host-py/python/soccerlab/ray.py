@@ -140,6 +140,8 @@ class Driver:
         self.on_submitted = on_submitted
         self.max_restarts = max_restarts
         self.restarts = 0
+        # (update, actor) of every replaced actor, in order.
+        self.restart_log: list[tuple[int, int]] = []
         self.rollout_seconds = 0.0
         self.learn_seconds = 0.0
         self.actors = [self._start(a) for a in range(len(self.blocks))]
@@ -159,8 +161,20 @@ class Driver:
         t0 = time.perf_counter()
         update = self.run.updates
         opponents = self.run.begin_update()
-        params = ray.put(self.run.params())
-        opp_refs = {w: (None if o is None else ray.put(o)) for w, o in enumerate(opponents)}
+        weights = self.run.params()
+        params = ray.put(weights)
+        # One object per distinct network: self-play sends the learner's weights again and
+        # several workers often draw the same snapshot; equal bytes are one object.
+        by_content = {weights.tobytes(): params}
+        opp_refs = {}
+        for w, o in enumerate(opponents):
+            if o is not None:
+                key = o.tobytes()
+                if key not in by_content:
+                    by_content[key] = ray.put(o)
+                opp_refs[w] = by_content[key]
+            else:
+                opp_refs[w] = None
 
         def submit(a: int):
             mine = {w: opp_refs[w] for w in self.blocks[a]}
@@ -185,6 +199,7 @@ class Driver:
                 # A new actor from the learner's copy of its workers' states: the rollout it
                 # redoes is the lost one, bit for bit.
                 self.restarts += 1
+                self.restart_log.append((update, a))
                 self.actors[a] = self._start(a)
                 pending[a] = submit(a)
         rollouts = [r for a in range(len(self.actors)) for r in results[a]]
