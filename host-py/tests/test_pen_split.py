@@ -155,3 +155,22 @@ def test_bad_input_is_refused_with_value_error_and_changes_nothing():
     run.finish_update(rs)
     assert run.updates == 1 and not np.array_equal(run.params(), params)
     assert soccerlab.PenRun is PenRun
+
+
+def test_a_split_run_folder_resumes_with_the_cli(tmp_path):
+    config = tiny()
+    text = json.dumps(config)
+    run = PenRun(text)
+    workers = [PenWorker(text, w) for w in range(run.workers)]
+    for _ in range(2):
+        opp = run.begin_update()
+        params = run.params()
+        run.finish_update([w.collect(run.updates, params, opp[i]) for i, w in enumerate(workers)])
+    folder = tmp_path / "half"
+    run.save(str(folder))
+    subprocess.run([cli(), "pen", "train", "--resume", "--out", str(folder), "--quiet"],
+                   check=True, capture_output=True)
+    whole = PenRun(text)
+    whole.train()
+    assert (folder / "policy.slpol").read_bytes() == whole.policy_bytes()
+    assert PenRun.load(str(folder)).done

@@ -101,3 +101,20 @@ def test_a_killed_actor_is_restarted_and_the_result_does_not_change(local_ray):
     assert d.restarts == 1 and d.restart_log[0][1] == 1 and d.restart_log[0][0] in (2, 3)
     assert run.updates == 6
     assert run.policy_bytes() == reference(config)
+
+
+def test_a_ray_run_continues_from_its_run_folder(local_ray, tmp_path):
+    config = tiny()
+    d = slray.Driver(config, actors=2, actor_options={"num_cpus": 0.5})
+    try:
+        d.train(max_updates=2, out=str(tmp_path / "run"))
+    finally:
+        d.shutdown()
+    d = slray.Driver(run=PenRun.load(str(tmp_path / "run")), actors=3,
+                     actor_options={"num_cpus": 0.5})
+    try:
+        run = d.train()
+    finally:
+        d.shutdown()
+    assert run.updates == 4
+    assert run.policy_bytes() == reference(config)
