@@ -55,6 +55,8 @@ def test_sweep_trials_are_run_folders_with_the_bits_of_a_lone_run(local_ray, tmp
     md = (out / "summary.md").read_text().splitlines()
     assert md[0].startswith("| reward | seeds |") and len(md) == 4
     assert "| paper | 1,2 |" in md[2]
+    svg = (out / "summary.svg").read_text()
+    assert svg.count("<polyline") == 4 and "reward=paper, seed 2" in svg
 
 
 def test_sweep_refuses_bad_grids_before_any_trial(local_ray, tmp_path):

@@ -316,8 +316,9 @@ def sweep(
     the same bits as ``soccerlab pen train`` with its configuration, written as a run folder
     ``out/<key=value-...>`` (``config.json``, ``state.slrun``, ``policy.slpol``,
     ``metrics.csv``, ``evals.csv``); Tune's own records go to ``out/_tune``. Writes
-    ``out/summary.csv`` (one row a trial) and ``out/summary.md`` (per arm: mean ± standard
-    deviation over seeds), and returns the rows. Ray must be initialised."""
+    ``out/summary.csv`` (one row a trial), ``out/summary.md`` (per arm: mean ± standard
+    deviation over seeds) and ``out/summary.svg`` (every trial's mean return against steps),
+    and returns the rows. Ray must be initialised."""
     import os
 
     from ray import tune
@@ -361,6 +362,7 @@ def sweep(
         rows.append({**cfg, **{k: v for k, v in r.metrics.items() if k in _SUMMARY}})
     rows.sort(key=lambda row: [str(row[k]) for k in keys + ["seed"]])
     _write_summary(out, keys, rows)
+    _write_plot(out, keys, rows)
     return rows
 
 
@@ -405,3 +407,62 @@ def _write_summary(out: str, keys: list[str], rows: list[dict]) -> None:
         )
     with open(os.path.join(out, "summary.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
+
+
+_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2",
+            "#7f7f7f", "#bcbd22", "#17becf"]
+
+
+def _write_plot(out: str, keys: list[str], rows: list[dict]) -> None:
+    """``summary.svg``: every trial's mean return per update against its steps (from its
+    ``metrics.csv``), one colour per arm, one line per seed. Plain SVG: no plotting
+    library is needed."""
+    import csv
+    import html
+    import os
+
+    series = []
+    for row in rows:
+        with open(os.path.join(row["folder"], "metrics.csv")) as f:
+            pts = [(int(r["steps"]), float(r["mean_return"])) for r in csv.DictReader(f)]
+        arm = ", ".join(f"{k}={row[k]}" for k in keys) or "all"
+        series.append((arm, row["seed"], pts))
+    arms = list(dict.fromkeys(a for a, _, _ in series))
+    xs = [x for _, _, p in series for x, _ in p] or [0, 1]
+    ys = [y for _, _, p in series for _, y in p] or [0, 1]
+    x0, x1 = min(xs), max(xs) if max(xs) > min(xs) else min(xs) + 1
+    y0, y1 = min(ys), max(ys) if max(ys) > min(ys) else min(ys) + 1
+    w, h, left, right, top, bottom = 720, 420, 70, 200, 30, 50
+
+    def px(x: float) -> float:
+        return left + (x - x0) / (x1 - x0) * (w - left - right)
+
+    def py(y: float) -> float:
+        return h - bottom - (y - y0) / (y1 - y0) * (h - top - bottom)
+
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">',
+        f'<rect width="{w}" height="{h}" fill="white"/>',
+        f'<text x="{left}" y="18">mean return of finished games per update, by trial</text>',
+        f'<line x1="{left}" y1="{h - bottom}" x2="{w - right}" y2="{h - bottom}" stroke="black"/>',
+        f'<line x1="{left}" y1="{top}" x2="{left}" y2="{h - bottom}" stroke="black"/>',
+        f'<text x="{left}" y="{h - bottom + 18}">{x0:,}</text>',
+        f'<text x="{w - right}" y="{h - bottom + 18}" text-anchor="end">{x1:,} steps</text>',
+        f'<text x="{left - 6}" y="{py(y0)}" text-anchor="end">{y0:.2f}</text>',
+        f'<text x="{left - 6}" y="{py(y1) + 10}" text-anchor="end">{y1:.2f}</text>',
+    ]
+    for arm, seed, pts in series:
+        colour = _COLOURS[arms.index(arm) % len(_COLOURS)]
+        d = " ".join(f"{px(x):.1f},{py(y):.1f}" for x, y in pts)
+        parts.append(
+            f'<polyline fill="none" stroke="{colour}" stroke-width="1.5" points="{d}">'
+            f"<title>{html.escape(arm)}, seed {seed}</title></polyline>"
+        )
+    for i, arm in enumerate(arms):
+        y = top + 16 * i + 10
+        colour = _COLOURS[i % len(_COLOURS)]
+        parts.append(f'<rect x="{w - right + 12}" y="{y - 9}" width="12" height="10" fill="{colour}"/>')
+        parts.append(f'<text x="{w - right + 30}" y="{y}">{html.escape(arm)}</text>')
+    parts.append("</svg>")
+    with open(os.path.join(out, "summary.svg"), "w") as f:
+        f.write("\n".join(parts) + "\n")
