@@ -11,7 +11,10 @@ agent's action each step, NumPy rewards and observations). ``soccerlab.Policy`` 
 trained Pen Football policy (``soccerlab pen train`` writes them) and acts on NumPy
 observations; ``soccerlab.QNet`` loads a trained pitch Q-network (``soccerlab pitch train``
 writes ``qnet.slq``) and acts greedily on pitch observations, and ``soccerlab.pitch_eval`` scores
-an agent as ``soccerlab pitch eval`` does (the paper's KL divergences, goals, shooting distance); ``soccerlab.Elo`` rates players. ``soccerlab.gym`` has Gymnasium
+an agent as ``soccerlab pitch eval`` does (the paper's KL divergences, goals, shooting distance);
+``soccerlab.Elo`` rates players. ``soccerlab.PenRun`` and ``soccerlab.PenWorker`` split a
+Pen Football PPO run into its learner and its logical workers, for distributed drivers
+(``soccerlab.ray`` runs the workers as Ray actors) with ``soccerlab pen train``'s bits. ``soccerlab.gym`` has Gymnasium
 environments for the single-agent settings and ``soccerlab.pettingzoo`` PettingZoo parallel
 environments for the multi-agent ones; both are imported lazily, so NumPy is the only
 required dependency. Importing ``soccerlab`` registers the Gymnasium ids (``soccerlab/...``)
@@ -24,6 +27,8 @@ Same seed, same actions: the same states, bit for bit, on every platform — the
 from ._core import (
     Elo,
     Env,
+    PenRun,
+    PenWorker,
     Policy,
     QNet,
     VecEnv,
@@ -40,6 +45,8 @@ from ._core import (
 __all__ = [
     "Elo",
     "Env",
+    "PenRun",
+    "PenWorker",
     "Policy",
     "QNet",
     "VecEnv",

@@ -1,0 +1,468 @@
+"""Pen Football PPO on a Ray cluster, bit-identical to ``soccerlab pen train`` on one machine.
+
+Why this shape: the determinism contract says a run's result depends on its configuration
+and its number of *logical* workers, never on where they run. So the Ray driver keeps the
+single-machine run's decomposition and only moves the logical workers: each rollout actor
+(a Ray actor, on any node) owns a block of logical workers (``soccerlab.PenWorker``: their
+environment copies and random streams, stepping in Rust); the learner
+(``soccerlab.PenRun``, in the driver process) draws the league's opponents, sends the
+frozen weights out once per update (one ``ray.put``), gathers the rollouts and merges them
+in worker order, whatever order the actors finish in. A run of ``W`` logical workers on
+``A`` actors therefore writes the same ``policy.slpol`` as ``soccerlab pen train --workers
+W``, for every ``A``.
+
+Faults: every rollout hands back its workers' environment state (bytes), and the learner
+keeps it in the run state, as a checkpoint does. When an actor dies (a killed process, a lost
+node) the driver starts a new one from the learner's copy of its workers' states and redoes
+their rollouts; the run's result does not change. Ray's own actor restart is not used: it
+would rerun the constructor and start the workers' games over.
+
+``ray`` is an optional dependency (``pip install 'soccerlab[ray]'``); importing this module
+without it raises ImportError with that hint. Only PPO with the MLP policy is split (the
+feudal policy and REINFORCE run with the CLI); leagues (``recent``, ``pfsp``) are.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Mapping
+from typing import Any
+
+try:
+    import ray
+except ImportError as e:  # pragma: no cover - exercised only without ray
+    raise ImportError(
+        "soccerlab.ray needs Ray: pip install 'soccerlab[ray]' (or pip install ray)"
+    ) from e
+
+from ._core import PenRun, PenWorker
+
+__all__ = ["Driver", "RolloutActor", "assign_workers", "sweep", "train", "trial_name"]
+
+
+def _config_text(config: Mapping[str, Any] | str) -> str:
+    if isinstance(config, str):
+        return config
+    if isinstance(config, Mapping):
+        return json.dumps(dict(config))
+    raise ValueError(
+        f"config must be a dict of pen train's keys or its JSON text, not {type(config).__name__}"
+    )
+
+
+def assign_workers(workers: int, actors: int) -> list[list[int]]:
+    """The logical workers each actor owns: contiguous blocks in worker order, as even as
+    they divide (the first ``workers % actors`` actors take one more)."""
+    if not isinstance(actors, int) or actors < 1:
+        raise ValueError(f"actors must be a positive integer, got {actors!r}")
+    if actors > workers:
+        raise ValueError(
+            f"{actors} actors for {workers} logical workers: an actor needs at least one worker "
+            "(raise the run's workers, which changes its result, or use fewer actors)"
+        )
+    base, extra = divmod(workers, actors)
+    blocks, start = [], 0
+    for a in range(actors):
+        n = base + (1 if a < extra else 0)
+        blocks.append(list(range(start, start + n)))
+        start += n
+    return blocks
+
+
+class RolloutActorImpl:
+    """The body of a rollout actor: a block of logical workers of one run."""
+
+    def __init__(self, config: str, states: Mapping[int, bytes | None]):
+        self._workers = {
+            w: PenWorker(config, w) if s is None else PenWorker(config, w, state=s)
+            for w, s in states.items()
+        }
+
+    def collect(self, update: int, params, opponents: Mapping[int, Any]) -> list[dict]:
+        """Every owned worker's rollout of ``update``, in worker order. ``params`` and the
+        opponents' parameters arrive as object-store references (resolved here once)."""
+        params = ray.get(params) if isinstance(params, ray.ObjectRef) else params
+        out = []
+        for w in sorted(self._workers):
+            opp = opponents.get(w)
+            if isinstance(opp, ray.ObjectRef):
+                opp = ray.get(opp)
+            out.append(self._workers[w].collect(update, params, opp))
+        return out
+
+    def node(self) -> str:
+        """The node the actor runs on (for tests and reports)."""
+        return ray.get_runtime_context().get_node_id()
+
+    def pid(self) -> int:
+        """The actor's process id (the fault test kills that process's actor)."""
+        import os
+
+        return os.getpid()
+
+
+RolloutActor = ray.remote(max_restarts=0, max_task_retries=0)(RolloutActorImpl)
+
+
+class Driver:
+    """A Pen Football PPO run with its logical workers on ``actors`` Ray actors.
+
+    ``config`` is ``pen train``'s configuration (a dict or JSON text; ``workers`` is the
+    number of logical workers, which the result depends on), or ``run`` an existing
+    ``PenRun`` (e.g. ``PenRun.load(folder)`` to continue a run). ``threads`` is the
+    learner's (it never changes a bit). ``actor_options`` go to ``RolloutActor.options``
+    (``num_cpus``, ``resources``, scheduling strategy). ``on_submitted(driver, update)`` is
+    called after every update's rollouts are sent, before they are awaited (the fault test
+    kills an actor there). ``max_restarts`` bounds how many dead actors one update replaces.
+    """
+
+    def __init__(
+        self,
+        config: Mapping[str, Any] | str | None = None,
+        *,
+        run: PenRun | None = None,
+        actors: int = 2,
+        threads: int = 1,
+        actor_options: Mapping[str, Any] | None = None,
+        on_submitted: Callable[[Driver, int], None] | None = None,
+        max_restarts: int = 3,
+    ):
+        if (config is None) == (run is None):
+            raise ValueError("give exactly one of config (a new run) and run (an existing PenRun)")
+        if not ray.is_initialized():
+            raise ValueError("Ray is not initialised: call ray.init(...) (or ray.init(address=...)) first")
+        self.run = run if run is not None else PenRun(_config_text(config))
+        self.config = self.run.config
+        self.blocks = assign_workers(self.run.workers, actors)
+        self.threads = threads
+        self.actor_options = dict(actor_options or {"num_cpus": 1})
+        self.on_submitted = on_submitted
+        self.max_restarts = max_restarts
+        self.restarts = 0
+        # (update, actor) of every replaced actor, in order.
+        self.restart_log: list[tuple[int, int]] = []
+        self.rollout_seconds = 0.0
+        self.learn_seconds = 0.0
+        self.actors = [self._start(a) for a in range(len(self.blocks))]
+
+    def _start(self, a: int):
+        states = {w: self.run.worker_state(w) for w in self.blocks[a]}
+        return RolloutActor.options(**self.actor_options).remote(self.config, states)
+
+    def ready(self) -> list[int]:
+        """Waits until every rollout actor has started (its process up, its workers built)
+        and returns their process ids; timing that should leave start-up out starts after."""
+        return ray.get([a.pid.remote() for a in self.actors])
+
+    def step(self) -> None:
+        """One update: opponents drawn, weights out, rollouts in (redone where an actor
+        died), the learner's update on the rollouts in worker order."""
+        t0 = time.perf_counter()
+        update = self.run.updates
+        opponents = self.run.begin_update()
+        weights = self.run.params()
+        params = ray.put(weights)
+        # One object per distinct network: self-play sends the learner's weights again and
+        # several workers often draw the same snapshot; equal bytes are one object.
+        by_content = {weights.tobytes(): params}
+        opp_refs = {}
+        for w, o in enumerate(opponents):
+            if o is not None:
+                key = o.tobytes()
+                if key not in by_content:
+                    by_content[key] = ray.put(o)
+                opp_refs[w] = by_content[key]
+            else:
+                opp_refs[w] = None
+
+        def submit(a: int):
+            mine = {w: opp_refs[w] for w in self.blocks[a]}
+            return self.actors[a].collect.remote(update, params, mine)
+
+        pending = {a: submit(a) for a in range(len(self.actors))}
+        if self.on_submitted is not None:
+            self.on_submitted(self, update)
+        results: dict[int, list[dict]] = {}
+        restarts_here = 0
+        while pending:
+            a, ref = next(iter(pending.items()))
+            try:
+                results[a] = ray.get(ref)
+                del pending[a]
+            except (ray.exceptions.RayActorError, ray.exceptions.ObjectLostError) as e:
+                restarts_here += 1
+                if restarts_here > self.max_restarts:
+                    raise RuntimeError(
+                        f"update {update}: rollout actors died {restarts_here} times; giving up"
+                    ) from e
+                # A new actor from the learner's copy of its workers' states: the rollout it
+                # redoes is the lost one, bit for bit.
+                self.restarts += 1
+                self.restart_log.append((update, a))
+                self.actors[a] = self._start(a)
+                pending[a] = submit(a)
+        rollouts = [r for a in range(len(self.actors)) for r in results[a]]
+        t1 = time.perf_counter()
+        self.run.finish_update(rollouts, threads=self.threads)
+        self.rollout_seconds += t1 - t0
+        self.learn_seconds += time.perf_counter() - t1
+
+    def train(self, max_updates: int | None = None, out: str | None = None) -> PenRun:
+        """Updates until the run is done (or ``max_updates`` more); with ``out``, writes the
+        run folder (``config.json``, ``state.slrun``, ``policy.slpol``: ``soccerlab pen train
+        --resume --out`` continues it) at the end."""
+        n = 0
+        while not self.run.done and (max_updates is None or n < max_updates):
+            self.step()
+            n += 1
+        if out is not None:
+            self.run.save(out)
+        return self.run
+
+    def shutdown(self) -> None:
+        """Ends the rollout actors."""
+        for actor in self.actors:
+            ray.kill(actor)
+        self.actors = []
+
+
+def train(
+    config: Mapping[str, Any] | str,
+    *,
+    actors: int = 2,
+    out: str | None = None,
+    threads: int = 1,
+    actor_options: Mapping[str, Any] | None = None,
+) -> PenRun:
+    """Trains ``config`` to the end on ``actors`` rollout actors (see ``Driver``)."""
+    d = Driver(config, actors=actors, threads=threads, actor_options=actor_options)
+    try:
+        return d.train(out=out)
+    finally:
+        d.shutdown()
+
+
+# --- Sweeps on Ray Tune ------------------------------------------------------------------
+
+
+def trial_name(params: Mapping[str, Any]) -> str:
+    """A trial's folder name from its settings, keys in sorted order: ``reward=paper-seed=2``."""
+    def text(v: Any) -> str:
+        if isinstance(v, (list, tuple)):
+            return "x".join(map(str, v))
+        return str(v)
+
+    parts = [f"{k}={text(params[k])}" for k in sorted(params)]
+    name = "-".join(parts)
+    return "".join(c if c.isalnum() or c in "=-_.x" else "_" for c in name)
+
+
+def _pen_trial(params: dict) -> None:
+    """One Tune trial: one ordinary Pen run, in the trial's process, written as a run folder
+    (``PenRun.save``) at every report."""
+    import os
+
+    from ray import tune
+
+    params = dict(params)
+    base = params.pop("__base__")
+    out = params.pop("__out__")
+    every = params.pop("__report_every__")
+    threads = params.pop("__threads__")
+    run = PenRun(json.dumps({**base, **params}))
+    folder = os.path.join(out, trial_name(params))
+    while not run.done:
+        run.train(threads=threads, max_updates=every)
+        run.save(folder)
+        tune.report(_trial_metrics(run, folder))
+
+
+def _trial_metrics(run: PenRun, folder: str) -> dict:
+    rows = json.loads(run.metrics_json())
+    evals = json.loads(run.evals_json())
+    last = rows[-10:]
+    m = {
+        "folder": folder,
+        "updates": run.updates,
+        "steps": run.steps,
+        "mean_return_last10": sum(r["mean_return"] for r in last) / max(1, len(last)),
+    }
+    if evals:
+        e = evals[-1]
+        games = max(1, e["per_side"])
+        m.update(
+            greedy_red=e["greedy"][0] / games,
+            greedy_blue=e["greedy"][1] / games,
+            sampled_red=e["sampled"][0] / games,
+            sampled_blue=e["sampled"][1] / games,
+        )
+    return m
+
+
+def sweep(
+    base: Mapping[str, Any],
+    grid: Mapping[str, list],
+    out: str,
+    *,
+    seeds: list[int] = (1, 2, 3),
+    cpus_per_trial: float = 1,
+    report_every: int = 10,
+    threads: int = 1,
+) -> list[dict]:
+    """Ray Tune over seeds and hyperparameters: every combination of ``grid``'s values
+    (``pen train`` configuration keys, e.g. ``{"reward": ["score", "paper"], "league":
+    ["recent", "pfsp"]}``) with every seed, over ``base``. Each trial is one ordinary run,
+    the same bits as ``soccerlab pen train`` with its configuration, written as a run folder
+    ``out/<key=value-...>`` (``config.json``, ``state.slrun``, ``policy.slpol``,
+    ``metrics.csv``, ``evals.csv``); Tune's own records go to ``out/_tune``. Writes
+    ``out/summary.csv`` (one row a trial), ``out/summary.md`` (per arm: mean ± standard
+    deviation over seeds) and ``out/summary.svg`` (every trial's mean return against steps),
+    and returns the rows. Ray must be initialised."""
+    import os
+
+    from ray import tune
+
+    if not ray.is_initialized():
+        raise ValueError("Ray is not initialised: call ray.init(...) first")
+    if not isinstance(grid, Mapping) or not all(
+        isinstance(v, (list, tuple)) and len(v) > 0 for v in grid.values()
+    ):
+        raise ValueError("grid maps configuration keys to non-empty lists of values")
+    if "seed" in grid:
+        raise ValueError("seeds go in seeds=..., not in the grid")
+    seeds = list(seeds)
+    if not seeds or not all(isinstance(s, int) and s >= 0 for s in seeds):
+        raise ValueError(f"seeds must be a non-empty list of non-negative integers, got {seeds!r}")
+    out = os.path.abspath(out)
+    # Every trial's configuration is checked here, before any trial starts.
+    import itertools
+
+    keys = sorted(grid)
+    for values in itertools.product(*(grid[k] for k in keys)):
+        PenRun(json.dumps({**dict(base), **dict(zip(keys, values)), "seed": seeds[0]}))
+    space = {k: tune.grid_search(list(grid[k])) for k in keys}
+    space["seed"] = tune.grid_search(seeds)
+    space.update(
+        __base__=dict(base), __out__=out, __report_every__=report_every, __threads__=threads
+    )
+    tuner = tune.Tuner(
+        tune.with_resources(_pen_trial, {"cpu": cpus_per_trial}),
+        param_space=space,
+        run_config=tune.RunConfig(
+            storage_path=os.path.join(out, "_tune"), name="pen", verbose=0
+        ),
+    )
+    results = tuner.fit()
+    rows = []
+    for r in results:
+        if r.error is not None:
+            raise RuntimeError(f"a trial failed: {r.error}")
+        cfg = {k: r.config[k] for k in keys + ["seed"]}
+        rows.append({**cfg, **{k: v for k, v in r.metrics.items() if k in _SUMMARY}})
+    rows.sort(key=lambda row: [str(row[k]) for k in keys + ["seed"]])
+    _write_summary(out, keys, rows)
+    _write_plot(out, keys, rows)
+    return rows
+
+
+_SUMMARY = [
+    "folder", "updates", "steps", "mean_return_last10",
+    "greedy_red", "greedy_blue", "sampled_red", "sampled_blue",
+]
+
+
+def _write_summary(out: str, keys: list[str], rows: list[dict]) -> None:
+    import csv
+    import os
+    import statistics
+
+    cols = keys + ["seed"] + _SUMMARY
+    with open(os.path.join(out, "summary.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+        w.writeheader()
+        for row in rows:
+            w.writerow(row)
+    arms: dict[tuple, list[dict]] = {}
+    for row in rows:
+        arms.setdefault(tuple(str(row[k]) for k in keys), []).append(row)
+    figures = [k for k in _SUMMARY if k not in ("folder", "updates", "steps")]
+
+    def cell(vals: list) -> str:
+        vals = [v for v in vals if v is not None]
+        if not vals:
+            return "—"
+        if len(vals) == 1:
+            return f"{vals[0]:.3f}"
+        return f"{statistics.mean(vals):.3f} ± {statistics.stdev(vals):.3f}"
+
+    lines = [
+        "| " + " | ".join(keys + ["seeds"] + figures) + " |",
+        "|" + "---|" * (len(keys) + 1 + len(figures)),
+    ]
+    for arm, members in arms.items():
+        seeds = ",".join(str(m["seed"]) for m in members)
+        lines.append(
+            "| " + " | ".join(list(arm) + [seeds] + [cell([m.get(k) for m in members]) for k in figures]) + " |"
+        )
+    with open(os.path.join(out, "summary.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2",
+            "#7f7f7f", "#bcbd22", "#17becf"]
+
+
+def _write_plot(out: str, keys: list[str], rows: list[dict]) -> None:
+    """``summary.svg``: every trial's mean return per update against its steps (from its
+    ``metrics.csv``), one colour per arm, one line per seed. Plain SVG: no plotting
+    library is needed."""
+    import csv
+    import html
+    import os
+
+    series = []
+    for row in rows:
+        with open(os.path.join(row["folder"], "metrics.csv")) as f:
+            pts = [(int(r["steps"]), float(r["mean_return"])) for r in csv.DictReader(f)]
+        arm = ", ".join(f"{k}={row[k]}" for k in keys) or "all"
+        series.append((arm, row["seed"], pts))
+    arms = list(dict.fromkeys(a for a, _, _ in series))
+    xs = [x for _, _, p in series for x, _ in p] or [0, 1]
+    ys = [y for _, _, p in series for _, y in p] or [0, 1]
+    x0, x1 = min(xs), max(xs) if max(xs) > min(xs) else min(xs) + 1
+    y0, y1 = min(ys), max(ys) if max(ys) > min(ys) else min(ys) + 1
+    w, h, left, right, top, bottom = 720, 420, 70, 200, 30, 50
+
+    def px(x: float) -> float:
+        return left + (x - x0) / (x1 - x0) * (w - left - right)
+
+    def py(y: float) -> float:
+        return h - bottom - (y - y0) / (y1 - y0) * (h - top - bottom)
+
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">',
+        f'<rect width="{w}" height="{h}" fill="white"/>',
+        f'<text x="{left}" y="18">mean return of finished games per update, by trial</text>',
+        f'<line x1="{left}" y1="{h - bottom}" x2="{w - right}" y2="{h - bottom}" stroke="black"/>',
+        f'<line x1="{left}" y1="{top}" x2="{left}" y2="{h - bottom}" stroke="black"/>',
+        f'<text x="{left}" y="{h - bottom + 18}">{x0:,}</text>',
+        f'<text x="{w - right}" y="{h - bottom + 18}" text-anchor="end">{x1:,} steps</text>',
+        f'<text x="{left - 6}" y="{py(y0)}" text-anchor="end">{y0:.2f}</text>',
+        f'<text x="{left - 6}" y="{py(y1) + 10}" text-anchor="end">{y1:.2f}</text>',
+    ]
+    for arm, seed, pts in series:
+        colour = _COLOURS[arms.index(arm) % len(_COLOURS)]
+        d = " ".join(f"{px(x):.1f},{py(y):.1f}" for x, y in pts)
+        parts.append(
+            f'<polyline fill="none" stroke="{colour}" stroke-width="1.5" points="{d}">'
+            f"<title>{html.escape(arm)}, seed {seed}</title></polyline>"
+        )
+    for i, arm in enumerate(arms):
+        y = top + 16 * i + 10
+        colour = _COLOURS[i % len(_COLOURS)]
+        parts.append(f'<rect x="{w - right + 12}" y="{y - 9}" width="12" height="10" fill="{colour}"/>')
+        parts.append(f'<text x="{w - right + 30}" y="{y}">{html.escape(arm)}</text>')
+    parts.append("</svg>")
+    with open(os.path.join(out, "summary.svg"), "w") as f:
+        f.write("\n".join(parts) + "\n")
