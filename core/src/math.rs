@@ -135,6 +135,13 @@ pub fn sqrt_f64(x: f64) -> f64 {
     libm::sqrt(x)
 }
 
+/// Natural logarithm of an `f64` through libm (the same bits on every target, unlike the
+/// platform's `f64::ln`).
+#[inline]
+pub fn ln_f64(x: f64) -> f64 {
+    libm::log(x)
+}
+
 /// The integer square root ⌊√n⌋, exact: a floating-point estimate corrected in integer
 /// arithmetic, so the result is the same on every target (whatever the estimate's rounding)
 /// and several times faster than `u64::isqrt` where the hardware has a square root.

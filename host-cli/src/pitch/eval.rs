@@ -50,8 +50,12 @@ pub struct EvalArgs {
     pub force: bool,
 }
 
-/// The paper's Tables 3–5 rows: method, position KL, action KL (all, on, off), shooting distance.
-const PAPER: [(&str, [f64; 3], [f64; 3], f64); 3] = [
+/// One of the paper's Tables 3–5 rows: method, position KL, action KL (all, on, off),
+/// shooting distance.
+type PaperRow = (&'static str, [f64; 3], [f64; 3], f64);
+
+/// The paper's Tables 3–5.
+const PAPER: [PaperRow; 3] = [
     (
         "DQAAS",
         [0.095, 0.273, 0.174],
@@ -94,7 +98,7 @@ const TABLE7: [(&str, &str, [f64; 4]); 6] = [
 ];
 
 /// The paper's row of a method name (`ddqn-irl`, `DDQN_IRL`, … match), if any.
-fn paper_row(method: &str) -> Option<&'static (&'static str, [f64; 3], [f64; 3], f64)> {
+fn paper_row(method: &str) -> Option<&'static PaperRow> {
     let key = method.to_ascii_uppercase().replace('-', "_");
     PAPER.iter().find(|r| r.0 == key)
 }
@@ -288,15 +292,14 @@ pub fn run(a: &EvalArgs) -> Result<String> {
     Ok(report)
 }
 
+/// What one agent's episodes give: the counts and the kept episodes (Figure 2).
+type Played = (Counts, Vec<Episode>);
+
 /// Plays every job, `a.jobs` at a time; results in job order (independent of threads).
-fn play_all(
-    jobs: &[(usize, Agent)],
-    set: &DemoSet,
-    a: &EvalArgs,
-) -> Result<Vec<(Counts, Vec<Episode>)>> {
+fn play_all(jobs: &[(usize, Agent)], set: &DemoSet, a: &EvalArgs) -> Result<Vec<Played>> {
     let threads = a.jobs.clamp(1, jobs.len().max(1));
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut slots: Vec<Option<Result<(Counts, Vec<Episode>)>>> = Vec::new();
+    let mut slots: Vec<Option<Result<Played>>> = Vec::new();
     slots.resize_with(jobs.len(), || None);
     let slots = std::sync::Mutex::new(slots);
     std::thread::scope(|s| {
@@ -347,9 +350,8 @@ fn report(
         "KL(P ‖ Q), P the demonstrations' test split, Q the agents, natural log; {} pseudo-count(s) added to every cell of both before normalising. Positions: the 5 × 8 half-court grid (0.2 × 0.105 pitch units) plus one cell for the own half ({CELLS} cells). On-ball: attacker 1 (the receiver of the assist, who starts with the ball); off-ball: attackers 0, 2, 3; all: the four. Each method's value is the mean ± sample s.d. over its agents (seeds); `n` is their number.\n",
         a.smoothing
     );
-    let paper = |m: &Method, f: &dyn Fn(&(&str, [f64; 3], [f64; 3], f64)) -> String| {
-        paper_row(&m.name).map_or(String::new(), |r| f(r))
-    };
+    let paper =
+        |m: &Method, f: &dyn Fn(&PaperRow) -> String| paper_row(&m.name).map_or(String::new(), f);
     let _ = writeln!(
         s,
         "## Table 3: KL of the position distributions\n\n| method | n | all | on-ball | off-ball | paper (all / on / off) |\n|---|---|---|---|---|---|"
@@ -517,13 +519,13 @@ fn write_outputs(
     // Every distribution as counts and shares.
     let mut csv = String::from("method,kind,group,bin,count,share\n");
     let mut rows = |name: &str, c: &Counts| {
-        for g in 0..3 {
+        for (g, group) in GROUPS.iter().enumerate() {
             for (kind, h) in [
                 ("position", &c.positions[g][..]),
                 ("action", &c.actions[g][..]),
             ] {
                 for (i, (n, sh)) in h.iter().zip(shares(h)).enumerate() {
-                    let _ = writeln!(csv, "{name},{kind},{},{i},{n},{sh:.6}", GROUPS[g]);
+                    let _ = writeln!(csv, "{name},{kind},{group},{i},{n},{sh:.6}");
                 }
             }
         }

@@ -37,6 +37,7 @@ use super::prep::{Demo, Step};
 use anyhow::{Result, anyhow, bail};
 use serde::Serialize;
 use soccerlab_core::Env as _;
+use soccerlab_core::math;
 use soccerlab_core::pitch::env::{self, ACTIONS, Outcome};
 use soccerlab_core::pitch::grid::{COLS, ROWS, cell};
 use soccerlab_core::pitch::{ATTACKERS, Vec2};
@@ -61,10 +62,10 @@ pub fn cell_index(p: Vec2) -> usize {
     cell(p).map_or(CELLS - 1, |(r, c)| r * COLS + c)
 }
 
-/// Euclidean distance (a correctly rounded square root: the same bits on every target).
+/// Euclidean distance (libm's correctly rounded square root: the same bits on every target).
 fn dist(a: Vec2, b: Vec2) -> f32 {
     let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
-    (dx * dx + dy * dy).sqrt()
+    math::sqrt(dx * dx + dy * dy)
 }
 
 /// Counts over a set of episodes (agents) or sequences (demonstrations).
@@ -182,7 +183,7 @@ pub fn kl(p: &[u64], q: &[u64], alpha: f64) -> f64 {
         let pa = (a as f64 + alpha) / sp;
         if pa > 0.0 {
             let qb = (b as f64 + alpha) / sq;
-            d += pa * (pa / qb).ln();
+            d += pa * math::ln_f64(pa / qb);
         }
     }
     d
@@ -377,7 +378,7 @@ pub fn mean_sd(v: &[f64]) -> (f64, f64) {
         return (m, 0.0);
     }
     let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
-    (m, var.sqrt())
+    (m, math::sqrt_f64(var))
 }
 
 #[cfg(test)]
@@ -393,7 +394,7 @@ mod tests {
         // Scale-free: the same shares at twice the counts, no smoothing.
         assert!(kl(&[1, 2, 3], &[2, 4, 6], 0.0).abs() < 1e-12);
         // By hand: P = (3/4, 1/4), Q = (1/4, 3/4) with alpha 0.
-        let want = 0.75 * 3f64.ln() + 0.25 * (1.0 / 3f64).ln();
+        let want = 0.75 * math::ln_f64(3.0) + 0.25 * math::ln_f64(1.0 / 3.0);
         assert!((kl(&[3, 1], &[1, 3], 0.0) - want).abs() < 1e-12);
         // Smoothing keeps an empty agent cell finite.
         assert!(kl(&[1, 1], &[2, 0], 0.5).is_finite());
