@@ -118,6 +118,8 @@ def test_pitch_sweep_trials_are_the_clis_run_folders(local_ray, pitch_inputs, tm
     md = (out / "summary.md").read_text().splitlines()
     assert md[0].startswith("| method | seeds | position KL (all) |") and len(md) == 5
     assert md[3].startswith("| DDQN_IRL | 1,2 |") and "±" in md[2]
+    svg = (out / "summary.svg").read_text()
+    assert svg.count("<polyline") == 6 and "DQAAS, seed 2" in svg
     # A second sweep into the same folder is refused unless forced.
     with pytest.raises(ValueError, match="force=True"):
         slray.pitch_sweep(pitch_inputs["demos"], str(out), algos=["ddqn"], seeds=[1],

@@ -425,7 +425,6 @@ def _write_plot(out: str, keys: list[str], rows: list[dict]) -> None:
     ``metrics.csv``), one colour per arm, one line per seed. Plain SVG: no plotting
     library is needed."""
     import csv
-    import html
     import os
 
     series = []
@@ -434,6 +433,14 @@ def _write_plot(out: str, keys: list[str], rows: list[dict]) -> None:
             pts = [(int(r["steps"]), float(r["mean_return"])) for r in csv.DictReader(f)]
         arm = ", ".join(f"{k}={row[k]}" for k in keys) or "all"
         series.append((arm, row["seed"], pts))
+    _svg_lines(os.path.join(out, "summary.svg"),
+               "mean return of finished games per update, by trial", series)
+
+
+def _svg_lines(path: str, title: str, series: list[tuple[str, Any, list[tuple[int, float]]]]) -> None:
+    """A line per (arm, seed, points), one colour per arm, x in steps."""
+    import html
+
     arms = list(dict.fromkeys(a for a, _, _ in series))
     xs = [x for _, _, p in series for x, _ in p] or [0, 1]
     ys = [y for _, _, p in series for _, y in p] or [0, 1]
@@ -450,7 +457,7 @@ def _write_plot(out: str, keys: list[str], rows: list[dict]) -> None:
     parts = [
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">',
         f'<rect width="{w}" height="{h}" fill="white"/>',
-        f'<text x="{left}" y="18">mean return of finished games per update, by trial</text>',
+        f'<text x="{left}" y="18">{html.escape(title)}</text>',
         f'<line x1="{left}" y1="{h - bottom}" x2="{w - right}" y2="{h - bottom}" stroke="black"/>',
         f'<line x1="{left}" y1="{top}" x2="{left}" y2="{h - bottom}" stroke="black"/>',
         f'<text x="{left}" y="{h - bottom + 18}">{x0:,}</text>',
@@ -471,7 +478,7 @@ def _write_plot(out: str, keys: list[str], rows: list[dict]) -> None:
         parts.append(f'<rect x="{w - right + 12}" y="{y - 9}" width="12" height="10" fill="{colour}"/>')
         parts.append(f'<text x="{w - right + 30}" y="{y}">{html.escape(arm)}</text>')
     parts.append("</svg>")
-    with open(os.path.join(out, "summary.svg"), "w") as f:
+    with open(path, "w") as f:
         f.write("\n".join(parts) + "\n")
 
 
@@ -597,8 +604,9 @@ def pitch_sweep(
     naming it, with the CLI's stderr.
 
     Writes ``out/eval`` (``pitch eval``'s report, ``eval.json``), ``out/summary.csv`` (a row
-    a trial: position and action KL [all], goals per episode, shooting distance, episodes)
-    and ``out/summary.md`` (per method: mean ± s.d. over seeds); Tune's records go to
+    a trial: position and action KL [all], goals per episode, shooting distance, episodes),
+    ``out/summary.md`` (per method: mean ± s.d. over seeds) and ``out/summary.svg`` (every
+    trial's training goals per episode against steps); Tune's records go to
     ``out/_tune``. Returns ``{"eval": <eval.json>, "rows": [<a dict a trial>]}``. Ray must be
     initialised."""
     import os
@@ -711,6 +719,7 @@ def pitch_sweep(
         ev = json.load(f)
     rows = _pitch_rows(ev, algos, seeds, trials)
     _write_pitch_summary(out, rows)
+    _write_pitch_plot(out, rows)
     return {"eval": ev, "rows": rows}
 
 
@@ -771,3 +780,19 @@ def _write_pitch_summary(out: str, rows: list[dict]) -> None:
         )
     with open(os.path.join(out, "summary.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
+
+
+def _write_pitch_plot(out: str, rows: list[dict]) -> None:
+    """``summary.svg``: every trial's training goal rate (goals per episode of each
+    ``metrics.csv`` row's window) against steps, one colour per method."""
+    import csv
+    import os
+
+    series = []
+    for row in rows:
+        with open(os.path.join(row["folder"], "metrics.csv")) as f:
+            pts = [(int(r["steps"]), int(r["goals"]) / max(1, int(r["episodes_in_row"])))
+                   for r in csv.DictReader(f)]
+        series.append((row["method"], row["seed"], pts))
+    _svg_lines(os.path.join(out, "summary.svg"),
+               "training goals per episode (metrics.csv windows), by trial", series)
