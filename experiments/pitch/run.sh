@@ -2,7 +2,7 @@
 # The pitch pipeline reported in the README (issue 11): demonstrations -> IRL -> DDQN, DDQN_IRL
 # and DQAAS per seed -> the paper's evaluation tables.
 #
-#   bash experiments/pitch/run.sh            # the whole pipeline (about 30 min on 2 cores)
+#   bash experiments/pitch/run.sh            # the whole pipeline (58 min on the loaded 2-core VM, README)
 #   STEPS=4000 IRL_STEPS=2000 IRL_ITERS=2 SEEDS=1 bash experiments/pitch/run.sh   # a smoke run
 #
 # Every run is a soccerlab run folder under $RUNS (default runs/experiments/pitch); a finished
@@ -50,7 +50,7 @@ train() {
   fi
 }
 
-# job KIND SEED: one unit of work (the IRL chain, or one baseline run).
+# job KIND SEED: one unit of work (the IRL chain, or one other run).
 job() {
   local kind=$1 seed=$2
   case $kind in
@@ -65,24 +65,28 @@ job() {
       fi
       train "ddqn-irl-s$seed" ddqn-irl "$seed" --weights "$dir/weights.json" ;;
     ddqn) train "ddqn-s$seed" ddqn "$seed" ;;
-    # The paper's lambda2 = 1 on the summed squares flattens the network (README); the mean square.
+    # The paper's lambda2 = 1 on the summed squares flattens the network (README): the mean
+    # square, and the paper's sum beside it.
     dqaas) train "dqaas-s$seed" dqaas "$seed" --l2-mean ;;
+    dqaas-sum) train "dqaas-sum-s$seed" dqaas "$seed" ;;
   esac
 }
 export -f job train timed
 
 [ -f "$RUNS/done/demos" ] || { "$S" pitch demos --out "$RUNS/demos" --force > /dev/null; touch "$RUNS/done/demos"; }
-for seed in $SEEDS; do for kind in irl ddqn dqaas; do echo "$kind $seed"; done; done |
+for seed in $SEEDS; do for kind in irl ddqn dqaas dqaas-sum; do echo "$kind $seed"; done; done |
   xargs -P "$JOBS" -L 1 bash -c 'job "$@"' _
 
 agents=()
+paper_l2=()
 irl=()
 for seed in $SEEDS; do
   agents+=(--agent "DQAAS=$RUNS/dqaas-s$seed" --agent "DDQN=$RUNS/ddqn-s$seed" --agent "DDQN_IRL=$RUNS/ddqn-irl-s$seed")
+  paper_l2+=(--agent "DQAAS-paper-L2=$RUNS/dqaas-sum-s$seed")
   irl+=(--irl "$RUNS/irl-s$seed")
 done
 start=$(date +%s.%N)
-"$S" pitch eval --demos "$RUNS/demos/demos.sldm" "${agents[@]}" "${irl[@]}" --repeats "$REPEATS" \
+"$S" pitch eval --demos "$RUNS/demos/demos.sldm" "${agents[@]}" "${paper_l2[@]}" "${irl[@]}" --repeats "$REPEATS" \
   --out "$RUNS/eval" --force > /dev/null
 echo "eval,$(echo "$(date +%s.%N) - $start" | bc)" >> "$RUNS/times.csv"
 echo "wrote $RUNS/eval/report.md"
