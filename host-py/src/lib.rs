@@ -102,7 +102,7 @@ fn grid_homes(name: &str) -> PyResult<grid::Homes> {
     })
 }
 
-fn pen_preset(name: &str) -> PyResult<pen::Preset> {
+pub(crate) fn pen_preset(name: &str) -> PyResult<pen::Preset> {
     pen::Preset::from_name(name).ok_or_else(|| {
         value_error(format!(
             "unknown pen preset {:?} (known: {})",
@@ -553,6 +553,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pyrun::PyPenRun>()?;
     m.add_class::<pyrun::PyPenWorker>()?;
     m.add_function(wrap_pyfunction!(pypolicy::elo_expected, m)?)?;
+    m.add_function(wrap_pyfunction!(pypolicy::pen_elo_jobs, m)?)?;
+    m.add_function(wrap_pyfunction!(pypolicy::pen_elo_play, m)?)?;
+    m.add_function(wrap_pyfunction!(pypolicy::pen_elo_apply, m)?)?;
     m.add_function(wrap_pyfunction!(pyqnet::pitch_eval, m)?)?;
     m.add_function(wrap_pyfunction!(fixtures, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;

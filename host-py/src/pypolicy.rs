@@ -325,3 +325,81 @@ impl PyElo {
         PyArray1::from_slice(py, &self.ratings)
     }
 }
+
+/// The Elo pool tournament of `soccerlab pen elo` in three pieces, so that a distributed
+/// driver (`soccerlab.ray.elo_pool`) can play its games as tasks anywhere and apply the
+/// results in one place: the games (`pen_elo_jobs`), any subset of them played
+/// (`pen_elo_play`), and the ratings after all results in game order (`pen_elo_apply`).
+/// The pieces are `soccerlab_std::pen::elo`'s, which `pen elo` runs in-process.
+type EloJob = (usize, usize, bool, u64);
+
+fn elo_settings(
+    pool_games: u32,
+    preset: &str,
+    cap: u32,
+    seed: u64,
+) -> PyResult<soccerlab_std::pen::elo::Settings> {
+    Ok(soccerlab_std::pen::elo::Settings {
+        preset: crate::pen_preset(preset)?,
+        pool_games,
+        games: 0,
+        cap,
+        seed,
+        threads: 1,
+    })
+}
+
+/// The pool tournament's games for `players` players, `pool_games` per pair, as
+/// `(a, b, a_on_red, seed)` in the order their results are applied (`pen elo --seed`).
+#[pyfunction]
+#[pyo3(signature = (players, pool_games, seed = 1))]
+pub fn pen_elo_jobs(players: usize, pool_games: u32, seed: u64) -> PyResult<Vec<EloJob>> {
+    if players < 2 {
+        return Err(value_error("a pool needs at least two players"));
+    }
+    let s = elo_settings(pool_games, "default", 500, seed)?;
+    Ok(soccerlab_std::pen::elo::baseline_jobs(players, &s))
+}
+
+/// Plays `jobs` between the agents named by `specs` (`atul`, `random`, `dummy`,
+/// `net:FILE`, `sample:FILE`; index = player) under `preset`, cut at `cap` ticks; the
+/// score of each job's first player (1, 0.5, 0) in job order.
+#[pyfunction]
+#[pyo3(signature = (specs, jobs, preset = "default", cap = 500))]
+pub fn pen_elo_play(
+    py: Python<'_>,
+    specs: Vec<String>,
+    jobs: Vec<EloJob>,
+    preset: &str,
+    cap: u32,
+) -> PyResult<Vec<f32>> {
+    let specs: Vec<soccerlab_std::pen::agents::Spec> = specs
+        .iter()
+        .map(|s| {
+            s.parse()
+                .map_err(|e| value_error(format!("agent {s:?}: {e:#}")))
+        })
+        .collect::<PyResult<_>>()?;
+    let s = elo_settings(0, preset, cap, 0)?;
+    let scores = py
+        .detach(|| soccerlab_std::pen::elo::play_jobs(&specs, &jobs, &s))
+        .map_err(|e| value_error(format!("{e:#}")))?;
+    Ok(scores.iter().map(|s| s.value()).collect())
+}
+
+/// The ratings of `players` players (1,500 each, K 16, player 0 pinned at 1,500) after
+/// `scores` (1, 0.5 or 0 for each job's first player) of `jobs`, in job order.
+#[pyfunction]
+pub fn pen_elo_apply(players: usize, jobs: Vec<EloJob>, scores: Vec<f32>) -> PyResult<Vec<f32>> {
+    let scores: Vec<Score> = scores
+        .iter()
+        .map(|&v| {
+            [Score::Win, Score::Draw, Score::Loss]
+                .into_iter()
+                .find(|s| s.value() == v)
+                .ok_or_else(|| value_error(format!("a score is 1, 0.5 or 0, got {v}")))
+        })
+        .collect::<PyResult<_>>()?;
+    soccerlab_std::pen::elo::apply(players, &jobs, &scores)
+        .map_err(|e| value_error(format!("{e:#}")))
+}

@@ -118,3 +118,47 @@ def test_a_ray_run_continues_from_its_run_folder(local_ray, tmp_path):
         d.shutdown()
     assert run.updates == 4
     assert run.policy_bytes() == reference(config)
+
+
+def test_elo_pool_on_ray_gives_pen_elo_s_pool_ratings(local_ray, tmp_path):
+    # `pen elo`'s pool of atul (pinned), random, dummy and a trained network; the same pool
+    # rated with its games as Ray tasks (3 slices, results applied in game order by the
+    # EloTable actor) gives the CLI's pool.csv, and the in-process pieces give the same bits.
+    import subprocess
+    from pathlib import Path
+
+    import soccerlab
+
+    root = Path(__file__).resolve().parents[2]
+    cli = root / "target" / "release" / "soccerlab"
+    if not cli.exists():
+        subprocess.run(["cargo", "build", "--release", "-q", "-p", "soccerlab-cli"], cwd=root,
+                       check=True)
+    run = tmp_path / "pen"
+    subprocess.run(
+        [str(cli), "pen", "train", "--out", str(run), "--steps", "2048", "--workers", "2",
+         "--copies", "4", "--horizon", "8", "--hidden", "16,16", "--minibatch", "32",
+         "--epochs", "2", "--eval-games", "0", "--save-every", "1024", "--quiet"],
+        check=True, capture_output=True,
+    )
+    net = f"net:{run / 'policy.slpol'}"
+    subprocess.run(
+        [str(cli), "pen", "elo", str(run), "--out", str(tmp_path / "elo"), "--pool", net,
+         "--pool-games", "6", "--games", "2", "--cap", "200", "--seed", "3", "--threads", "1"],
+        check=True, capture_output=True,
+    )
+    lines = (tmp_path / "elo" / "pool.csv").read_text().splitlines()[1:]
+    want = [float(line.split(",")[-1]) for line in lines]
+    specs = ["atul", "random", "dummy", net]
+    got = slray.elo_pool(specs, pool_games=6, seed=3, cap=200, tasks=3)
+    assert [round(r, 1) for r in got] == want
+    jobs = soccerlab.pen_elo_jobs(4, 6, seed=3)
+    assert len(jobs) == 6 * 6
+    local = soccerlab.pen_elo_apply(4, jobs, soccerlab.pen_elo_play(specs, jobs, cap=200))
+    assert local == got
+    with pytest.raises(ValueError, match="at least two"):
+        slray.elo_pool(["atul"])
+    with pytest.raises(ValueError, match="alien"):
+        slray.elo_pool(["atul", "alien"])
+    with pytest.raises(ValueError, match="score"):
+        soccerlab.pen_elo_apply(4, jobs[:1], [0.7])

@@ -39,6 +39,9 @@ from ._core import (
     episode_seed,
     fixtures,
     load_trajectory,
+    pen_elo_apply,
+    pen_elo_jobs,
+    pen_elo_play,
     pitch_eval,
 )
 
@@ -57,6 +60,9 @@ __all__ = [
     "episode_seed",
     "fixtures",
     "load_trajectory",
+    "pen_elo_apply",
+    "pen_elo_jobs",
+    "pen_elo_play",
     "pitch_eval",
 ]
 

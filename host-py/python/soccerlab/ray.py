@@ -21,6 +21,10 @@ would rerun the constructor and start the workers' games over.
 without it raises ImportError with that hint. Only PPO with the MLP policy is split (the
 feudal policy and REINFORCE run with the CLI); leagues (``recent``, ``pfsp``) are.
 
+Elo on Ray: ``elo_pool`` rates a pool as ``soccerlab pen elo`` rates its baseline pool, with
+the games played as Ray tasks and the Elo table in one actor (``EloTable``) that applies the
+results in game order: the same ratings, bit for bit, whatever the tasks' order.
+
 Sweeps on Ray Tune: ``sweep`` (Pen runs, in the trials' processes) and ``pitch_sweep`` (the
 pitch's DDQN, DDQN_IRL and DQAAS over seeds, each trial a ``soccerlab pitch train`` process,
 then ``pitch eval``).
@@ -40,7 +44,7 @@ except ImportError as e:  # pragma: no cover - exercised only without ray
         "soccerlab.ray needs Ray: pip install 'soccerlab[ray]' (or pip install ray)"
     ) from e
 
-from ._core import PenRun, PenWorker
+from ._core import PenRun, PenWorker, pen_elo_apply, pen_elo_jobs, pen_elo_play
 
 __all__ = [
     "Driver", "RolloutActor", "assign_workers", "find_cli", "pitch_sweep", "pitch_trial_args",
@@ -796,3 +800,69 @@ def _write_pitch_plot(out: str, rows: list[dict]) -> None:
         series.append((row["method"], row["seed"], pts))
     _svg_lines(os.path.join(out, "summary.svg"),
                "training goals per episode (metrics.csv windows), by trial", series)
+
+
+@ray.remote
+def _elo_games(specs: list[str], jobs: list, preset: str, cap: int) -> list[float]:
+    """A Ray task: plays a slice of a tournament's games (each depends only on its job)."""
+    return pen_elo_play(specs, jobs, preset=preset, cap=cap)
+
+
+@ray.remote
+class EloTable:
+    """The Elo table of a pool in one actor: results arrive in any order, keyed by the index
+    of their slice, and are applied in game order once every slice is in (Elo's sequential
+    updates depend on the order, so the table, not the tasks, fixes it)."""
+
+    def __init__(self, players: int, jobs: list):
+        self.players, self.jobs = players, jobs
+        self.parts: dict[int, list[float]] = {}
+        self.ratings: list[float] | None = None
+
+    def put(self, part: int, scores: list[float]) -> None:
+        self.parts[part] = scores
+
+    def rate(self, parts: int) -> list[float]:
+        missing = [p for p in range(parts) if p not in self.parts]
+        if missing:
+            raise ValueError(f"results of game slices {missing} have not arrived")
+        scores = [v for p in range(parts) for v in self.parts[p]]
+        self.ratings = pen_elo_apply(self.players, self.jobs, scores)
+        return self.ratings
+
+
+def elo_pool(
+    specs: list[str],
+    *,
+    pool_games: int = 100,
+    seed: int = 1,
+    preset: str = "default",
+    cap: int = 500,
+    tasks: int = 4,
+) -> list[float]:
+    """The ratings of the pool ``specs`` (``atul``, ``random``, ``dummy``, ``net:FILE``,
+    ``sample:FILE``; the first is pinned at 1,500) after ``soccerlab pen elo``'s round robin
+    (``pool_games`` per pair, sides alternating, cut at ``cap`` ticks, K 16): its games cut
+    into ``tasks`` slices played as Ray tasks, the results applied in game order by one
+    ``EloTable`` actor. The same numbers as ``pen elo --pool-games N --seed S`` prints in
+    ``pool.csv`` for the same players (tested). Ray must be initialised."""
+    if not ray.is_initialized():
+        raise ValueError("Ray is not initialised: call ray.init(...) first")
+    if len(specs) < 2:
+        raise ValueError("a pool needs at least two players")
+    if not isinstance(tasks, int) or tasks < 1:
+        raise ValueError(f"tasks must be a positive integer, got {tasks!r}")
+    # Every agent is checked here, before any task starts.
+    pen_elo_play(specs, [], preset=preset, cap=cap)
+    jobs = pen_elo_jobs(len(specs), pool_games, seed)
+    size = max(1, -(-len(jobs) // tasks))
+    slices = [jobs[i : i + size] for i in range(0, len(jobs), size)]
+    table = EloTable.remote(len(specs), jobs)
+    refs = {
+        _elo_games.remote(specs, part, preset, cap): k for k, part in enumerate(slices)
+    }
+    pending = list(refs)
+    while pending:
+        done, pending = ray.wait(pending, num_returns=1)
+        ray.get(table.put.remote(refs[done[0]], ray.get(done[0])))
+    return ray.get(table.rate.remote(len(slices)))

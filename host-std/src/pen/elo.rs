@@ -111,7 +111,7 @@ fn env_config(s: &Settings) -> pen::env::Config {
 fn play_all(
     cfg: pen::env::Config,
     agents: &[Agent],
-    jobs: &[(usize, usize, bool, u64)],
+    jobs: &[Job],
     threads: usize,
 ) -> Result<Vec<Score>> {
     let mut out = vec![Score::Draw; jobs.len()];
@@ -145,16 +145,14 @@ fn play_all(
     Ok(out)
 }
 
-/// The baseline tournament (module docs): every pair plays `pool_games` games, sides
-/// alternating; player 0 is pinned at 1,500.
-pub fn baseline(players: Vec<Player>, s: &Settings) -> Result<Pool> {
-    if players.len() < 2 {
-        bail!("a pool needs at least two players");
-    }
-    let agents: Vec<Agent> = players
-        .iter()
-        .map(|p| p.spec.load())
-        .collect::<Result<_>>()?;
+/// One game of a tournament: players `a` and `b` (indices into the pool), `a` on red when
+/// the flag is set, and the game's seed.
+pub type Job = (usize, usize, bool, u64);
+
+/// The baseline tournament's games for `players` players, in the order their results are
+/// applied (module docs): round by round, every pair's game `g` before any pair's `g + 1`,
+/// sides alternating.
+pub fn baseline_jobs(players: usize, s: &Settings) -> Vec<Job> {
     let root = Rng::derive_seed(s.seed, 0x7001);
     let mut jobs = Vec::new();
     // Round by round: every pair plays its game g before any pair plays g + 1. With
@@ -163,19 +161,58 @@ pub fn baseline(players: Vec<Player>, s: &Settings) -> Result<Pool> {
     // players who never meet the strong ones inherit their wins over the pinned bot
     // through the re-pinning shifts (random and dummy were rated above atul that way).
     for g in 0..s.pool_games {
-        for a in 0..players.len() {
-            for b in a + 1..players.len() {
+        for a in 0..players {
+            for b in a + 1..players {
                 let k = jobs.len() as u64;
                 jobs.push((a, b, g % 2 == 0, episode_seed(root, k)));
             }
         }
     }
-    let scores = play_all(env_config(s), &agents, &jobs, s.threads)?;
-    let mut ratings = vec![soccerlab_core::rating::elo::BASE; players.len()];
+    jobs
+}
+
+/// Plays `jobs` between the agents of `specs` under `s`'s preset and cap, on `s.threads`
+/// threads; the scores (of each job's `a`) in job order. Any subset of a tournament's jobs
+/// can be played anywhere (a game depends only on its job), which is what lets distributed
+/// drivers play them as tasks.
+pub fn play_jobs(specs: &[Spec], jobs: &[Job], s: &Settings) -> Result<Vec<Score>> {
+    let agents: Vec<Agent> = specs.iter().map(Spec::load).collect::<Result<_>>()?;
+    if let Some(&(a, b, _, _)) = jobs
+        .iter()
+        .find(|j| j.0.max(j.1) >= agents.len() || j.0 == j.1)
+    {
+        bail!(
+            "a game between players {a} and {b} of a pool of {}",
+            agents.len()
+        );
+    }
+    play_all(env_config(s), &agents, jobs, s.threads)
+}
+
+/// The ratings of `players` players (all from 1,500, K = [`K`], player 0 pinned at
+/// 1,500) after the results `scores` of `jobs`, applied in job order.
+pub fn apply(players: usize, jobs: &[Job], scores: &[Score]) -> Result<Vec<f32>> {
+    if jobs.len() != scores.len() {
+        bail!("{} games and {} results", jobs.len(), scores.len());
+    }
+    let mut ratings = vec![soccerlab_core::rating::elo::BASE; players];
     let mut elo = Elo::new(&mut ratings, K, Some(0));
-    for (&(a, b, _, _), &score) in jobs.iter().zip(&scores) {
+    for (&(a, b, _, _), &score) in jobs.iter().zip(scores) {
         elo.game(a, b, score).map_err(|e| anyhow!("{e}"))?;
     }
+    Ok(ratings)
+}
+
+/// The baseline tournament (module docs): every pair plays `pool_games` games, sides
+/// alternating; player 0 is pinned at 1,500. [`baseline_jobs`], [`play_jobs`], [`apply`].
+pub fn baseline(players: Vec<Player>, s: &Settings) -> Result<Pool> {
+    if players.len() < 2 {
+        bail!("a pool needs at least two players");
+    }
+    let specs: Vec<Spec> = players.iter().map(|p| p.spec.clone()).collect();
+    let jobs = baseline_jobs(players.len(), s);
+    let scores = play_jobs(&specs, &jobs, s)?;
+    let ratings = apply(players.len(), &jobs, &scores)?;
     Ok(Pool { players, ratings })
 }
 
@@ -202,7 +239,7 @@ pub fn incremental(
         agents.truncate(n_pool);
         agents.push(spec.load()?);
         let me = n_pool;
-        let jobs: Vec<(usize, usize, bool, u64)> = (0..s.games)
+        let jobs: Vec<Job> = (0..s.games)
             .map(|g| {
                 let opp = pick.below(n_pool as u32) as usize;
                 let seed = episode_seed(Rng::derive_seed(root, i as u64 + 1), g as u64);
