@@ -78,6 +78,44 @@ impl Runner for Threads {
     }
 }
 
+/// `f` of every item on up to `threads` threads (0 counts as 1), for jobs of uneven cost
+/// (whole games, whole agents' evaluations): the items are handed out one at a time as
+/// threads free up, and the results come back in item order, whatever the threads. A panic
+/// in `f` propagates once every thread has stopped.
+pub fn map_in_order<T: Sync, R: Send>(
+    items: &[T],
+    threads: usize,
+    f: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
+    let threads = threads.clamp(1, items.len().max(1));
+    if threads == 1 {
+        return items.iter().map(f).collect();
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: Vec<std::sync::Mutex<Option<R>>> =
+        items.iter().map(|_| Default::default()).collect();
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(item) = items.get(i) else { break };
+                    let r = f(item);
+                    *slots[i].lock().expect("another job panicked") = Some(r);
+                }
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .expect("another job panicked")
+                .expect("every item ran")
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,6 +125,21 @@ mod tests {
     use soccerlab_core::policy::{dist::Heads, mlp};
     use soccerlab_core::rng::{Purpose, Rng};
     use soccerlab_core::trace::Fnv64;
+
+    #[test]
+    fn map_in_order_returns_every_result_in_item_order_whatever_the_threads() {
+        let items: Vec<u64> = (0..23).collect();
+        let want: Vec<u64> = items.iter().map(|i| i * i + 1).collect();
+        for threads in 0..5 {
+            // Uneven costs, so later items can finish first.
+            let got = map_in_order(&items, threads, |&i| {
+                std::thread::sleep(std::time::Duration::from_micros((23 - i) * 50));
+                i * i + 1
+            });
+            assert_eq!(got, want, "{threads} threads");
+        }
+        assert!(map_in_order(&[] as &[u64], 3, |&i| i).is_empty());
+    }
 
     #[test]
     fn every_job_runs_once_whatever_the_threads() {

@@ -1451,9 +1451,9 @@ pub(crate) mod tests {
         let n = y.len() as f64;
         let mean = y.iter().sum::<f64>() / n;
         let var = y.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
-        let rstd = 1.0 / (var + LN_EPS as f64).sqrt();
+        let rstd = 1.0 / libm::sqrt(var + LN_EPS as f64);
         (0..y.len())
-            .map(|j| ((y[j] - mean) * rstd * gain[j] + bias[j]).tanh())
+            .map(|j| libm::tanh((y[j] - mean) * rstd * gain[j] + bias[j]))
             .collect()
     }
 
@@ -1838,7 +1838,7 @@ pub(crate) mod tests {
         let r = goals.intrinsic(&[2.0, 2.0]).unwrap();
         // Pair 0: d = (2, 2), g = (1, 0): 1/√2. Pair 1: d = (1, 2), g = (½, ½): 3/√10.
         // Pair 2: d = 0: counts 0. Mean over 3, times 0.1.
-        let want = 0.1 * (core::f64::consts::FRAC_1_SQRT_2 + 3.0 / 10f64.sqrt()) / 3.0;
+        let want = 0.1 * (core::f64::consts::FRAC_1_SQRT_2 + 3.0 / libm::sqrt(10.0)) / 3.0;
         assert!((r as f64 - want).abs() < 1e-7, "{r} vs {want}");
         // A zero goal counts 0 too.
         let mut zero = Goals::new(&shape);
@@ -1859,20 +1859,22 @@ pub(crate) mod tests {
         let z = [0.1f32, -0.4, 0.5];
         let want: f64 = (0..3)
             .map(|j| {
-                let s = (ls[j] as f64).exp();
+                let s = libm::exp(ls[j] as f64);
                 let d = z[j] as f64 - mu[j] as f64;
-                -d * d / (2.0 * s * s) - s.ln() - (2.0 * core::f64::consts::PI).sqrt().ln()
+                -d * d / (2.0 * s * s)
+                    - libm::log(s)
+                    - libm::log(libm::sqrt(2.0 * core::f64::consts::PI))
             })
             .sum();
         assert!((slice_log_prob(&mu, &ls, &z) as f64 - want).abs() < 1e-6);
         let ent: f64 = ls
             .iter()
-            .map(|&l| 0.5 + 0.5 * (2.0 * core::f64::consts::PI).ln() + l as f64)
+            .map(|&l| 0.5 + 0.5 * libm::log(2.0 * core::f64::consts::PI) + l as f64)
             .sum();
         assert!((slice_entropy(&ls) as f64 - ent).abs() < 1e-6);
         assert_eq!(
             LN_SQRT_2PI,
-            (0.5 * (2.0 * core::f64::consts::PI).ln()) as f32
+            (0.5 * libm::log(2.0 * core::f64::consts::PI)) as f32
         );
     }
 

@@ -297,31 +297,11 @@ type Played = (Counts, Vec<Episode>);
 
 /// Plays every job, `a.jobs` at a time; results in job order (independent of threads).
 fn play_all(jobs: &[(usize, Agent)], set: &DemoSet, a: &EvalArgs) -> Result<Vec<Played>> {
-    let threads = a.jobs.clamp(1, jobs.len().max(1));
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut slots: Vec<Option<Result<Played>>> = Vec::new();
-    slots.resize_with(jobs.len(), || None);
-    let slots = std::sync::Mutex::new(slots);
-    std::thread::scope(|s| {
-        for _ in 0..threads {
-            s.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    if i >= jobs.len() {
-                        break;
-                    }
-                    let r = eval::play(&jobs[i].1, set, a.repeats, a.seed, a.trajectories);
-                    slots.lock().expect("a job panicked")[i] = Some(r);
-                }
-            });
-        }
-    });
-    slots
-        .into_inner()
-        .expect("a job panicked")
-        .into_iter()
-        .map(|r| r.expect("every job ran"))
-        .collect()
+    soccerlab_std::exec::map_in_order(jobs, a.jobs, |(_, agent)| {
+        eval::play(agent, set, a.repeats, a.seed, a.trajectories)
+    })
+    .into_iter()
+    .collect()
 }
 
 fn report(
@@ -352,49 +332,40 @@ fn report(
     );
     let paper =
         |m: &Method, f: &dyn Fn(&PaperRow) -> String| paper_row(&m.name).map_or(String::new(), f);
-    let _ = writeln!(
-        s,
-        "## Table 3: KL of the position distributions\n\n| method | n | all | on-ball | off-ball | paper (all / on / off) |\n|---|---|---|---|---|---|"
-    );
-    for m in methods {
-        let cols: Vec<String> = (0..3)
-            .map(|g| pm(m.stat(|_, d| Some(d.positions[g])), 3))
-            .collect();
+    for (title, ours, theirs) in [
+        (
+            "## Table 3: KL of the position distributions",
+            (|d: &Divergences| d.positions) as fn(&Divergences) -> [f64; 3],
+            (|r: &PaperRow| r.1) as fn(&PaperRow) -> [f64; 3],
+        ),
+        (
+            "\n## Table 4: KL of the action distributions (12 actions)",
+            |d: &Divergences| d.actions,
+            |r: &PaperRow| r.2,
+        ),
+    ] {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} |",
-            m.name,
-            m.counts.len(),
-            cols[0],
-            cols[1],
-            cols[2],
-            paper(m, &|r| format!(
-                "{:.3} / {:.3} / {:.3}",
-                r.1[0], r.1[1], r.1[2]
-            ))
+            "{title}\n\n| method | n | all | on-ball | off-ball | paper (all / on / off) |\n|---|---|---|---|---|---|"
         );
-    }
-    let _ = writeln!(
-        s,
-        "\n## Table 4: KL of the action distributions (12 actions)\n\n| method | n | all | on-ball | off-ball | paper (all / on / off) |\n|---|---|---|---|---|---|"
-    );
-    for m in methods {
-        let cols: Vec<String> = (0..3)
-            .map(|g| pm(m.stat(|_, d| Some(d.actions[g])), 3))
-            .collect();
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {} |",
-            m.name,
-            m.counts.len(),
-            cols[0],
-            cols[1],
-            cols[2],
-            paper(m, &|r| format!(
-                "{:.3} / {:.3} / {:.3}",
-                r.2[0], r.2[1], r.2[2]
-            ))
-        );
+        for m in methods {
+            let cols: Vec<String> = (0..3)
+                .map(|g| pm(m.stat(|_, d| Some(ours(d)[g])), 3))
+                .collect();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} |",
+                m.name,
+                m.counts.len(),
+                cols[0],
+                cols[1],
+                cols[2],
+                paper(m, &|r| {
+                    let p = theirs(r);
+                    format!("{:.3} / {:.3} / {:.3}", p[0], p[1], p[2])
+                })
+            );
+        }
     }
     let _ = writeln!(
         s,

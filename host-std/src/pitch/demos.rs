@@ -371,24 +371,7 @@ pub fn build(
     source: &str,
     opts: &Options,
 ) -> Result<Built> {
-    let jobs = opts.jobs.clamp(1, games.len().max(1));
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let slots: Vec<std::sync::Mutex<Option<Result<GameOut>>>> =
-        games.iter().map(|_| Default::default()).collect();
-    std::thread::scope(|s| {
-        for _ in 0..jobs {
-            s.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    if i >= games.len() {
-                        break;
-                    }
-                    let r = one_game(&games[i], index, opts);
-                    *slots[i].lock().unwrap() = Some(r);
-                }
-            });
-        }
-    });
+    let outs = crate::exec::map_in_order(games, opts.jobs, |g| one_game(g, index, opts));
     let mut sum = Summary {
         games: games.len(),
         mapping: opts.prep.mapping.describe(),
@@ -398,8 +381,8 @@ pub fn build(
     let mut seqs = Vec::new();
     let mut grid = ShotGrid::default();
     let mut events_rule = Vec::new();
-    for (i, slot) in slots.into_iter().enumerate() {
-        let out = slot.into_inner().unwrap().expect("every game ran")?;
+    for (i, out) in outs.into_iter().enumerate() {
+        let out = out?;
         let test = i % 5 == 4;
         if test {
             sum.test_games.push(games[i].name.clone());
