@@ -12,6 +12,9 @@
 //! - [`pyrun::PyPenRun`] and [`pyrun::PyPenWorker`] (`PenRun`, `PenWorker`): a Pen Football
 //!   PPO run's learner and its logical workers apart, for distributed drivers
 //!   (`soccerlab.ray`), with `soccerlab pen train`'s bits.
+//! - [`pyleague::PyPenLeague`] and [`pyleague::PyPenEloIncremental`] (`PenLeague`,
+//!   `PenEloIncremental`): a run's league and the incremental Elo rating held apart from
+//!   the learner (a distributed driver's league actor).
 //!
 //! Errors of the core (an action out of range, a wrong number of actions, a bad
 //! configuration) become `ValueError` with the core's message; sizes past the stated limits
@@ -20,6 +23,7 @@
 #![forbid(unsafe_code)]
 
 mod envs;
+mod pyleague;
 mod pypolicy;
 mod pyqnet;
 mod pyrun;
@@ -552,6 +556,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pyqnet::PyQNet>()?;
     m.add_class::<pyrun::PyPenRun>()?;
     m.add_class::<pyrun::PyPenWorker>()?;
+    m.add_class::<pyleague::PyPenLeague>()?;
+    m.add_class::<pyleague::PyPenEloIncremental>()?;
     m.add_function(wrap_pyfunction!(pypolicy::elo_expected, m)?)?;
     m.add_function(wrap_pyfunction!(pypolicy::pen_elo_jobs, m)?)?;
     m.add_function(wrap_pyfunction!(pypolicy::pen_elo_play, m)?)?;

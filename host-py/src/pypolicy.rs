@@ -361,28 +361,49 @@ pub fn pen_elo_jobs(players: usize, pool_games: u32, seed: u64) -> PyResult<Vec<
     Ok(soccerlab_std::pen::elo::baseline_jobs(players, &s))
 }
 
-/// Plays `jobs` between the agents named by `specs` (`atul`, `random`, `dummy`,
-/// `net:FILE`, `sample:FILE`; index = player) under `preset`, cut at `cap` ticks; the
-/// score of each job's first player (1, 0.5, 0) in job order.
+/// Plays `jobs` between the agents of `specs` (index = player): names (`atul`, `random`,
+/// `dummy`, `net:FILE`, `sample:FILE`) or the bytes of a `.slpol` file (a policy held in
+/// memory, e.g. a league snapshot's `PenLeague.policy_bytes`, played sampling, as `pen elo`
+/// plays a run's saved policies), under `preset`, cut at `cap` ticks; the score of each
+/// job's first player (1, 0.5, 0) in job order.
 #[pyfunction]
 #[pyo3(signature = (specs, jobs, preset = "default", cap = 500))]
 pub fn pen_elo_play(
     py: Python<'_>,
-    specs: Vec<String>,
+    specs: Vec<Bound<'_, PyAny>>,
     jobs: Vec<EloJob>,
     preset: &str,
     cap: u32,
 ) -> PyResult<Vec<f32>> {
-    let specs: Vec<soccerlab_std::pen::agents::Spec> = specs
+    use pyo3::types::PyBytes;
+    use soccerlab_std::pen::agents::{Agent, Spec};
+    let agents: Vec<Agent> = specs
         .iter()
-        .map(|s| {
-            s.parse()
+        .enumerate()
+        .map(|(i, v)| {
+            if let Ok(b) = v.cast::<PyBytes>() {
+                let name = format!("player {i}'s policy bytes");
+                let file = PolicyFile::decode(b.as_bytes(), &name)
+                    .map_err(|e| value_error(format!("{e:#}")))?;
+                return file
+                    .agent(&name, Mode::Sample)
+                    .map_err(|e| value_error(format!("{e:#}")));
+            }
+            let s: String = v.extract().map_err(|_| {
+                value_error(format!(
+                    "player {i} must be an agent name or a policy file's bytes"
+                ))
+            })?;
+            let spec: Spec = s
+                .parse()
+                .map_err(|e| value_error(format!("agent {s:?}: {e:#}")))?;
+            spec.load()
                 .map_err(|e| value_error(format!("agent {s:?}: {e:#}")))
         })
         .collect::<PyResult<_>>()?;
     let s = elo_settings(0, preset, cap, 0)?;
     let scores = py
-        .detach(|| soccerlab_std::pen::elo::play_jobs(&specs, &jobs, &s))
+        .detach(|| soccerlab_std::pen::elo::play_agent_jobs(&agents, &jobs, &s))
         .map_err(|e| value_error(format!("{e:#}")))?;
     Ok(scores.iter().map(|s| s.value()).collect())
 }
@@ -391,15 +412,7 @@ pub fn pen_elo_play(
 /// `scores` (1, 0.5 or 0 for each job's first player) of `jobs`, in job order.
 #[pyfunction]
 pub fn pen_elo_apply(players: usize, jobs: Vec<EloJob>, scores: Vec<f32>) -> PyResult<Vec<f32>> {
-    let scores: Vec<Score> = scores
-        .iter()
-        .map(|&v| {
-            [Score::Win, Score::Draw, Score::Loss]
-                .into_iter()
-                .find(|s| s.value() == v)
-                .ok_or_else(|| value_error(format!("a score is 1, 0.5 or 0, got {v}")))
-        })
-        .collect::<PyResult<_>>()?;
+    let scores = crate::pyleague::scores_from_py(&scores)?;
     soccerlab_std::pen::elo::apply(players, &jobs, &scores)
         .map_err(|e| value_error(format!("{e:#}")))
 }

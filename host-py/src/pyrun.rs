@@ -19,17 +19,18 @@ use crate::value_error;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyDictMethods, PyList};
-use soccerlab_core::train::pen::{self as tp, Tally};
+use soccerlab_core::train::pen as tp;
 use soccerlab_std::checkpoint;
+use soccerlab_std::pen::league::LeagueState;
 use soccerlab_std::pen::policy::{self as pol, PolicyFile};
 use soccerlab_std::pen::remote::{self, Plan, Rollout, Worker, WorkerState};
 use soccerlab_std::pen::train::{self, RunConfig, RunState, Silent};
 
-fn anyhow_error(e: anyhow::Error) -> PyErr {
+pub(crate) fn anyhow_error(e: anyhow::Error) -> PyErr {
     value_error(format!("{e:#}"))
 }
 
-fn parse_config(config: &str) -> PyResult<RunConfig> {
+pub(crate) fn parse_config(config: &str) -> PyResult<RunConfig> {
     let c: RunConfig = soccerlab_std::limits::json_object_text(
         config,
         "the configuration",
@@ -46,6 +47,8 @@ pub struct PyPenRun {
     state: RunState,
     /// The update begun and not finished yet.
     plan: Option<Plan>,
+    /// Whether the league was taken out (`take_league`) and not put back yet.
+    league_away: bool,
 }
 
 #[pymethods]
@@ -58,6 +61,7 @@ impl PyPenRun {
         Ok(PyPenRun {
             state: RunState::new(&c).map_err(anyhow_error)?,
             plan: None,
+            league_away: false,
         })
     }
 
@@ -71,7 +75,11 @@ impl PyPenRun {
         };
         let state: RunState = checkpoint::load(&p, train::KIND).map_err(anyhow_error)?;
         state.validate().map_err(anyhow_error)?;
-        Ok(PyPenRun { state, plan: None })
+        Ok(PyPenRun {
+            state,
+            plan: None,
+            league_away: false,
+        })
     }
 
     /// The configuration as JSON.
@@ -119,7 +127,47 @@ impl PyPenRun {
     /// baseline bot, else the opponent network's parameters (a league snapshot, or the
     /// learner's own for self-play). Asked again before `finish_update`, it returns the same
     /// opponents (nothing is drawn twice), so a driver may redo a lost worker's rollout.
-    fn begin_update<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+    ///
+    /// With the league taken out (`take_league`), the opponents are drawn by the
+    /// `PenLeague` and given here as `choices` (`PenLeague.plan()`: `None`, `"self"` or a
+    /// slot, one per worker); the call then returns nothing, and the driver hands the
+    /// workers the league's snapshots.
+    #[pyo3(signature = (choices = None))]
+    fn begin_update<'py>(
+        &mut self,
+        py: Python<'py>,
+        choices: Option<Vec<Bound<'py, PyAny>>>,
+    ) -> PyResult<Option<Bound<'py, PyList>>> {
+        match (self.league_away, choices) {
+            (true, None) => {
+                return Err(value_error(
+                    "the league is taken out of the run: pass the league's choices (PenLeague.plan())",
+                ));
+            }
+            (false, Some(_)) => {
+                return Err(value_error(
+                    "the run draws its own opponents: choices apply only after take_league()",
+                ));
+            }
+            (true, Some(choices)) => {
+                let choices = choices
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| crate::pyleague::choice_from_py(i, c))
+                    .collect::<PyResult<Vec<_>>>()?;
+                let plan = remote::begin_update_with(&self.state, choices).map_err(anyhow_error)?;
+                if let Some(p) = &self.plan
+                    && p != &plan
+                {
+                    return Err(value_error(
+                        "an update is begun with other opponents: finish it first",
+                    ));
+                }
+                self.plan = Some(plan);
+                return Ok(None);
+            }
+            (false, None) => {}
+        }
         if self.plan.is_none() {
             self.plan = Some(remote::begin_update(&mut self.state).map_err(anyhow_error)?);
         }
@@ -133,7 +181,48 @@ impl PyPenRun {
                 Some(p) => list.append(PyArray1::from_slice(py, p))?,
             }
         }
-        Ok(list)
+        Ok(Some(list))
+    }
+
+    /// Moves the league (the opponent pool and its stream) out of the run, as bytes for
+    /// `PenLeague(config, state=...)`: a league actor then draws the opponents
+    /// (`begin_update(choices)`), records the games and takes the snapshots
+    /// (`PenLeague.finish_update`). `put_league` brings it back; `save` and `train` need
+    /// it back.
+    fn take_league<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        if self.league_away {
+            return Err(value_error("the league is already taken out of the run"));
+        }
+        if self.plan.is_some() {
+            return Err(value_error("an update is begun: finish it first"));
+        }
+        let league = LeagueState::take(&mut self.state).map_err(anyhow_error)?;
+        let b = league.encode().map_err(anyhow_error)?;
+        self.league_away = true;
+        Ok(PyBytes::new(py, &b))
+    }
+
+    /// Puts a league back into the run (`PenLeague.state()`, checked against the run's
+    /// configuration).
+    fn put_league(&mut self, state: &[u8]) -> PyResult<()> {
+        if !self.league_away {
+            return Err(value_error(
+                "the run holds its league: put_league applies after take_league()",
+            ));
+        }
+        if self.plan.is_some() {
+            return Err(value_error("an update is begun: finish it first"));
+        }
+        let league = LeagueState::decode(state).map_err(anyhow_error)?;
+        league.put(&mut self.state).map_err(anyhow_error)?;
+        self.league_away = false;
+        Ok(())
+    }
+
+    /// Whether the league is taken out of the run.
+    #[getter]
+    fn league_away(&self) -> bool {
+        self.league_away
     }
 
     /// Ends the update `begin_update` started, from every worker's rollout (the dicts
@@ -179,6 +268,7 @@ impl PyPenRun {
                 "an update is begun: finish it before training on",
             ));
         }
+        self.league_home()?;
         let state = &mut self.state;
         py.detach(|| train::drive(state, threads.max(1), max_updates, &mut Silent))
             .map_err(anyhow_error)?;
@@ -206,6 +296,7 @@ impl PyPenRun {
     /// `policy.slpol`, `metrics.csv` and `evals.csv`, as `soccerlab pen train` writes them
     /// (its plots and report are the CLI's); `soccerlab pen train --resume` continues it.
     fn save(&self, dir: std::path::PathBuf) -> PyResult<()> {
+        self.league_home()?;
         let s = &self.state;
         std::fs::create_dir_all(&dir)
             .map_err(|e| value_error(format!("creating {}: {e}", dir.display())))?;
@@ -227,6 +318,18 @@ impl PyPenRun {
             self.state.steps,
             self.state.config.steps
         )
+    }
+}
+
+impl PyPenRun {
+    /// Refuses what needs the run's league while it is taken out.
+    fn league_home(&self) -> PyResult<()> {
+        if self.league_away {
+            return Err(value_error(
+                "the league is taken out of the run: put it back first (put_league(league.state()))",
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -378,18 +481,7 @@ fn rollout_from_dict(i: usize, d: &Bound<'_, PyDict>) -> PyResult<Rollout> {
     let tally: Bound<'_, PyDict> = item(i, d, "tally")?
         .cast_into::<PyDict>()
         .map_err(|_| value_error(format!("rollout {i}'s \"tally\" must be a dict")))?;
-    let pair = |key: &str| -> PyResult<[u32; 2]> {
-        let v: Vec<u32> = item(i, &tally, key)?.extract()?;
-        v.try_into()
-            .map_err(|_| value_error(format!("rollout {i}'s tally {key:?} must hold 2 counts")))
-    };
-    let t = Tally {
-        wins: pair("wins")?,
-        draws: pair("draws")?,
-        losses: pair("losses")?,
-        ticks: item(i, &tally, "ticks")?.extract()?,
-        returns: item(i, &tally, "returns")?.extract()?,
-    };
+    let t = crate::pyleague::tally_from_py(i, &tally)?;
     let state: Vec<u8> = item(i, d, "state")?
         .cast::<PyBytes>()
         .map_err(|_| value_error(format!("rollout {i}'s \"state\" must be bytes")))?

@@ -88,6 +88,80 @@ def test_split_league_runs_match_the_single_process_driver(league):
     assert any(r["opponents"][0] + r["opponents"][1] > 0 for r in rows[1:]), rows
 
 
+def league_apart(config):
+    """The distributed driver's loop with the league taken out of the run, as the Ray
+    driver's league actor holds it: the league draws, records and snapshots."""
+    text = json.dumps(config)
+    run = PenRun(text)
+    league = soccerlab.PenLeague(text, run.take_league())
+    workers = [PenWorker(text, w) for w in range(run.workers)]
+    snapshots_taken = []
+    while not run.done:
+        choices = league.plan()
+        assert run.begin_update(choices) is None
+        params = run.params()
+        opponents = [None if c is None else params if c == "self" else league.snapshot(c)
+                     for c in choices]
+        rollouts = [w.collect(run.updates, params, opponents[i]) for i, w in enumerate(workers)]
+        run.finish_update(rollouts)
+        slot = league.finish_update(choices, [r["tally"] for r in rollouts], run.steps,
+                                    run.params())
+        if slot is not None:
+            snapshots_taken.append((slot, league.snapshot_steps(slot)))
+    run.put_league(league.state())
+    return run, league, snapshots_taken
+
+
+@pytest.mark.parametrize("league", ["recent", "pfsp"])
+def test_a_league_held_apart_gives_the_cli_s_run_folder(league, tmp_path):
+    config = tiny(league=league, pool=2, snapshot_every=144, seed=5)
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    out = tmp_path / "cli"
+    subprocess.run([cli(), "pen", "train", "--config", str(tmp_path / "config.json"),
+                    "--out", str(out), "--save-every", "144", "--quiet"],
+                   check=True, capture_output=True)
+    run, held, taken = league_apart(config)
+    # Four snapshots into a pool of two: slots reused oldest first.
+    assert taken == [(0, 144), (1, 288), (0, 432), (1, 576)]
+    run.save(str(tmp_path / "apart"))
+    for name in ["state.slrun", "policy.slpol", "metrics.csv"]:
+        assert (tmp_path / "apart" / name).read_bytes() == (out / name).read_bytes(), name
+    # A snapshot's policy bytes are the policy pen train saved at its steps.
+    assert held.policy_bytes(1) == (out / "policies" / "step-000000000576.slpol").read_bytes()
+
+
+def test_a_league_taken_out_is_refused_where_the_run_needs_it():
+    text = json.dumps(tiny(league="recent", pool=2, snapshot_every=144))
+    run = PenRun(text)
+    with pytest.raises(ValueError, match="after take_league"):
+        run.begin_update([None, None, None])
+    with pytest.raises(ValueError, match="after take_league"):
+        run.put_league(b"")
+    state = run.take_league()
+    assert run.league_away
+    with pytest.raises(ValueError, match="pass the league's choices"):
+        run.begin_update()
+    with pytest.raises(ValueError, match="put it back"):
+        run.save("/nonexistent/never-written")
+    with pytest.raises(ValueError, match="put it back"):
+        run.train()
+    with pytest.raises(ValueError, match="3 workers"):
+        run.begin_update([None])
+    with pytest.raises(ValueError, match="slot 7"):
+        run.begin_update([7, None, None])
+    with pytest.raises(ValueError, match="an opponent is None"):
+        run.begin_update(["me", None, None])
+    with pytest.raises(ValueError, match="does not fit"):
+        soccerlab.PenLeague(json.dumps(tiny(league="recent", pool=5, snapshot_every=144)), state)
+    league = soccerlab.PenLeague(text, state)
+    with pytest.raises(ValueError, match="no snapshot in slot 0"):
+        league.snapshot(0)
+    with pytest.raises(ValueError, match="the league"):
+        run.put_league(b"garbage")
+    run.put_league(league.state())
+    assert not run.league_away
+
+
 def test_a_different_seed_gives_different_weights():
     a = by_hand(tiny(steps=144))
     b = by_hand(tiny(steps=144, seed=8))

@@ -162,3 +162,50 @@ def test_elo_pool_on_ray_gives_pen_elo_s_pool_ratings(local_ray, tmp_path):
         slray.elo_pool(["atul", "alien"])
     with pytest.raises(ValueError, match="score"):
         soccerlab.pen_elo_apply(4, jobs[:1], [0.7])
+
+
+def test_the_league_actor_rates_snapshots_as_pen_elo_rates_saved_policies(local_ray, tmp_path):
+    # A league run on Ray with its pool and Elo table in the league actor: the run is the
+    # CLI's (its policy and state bytes), and the snapshots' ratings, from rating games run
+    # as Ray tasks while training went on, are `pen elo`'s for the policies `pen train
+    # --save-every` (= snapshot_every) saved.
+    import subprocess
+    from pathlib import Path
+
+    config = tiny(league="pfsp", pool=2, snapshot_every=144, seed=4, eval_games=0)
+    root = Path(__file__).resolve().parents[2]
+    cli = root / "target" / "release" / "soccerlab"
+    if not cli.exists():
+        subprocess.run(["cargo", "build", "--release", "-q", "-p", "soccerlab-cli"], cwd=root,
+                       check=True)
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    subprocess.run([str(cli), "pen", "train", "--config", str(tmp_path / "config.json"),
+                    "--out", str(tmp_path / "cli"), "--save-every", "144", "--quiet"],
+                   check=True, capture_output=True)
+    subprocess.run([str(cli), "pen", "elo", str(tmp_path / "cli"), "--out", str(tmp_path / "elo"),
+                    "--pool-games", "4", "--games", "6", "--cap", "200", "--seed", "3",
+                    "--threads", "1"], check=True, capture_output=True)
+    want = [line.split(",")[1:] for line in
+            (tmp_path / "elo" / "ratings.csv").read_text().splitlines()[1:]]
+    want_pool = [line.split(",")[1] for line in
+                 (tmp_path / "elo" / "pool.csv").read_text().splitlines()[1:]]
+    rating = dict(pool_games=4, games=6, cap=200, seed=3, tasks=2)
+    d = slray.Driver(config, actors=2, actor_options={"num_cpus": 0.5}, rating=rating)
+    try:
+        assert d.run.league_away
+        d.train(out=str(tmp_path / "ray"))
+        table = d.ratings()
+    finally:
+        d.shutdown()
+    assert not d.run.league_away
+    for name in ["state.slrun", "policy.slpol"]:
+        assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
+    got = [[str(s["steps"]), f"{s['rating']:.1f}", f"{s['score']:.3f}"] for s in table["snapshots"]]
+    assert got == want and len(got) == 4
+    assert [f"{r:.1f}" for r in table["pool"].values()] == want_pool
+    with pytest.raises(ValueError, match="no league"):
+        slray.Driver(tiny(), actors=1, rating=rating)
+    with pytest.raises(ValueError, match="unknown rating settings"):
+        slray.Driver(config, actors=1, rating={"gmaes": 3})
+    with pytest.raises(ValueError, match="alien"):
+        slray.Driver(config, actors=1, rating={"pool": ["atul", "alien"]})

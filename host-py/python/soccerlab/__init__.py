@@ -14,7 +14,9 @@ writes ``qnet.slq``) and acts greedily on pitch observations, and ``soccerlab.pi
 an agent as ``soccerlab pitch eval`` does (the paper's KL divergences, goals, shooting distance);
 ``soccerlab.Elo`` rates players. ``soccerlab.PenRun`` and ``soccerlab.PenWorker`` split a
 Pen Football PPO run into its learner and its logical workers, for distributed drivers
-(``soccerlab.ray`` runs the workers as Ray actors) with ``soccerlab pen train``'s bits. ``soccerlab.gym`` has Gymnasium
+(``soccerlab.ray`` runs the workers as Ray actors) with ``soccerlab pen train``'s bits;
+``soccerlab.PenLeague`` holds a run's league apart from its learner and
+``soccerlab.PenEloIncremental`` rates its snapshots as ``soccerlab pen elo`` rates saved policies. ``soccerlab.gym`` has Gymnasium
 environments for the single-agent settings and ``soccerlab.pettingzoo`` PettingZoo parallel
 environments for the multi-agent ones; both are imported lazily, so NumPy is the only
 required dependency. Importing ``soccerlab`` registers the Gymnasium ids (``soccerlab/...``)
@@ -27,6 +29,8 @@ Same seed, same actions: the same states, bit for bit, on every platform — the
 from ._core import (
     Elo,
     Env,
+    PenEloIncremental,
+    PenLeague,
     PenRun,
     PenWorker,
     Policy,
@@ -48,6 +52,8 @@ from ._core import (
 __all__ = [
     "Elo",
     "Env",
+    "PenEloIncremental",
+    "PenLeague",
     "PenRun",
     "PenWorker",
     "Policy",

@@ -5,9 +5,14 @@ and its number of *logical* workers, never on where they run. So the Ray driver 
 single-machine run's decomposition and only moves the logical workers: each rollout actor
 (a Ray actor, on any node) owns a block of logical workers (``soccerlab.PenWorker``: their
 environment copies and random streams, stepping in Rust); the learner
-(``soccerlab.PenRun``, in the driver process) draws the league's opponents, sends the
-frozen weights out once per update (one ``ray.put``), gathers the rollouts and merges them
-in worker order, whatever order the actors finish in. A run of ``W`` logical workers on
+(``soccerlab.PenRun``, in the driver process) sends the frozen weights out once per update
+(one ``ray.put``), gathers the rollouts and merges them in worker order, whatever order the
+actors finish in. A league run's opponent pool lives in one ``LeagueActor``
+(``soccerlab.PenLeague``, taken out of the run): it draws every worker's opponent, holds the
+snapshots in the object store for the rollout actors, records the games played against
+them and takes the snapshots, in the order the single-process run does; with ``rating``, its
+Elo table rates every snapshot as it enters (``soccerlab pen elo``'s incremental rating), the
+rating games running as Ray tasks while training goes on. A run of ``W`` logical workers on
 ``A`` actors therefore writes the same ``policy.slpol`` as ``soccerlab pen train --workers
 W``, for every ``A``.
 
@@ -19,7 +24,9 @@ would rerun the constructor and start the workers' games over.
 
 ``ray`` is an optional dependency (``pip install 'soccerlab[ray]'``); importing this module
 without it raises ImportError with that hint. Only PPO with the MLP policy is split (the
-feudal policy and REINFORCE run with the CLI); leagues (``recent``, ``pfsp``) are.
+feudal policy and REINFORCE run with the CLI); leagues (``recent``, ``pfsp``) are. A lost
+league actor is not replaced (its pool is the run's state since the last save): the driver
+stops with an error, and the run continues from its last saved folder.
 
 Elo on Ray: ``elo_pool`` rates a pool as ``soccerlab pen elo`` rates its baseline pool, with
 the games played as Ray tasks and the Elo table in one actor (``EloTable``) that applies the
@@ -44,11 +51,19 @@ except ImportError as e:  # pragma: no cover - exercised only without ray
         "soccerlab.ray needs Ray: pip install 'soccerlab[ray]' (or pip install ray)"
     ) from e
 
-from ._core import PenRun, PenWorker, pen_elo_apply, pen_elo_jobs, pen_elo_play
+from ._core import (
+    PenEloIncremental,
+    PenLeague,
+    PenRun,
+    PenWorker,
+    pen_elo_apply,
+    pen_elo_jobs,
+    pen_elo_play,
+)
 
 __all__ = [
-    "Driver", "RolloutActor", "assign_workers", "find_cli", "pitch_sweep", "pitch_trial_args",
-    "sweep", "train", "trial_name",
+    "Driver", "EloTable", "LeagueActor", "RolloutActor", "assign_workers", "elo_pool", "find_cli",
+    "pitch_sweep", "pitch_trial_args", "sweep", "train", "trial_name",
 ]
 
 
@@ -116,6 +131,120 @@ class RolloutActorImpl:
 RolloutActor = ray.remote(max_restarts=0, max_task_retries=0)(RolloutActorImpl)
 
 
+def _rating_settings(rating: Mapping[str, Any]) -> dict:
+    """A league actor's rating settings with their defaults (``LeagueActorImpl``), checked:
+    unknown keys, a pool of fewer than two players or an unknown agent are errors."""
+    known = {"pool", "pool_games", "games", "seed", "cap", "preset", "tag", "tasks"}
+    unknown = sorted(set(rating) - known)
+    if unknown:
+        raise ValueError(f"unknown rating settings {unknown} (known: {sorted(known)})")
+    r = dict(pool=["atul", "random", "dummy"], pool_games=100, games=100, seed=1, cap=500,
+             preset="default", tag=0xE10, tasks=2)
+    r.update(rating)
+    if len(r["pool"]) < 2:
+        raise ValueError("the rating pool needs at least two players")
+    for key in ["pool_games", "games", "cap", "tasks"]:
+        if not isinstance(r[key], int) or r[key] < 1:
+            raise ValueError(f"rating {key} must be a positive integer, got {r[key]!r}")
+    # Every agent is loaded once here, before any game starts.
+    pen_elo_play(r["pool"], [], preset=r["preset"], cap=r["cap"])
+    return r
+
+
+class LeagueActorImpl:
+    """The body of the league actor: a run's opponent pool (``soccerlab.PenLeague``) and,
+    with ``rating``, the Elo table of its snapshots.
+
+    ``rating`` (a dict, every key optional) rates each snapshot as it enters the pool, as
+    ``soccerlab pen elo RUN`` rates a run's saved policies (``pen train --save-every`` equal
+    to the run's ``snapshot_every`` saves the same policies): ``pool`` (agent names, default
+    ``["atul", "random", "dummy"]``, the first pinned at 1,500), ``pool_games`` (100),
+    ``games`` (100 per snapshot), ``seed`` (1), ``cap`` (500), ``preset`` (``"default"``),
+    ``tag`` (0xE10, ``pen elo``'s first run), ``tasks`` (2: Ray tasks per batch of games).
+    The pool's round robin starts at once; a snapshot's games start when it enters, and the
+    results are applied in snapshot order (each rating starts from the previous one's)."""
+
+    def __init__(self, config: str, state: bytes, rating: Mapping[str, Any] | None = None):
+        self.league = PenLeague(config, state)
+        self.refs = {k: ray.put(self.league.snapshot(k)) for k in range(self.league.len)}
+        self.rating = None
+        if rating is not None:
+            r = _rating_settings(rating)
+            jobs = pen_elo_jobs(len(r["pool"]), r["pool_games"], r["seed"])
+            self.rating = r
+            self.pool_jobs = jobs
+            self.pool_refs = _submit_games(r["pool"], jobs, r["preset"], r["cap"], r["tasks"])
+            self.pool_ratings: list[float] | None = None
+            self.incremental: PenEloIncremental | None = None
+            # (steps, jobs, refs) of the snapshots whose results are not applied yet.
+            self.pending: list[tuple[int, list, list]] = []
+            self.rated: list[dict] = []
+
+    def plan(self) -> tuple[list, list]:
+        """Every worker's opponent of the next update (``None``, ``"self"`` or a slot) and,
+        for snapshots, the object-store reference of its parameters (else ``None``)."""
+        choices = self.league.plan()
+        return choices, [self.refs[c] if isinstance(c, int) else None for c in choices]
+
+    def finish_update(self, choices: list, tallies: list[dict], steps: int, box: list):
+        """The update's games recorded and the snapshot taken when due; ``box`` holds the
+        reference of the learner's new parameters (in a list, so that Ray hands over the
+        reference: the snapshot is that object, not a copy). Returns the snapshot's slot."""
+        ref = box[0]
+        slot = self.league.finish_update(choices, tallies, steps, ray.get(ref))
+        if slot is not None:
+            self.refs[slot] = ref
+            if self.rating is not None:
+                self._rate(slot)
+        return slot
+
+    def _rate(self, slot: int) -> None:
+        r = self.rating
+        if self.incremental is None:
+            scores = [v for part in ray.get(self.pool_refs) for v in part]
+            self.pool_ratings = pen_elo_apply(len(r["pool"]), self.pool_jobs, scores)
+            self.incremental = PenEloIncremental(self.pool_ratings, r["games"], r["seed"], r["tag"])
+        jobs = self.incremental.jobs()
+        specs = list(r["pool"]) + [self.league.policy_bytes(slot)]
+        refs = _submit_games(specs, jobs, r["preset"], r["cap"], r["tasks"])
+        self.pending.append((self.league.snapshot_steps(slot), jobs, refs))
+        self._apply(wait=False)
+
+    def _apply(self, wait: bool) -> None:
+        while self.pending:
+            steps, jobs, refs = self.pending[0]
+            if not wait:
+                ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
+                if len(ready) < len(refs):
+                    return
+            scores = [v for part in ray.get(refs) for v in part]
+            rating, score = self.incremental.apply(steps, jobs, scores)
+            self.rated.append({"steps": steps, "rating": rating, "score": score})
+            self.pending.pop(0)
+
+    def ratings(self) -> dict:
+        """The Elo table once every rating game is in: ``pool`` (the round robin's ratings,
+        by name), ``pool_now`` (the pool's ratings after the snapshots' games) and
+        ``snapshots`` (``steps``, ``rating``, ``score`` per snapshot, in order)."""
+        if self.rating is None:
+            raise ValueError("the league was started without rating")
+        self._apply(wait=True)
+        names = list(self.rating["pool"])
+        if self.pool_ratings is None:
+            scores = [v for part in ray.get(self.pool_refs) for v in part]
+            self.pool_ratings = pen_elo_apply(len(names), self.pool_jobs, scores)
+        now = self.incremental.pool if self.incremental is not None else self.pool_ratings
+        return {"pool": dict(zip(names, self.pool_ratings)), "pool_now": dict(zip(names, now)),
+                "snapshots": list(self.rated)}
+
+    def state(self) -> bytes:
+        """The league as bytes (``PenRun.put_league``)."""
+        return self.league.state()
+
+
+LeagueActor = ray.remote(max_restarts=0, max_task_retries=0)(LeagueActorImpl)
+
+
 class Driver:
     """A Pen Football PPO run with its logical workers on ``actors`` Ray actors.
 
@@ -126,6 +255,11 @@ class Driver:
     (``num_cpus``, ``resources``, scheduling strategy). ``on_submitted(driver, update)`` is
     called after every update's rollouts are sent, before they are awaited (the fault test
     kills an actor there). ``max_restarts`` bounds how many dead actors one update replaces.
+
+    A run with a league keeps it in a ``LeagueActor`` (started with ``league_options``, by
+    default ``{"num_cpus": 0}``: it mostly waits); ``rating`` (see ``LeagueActorImpl``)
+    rates its snapshots there, and ``ratings()`` returns the table. ``self.run`` holds the
+    league again after ``train`` and ``save``.
     """
 
     def __init__(
@@ -138,6 +272,8 @@ class Driver:
         actor_options: Mapping[str, Any] | None = None,
         on_submitted: Callable[[Driver, int], None] | None = None,
         max_restarts: int = 3,
+        rating: Mapping[str, Any] | None = None,
+        league_options: Mapping[str, Any] | None = None,
     ):
         if (config is None) == (run is None):
             raise ValueError("give exactly one of config (a new run) and run (an existing PenRun)")
@@ -155,6 +291,22 @@ class Driver:
         self.restart_log: list[tuple[int, int]] = []
         self.rollout_seconds = 0.0
         self.learn_seconds = 0.0
+        self.league = None
+        # The object holding the learner's current parameters, when one was put already.
+        self._params_ref = None
+        if rating is not None:
+            rating = _rating_settings(rating)
+        if PenLeague(self.config).capacity > 0:
+            state = self.run.take_league()
+            try:
+                self.league = LeagueActor.options(**dict(league_options or {"num_cpus": 0})).remote(
+                    self.config, state, rating)
+                ray.get(self.league.state.remote())
+            except Exception:
+                self.run.put_league(state)
+                raise
+        elif rating is not None:
+            raise ValueError("rating rates a league's snapshots: this run has no league")
         self.actors = [self._start(a) for a in range(len(self.blocks))]
 
     def _start(self, a: int):
@@ -166,26 +318,50 @@ class Driver:
         and returns their process ids; timing that should leave start-up out starts after."""
         return ray.get([a.pid.remote() for a in self.actors])
 
-    def step(self) -> None:
-        """One update: opponents drawn, weights out, rollouts in (redone where an actor
-        died), the learner's update on the rollouts in worker order."""
-        t0 = time.perf_counter()
-        update = self.run.updates
+    def _league_call(self, ref):
+        try:
+            return ray.get(ref)
+        except ray.exceptions.RayActorError as e:
+            raise RuntimeError(
+                "the league actor died: its pool is lost since the run was last saved; continue "
+                "from the last saved run folder (Driver(run=PenRun.load(folder)))"
+            ) from e
+
+    def _opponents(self, update: int):
+        """The update's opponents as object references (``None`` for the bot) and the
+        learner's parameters' reference; the league's choices with a league actor."""
+        if self.league is not None:
+            if not self.run.league_away:
+                self.run.take_league()  # the actor holds the same league (see save)
+            choices, snaps = self._league_call(self.league.plan.remote())
+            self.run.begin_update(choices)
+            params = self._params_ref if self._params_ref is not None else ray.put(self.run.params())
+            refs = {w: params if c == "self" else snaps[w] for w, c in enumerate(choices)}
+            return params, refs, choices
         opponents = self.run.begin_update()
         weights = self.run.params()
         params = ray.put(weights)
         # One object per distinct network: self-play sends the learner's weights again and
         # several workers often draw the same snapshot; equal bytes are one object.
         by_content = {weights.tobytes(): params}
-        opp_refs = {}
+        refs = {}
         for w, o in enumerate(opponents):
             if o is not None:
                 key = o.tobytes()
                 if key not in by_content:
                     by_content[key] = ray.put(o)
-                opp_refs[w] = by_content[key]
+                refs[w] = by_content[key]
             else:
-                opp_refs[w] = None
+                refs[w] = None
+        return params, refs, None
+
+    def step(self) -> None:
+        """One update: opponents drawn, weights out, rollouts in (redone where an actor
+        died), the learner's update on the rollouts in worker order, then the league's
+        records and snapshot."""
+        t0 = time.perf_counter()
+        update = self.run.updates
+        params, opp_refs, choices = self._opponents(update)
 
         def submit(a: int):
             mine = {w: opp_refs[w] for w in self.blocks[a]}
@@ -216,23 +392,57 @@ class Driver:
         rollouts = [r for a in range(len(self.actors)) for r in results[a]]
         t1 = time.perf_counter()
         self.run.finish_update(rollouts, threads=self.threads)
+        self._params_ref = None
+        if self.league is not None:
+            self._params_ref = ray.put(self.run.params())
+            tallies = [r["tally"] for r in rollouts]
+            self._league_call(self.league.finish_update.remote(
+                choices, tallies, self.run.steps, [self._params_ref]))
         self.rollout_seconds += t1 - t0
         self.learn_seconds += time.perf_counter() - t1
 
+    def _league_home(self) -> None:
+        """Puts the league actor's league into ``self.run`` (the actor keeps its own copy;
+        the next update takes the run's out again)."""
+        if self.league is not None and self.run.league_away:
+            self.run.put_league(self._league_call(self.league.state.remote()))
+
+    def save(self, out: str) -> None:
+        """Writes the run folder (``config.json``, ``state.slrun``, ``policy.slpol``,
+        ``metrics.csv``, ``evals.csv``: ``soccerlab pen train --resume --out`` continues it),
+        the league included."""
+        self._league_home()
+        self.run.save(out)
+
+    def ratings(self) -> dict:
+        """The league actor's Elo table (``LeagueActorImpl.ratings``), once every rating
+        game is in."""
+        if self.league is None:
+            raise ValueError("this run has no league, so no ratings")
+        return self._league_call(self.league.ratings.remote())
+
     def train(self, max_updates: int | None = None, out: str | None = None) -> PenRun:
         """Updates until the run is done (or ``max_updates`` more); with ``out``, writes the
-        run folder (``config.json``, ``state.slrun``, ``policy.slpol``: ``soccerlab pen train
-        --resume --out`` continues it) at the end."""
+        run folder at the end (``save``). The returned run holds its league."""
         n = 0
         while not self.run.done and (max_updates is None or n < max_updates):
             self.step()
             n += 1
         if out is not None:
-            self.run.save(out)
+            self.save(out)
+        self._league_home()
         return self.run
 
     def shutdown(self) -> None:
-        """Ends the rollout actors."""
+        """Ends the rollout actors and the league actor (the run keeps its league when the
+        actor still answers)."""
+        if self.league is not None:
+            try:
+                self._league_home()
+            except RuntimeError:
+                pass
+            ray.kill(self.league)
+            self.league = None
         for actor in self.actors:
             ray.kill(actor)
         self.actors = []
@@ -803,9 +1013,19 @@ def _write_pitch_plot(out: str, rows: list[dict]) -> None:
 
 
 @ray.remote
-def _elo_games(specs: list[str], jobs: list, preset: str, cap: int) -> list[float]:
+def _elo_games(specs: list, jobs: list, preset: str, cap: int) -> list[float]:
     """A Ray task: plays a slice of a tournament's games (each depends only on its job)."""
     return pen_elo_play(specs, jobs, preset=preset, cap=cap)
+
+
+def _submit_games(specs: list, jobs: list, preset: str, cap: int, tasks: int) -> list:
+    """``jobs`` cut into at most ``tasks`` slices in order, each a ``_elo_games`` task; the
+    tasks' references in slice order."""
+    if not isinstance(tasks, int) or tasks < 1:
+        raise ValueError(f"tasks must be a positive integer, got {tasks!r}")
+    size = max(1, -(-len(jobs) // tasks))
+    return [_elo_games.remote(specs, jobs[i : i + size], preset, cap)
+            for i in range(0, len(jobs), size)]
 
 
 @ray.remote
@@ -855,14 +1075,10 @@ def elo_pool(
     # Every agent is checked here, before any task starts.
     pen_elo_play(specs, [], preset=preset, cap=cap)
     jobs = pen_elo_jobs(len(specs), pool_games, seed)
-    size = max(1, -(-len(jobs) // tasks))
-    slices = [jobs[i : i + size] for i in range(0, len(jobs), size)]
     table = EloTable.remote(len(specs), jobs)
-    refs = {
-        _elo_games.remote(specs, part, preset, cap): k for k, part in enumerate(slices)
-    }
+    refs = {ref: k for k, ref in enumerate(_submit_games(specs, jobs, preset, cap, tasks))}
     pending = list(refs)
     while pending:
         done, pending = ray.wait(pending, num_returns=1)
         ray.get(table.put.remote(refs[done[0]], ray.get(done[0])))
-    return ray.get(table.rate.remote(len(slices)))
+    return ray.get(table.rate.remote(len(refs)))

@@ -177,6 +177,11 @@ pub fn baseline_jobs(players: usize, s: &Settings) -> Vec<Job> {
 /// drivers play them as tasks.
 pub fn play_jobs(specs: &[Spec], jobs: &[Job], s: &Settings) -> Result<Vec<Score>> {
     let agents: Vec<Agent> = specs.iter().map(Spec::load).collect::<Result<_>>()?;
+    play_agent_jobs(&agents, jobs, s)
+}
+
+/// [`play_jobs`] between loaded agents (index = player).
+pub fn play_agent_jobs(agents: &[Agent], jobs: &[Job], s: &Settings) -> Result<Vec<Score>> {
     if let Some(&(a, b, _, _)) = jobs
         .iter()
         .find(|j| j.0.max(j.1) >= agents.len() || j.0 == j.1)
@@ -186,7 +191,7 @@ pub fn play_jobs(specs: &[Spec], jobs: &[Job], s: &Settings) -> Result<Vec<Score
             agents.len()
         );
     }
-    play_all(env_config(s), &agents, jobs, s.threads)
+    play_all(env_config(s), agents, jobs, s.threads)
 }
 
 /// The ratings of `players` players (all from 1,500, K = [`K`], player 0 pinned at
@@ -216,6 +221,98 @@ pub fn baseline(players: Vec<Player>, s: &Settings) -> Result<Pool> {
     Ok(Pool { players, ratings })
 }
 
+/// The incremental rating (module docs) one policy at a time, for drivers that rate
+/// policies as they appear (a league's snapshots, on Ray): [`Incremental::jobs`] gives a
+/// policy's games, which depend only on the seed, the run's tag and the policy's place in
+/// the order, so they can be played anywhere and before the previous policy is rated;
+/// [`Incremental::apply`] rates the policies in order from their games' results.
+/// [`incremental`] is exactly these two, policy after policy.
+#[derive(Clone, Debug)]
+pub struct Incremental {
+    root: u64,
+    pick: Rng,
+    games: u32,
+    /// Policies whose games were drawn.
+    drawn: u64,
+    /// Policies rated.
+    rated: u64,
+    /// The last rated policy's rating (where the next one starts).
+    prev: f32,
+    /// The pool's ratings, moving with every applied game.
+    pub pool: Vec<f32>,
+}
+
+impl Incremental {
+    /// Starts rating a run's policies (`tag` names the run in the seed) against a pool
+    /// rated `pool`, `s.games` games per policy.
+    pub fn new(pool: Vec<f32>, s: &Settings, tag: u64) -> Result<Incremental> {
+        if pool.is_empty() {
+            bail!("an incremental rating needs a pool of at least one player");
+        }
+        let root = Rng::derive_seed(s.seed, tag);
+        Ok(Incremental {
+            root,
+            pick: Rng::stream(root, 0, Purpose::EPISODE),
+            games: s.games,
+            drawn: 0,
+            rated: 0,
+            prev: soccerlab_core::rating::elo::BASE,
+            pool,
+        })
+    }
+
+    /// The next policy's games: player `pool.len()` (the policy) against pool players
+    /// drawn uniformly, sides alternating.
+    pub fn jobs(&mut self) -> Vec<Job> {
+        let n_pool = self.pool.len();
+        let i = self.drawn;
+        self.drawn += 1;
+        (0..self.games)
+            .map(|g| {
+                let opp = self.pick.below(n_pool as u32) as usize;
+                let seed = episode_seed(Rng::derive_seed(self.root, i + 1), g as u64);
+                (n_pool, opp, g % 2 == 0, seed)
+            })
+            .collect()
+    }
+
+    /// Rates the next policy in order (trained for `steps`) from the results `scores` of
+    /// the `jobs` [`Incremental::jobs`] gave it; the pool's ratings move too.
+    pub fn apply(&mut self, steps: u64, jobs: &[Job], scores: &[Score]) -> Result<Rated> {
+        let me = self.pool.len();
+        if self.rated >= self.drawn {
+            bail!("a policy rated before its games were drawn");
+        }
+        if jobs.len() != scores.len() || jobs.len() != self.games as usize {
+            bail!(
+                "{} games and {} results for a policy that plays {}",
+                jobs.len(),
+                scores.len(),
+                self.games
+            );
+        }
+        if jobs.iter().any(|j| j.0 != me || j.1 >= me) {
+            bail!("the games are not a policy's against a pool of {me}");
+        }
+        let mut ratings = self.pool.clone();
+        ratings.push(self.prev);
+        let mut elo = Elo::new(&mut ratings, K, Some(0));
+        let mut points = 0.0f32;
+        for (&(a, b, _, _), &score) in jobs.iter().zip(scores) {
+            elo.game(a, b, score).map_err(|e| anyhow!("{e}"))?;
+            points += score.value();
+        }
+        self.prev = ratings[me];
+        self.pool.copy_from_slice(&ratings[..me]);
+        self.rated += 1;
+        Ok(Rated {
+            steps,
+            rating: self.prev,
+            score: points / self.games.max(1) as f32,
+        })
+    }
+}
+
 /// Rates `policies` (a run's, in training order: (steps, agent)) incrementally against the
 /// pool (module docs); the pool's ratings move too. `tag` names the run in the seed, so two
 /// runs rated against the same pool play different games.
@@ -231,38 +328,16 @@ pub fn incremental(
         .map(|p| p.spec.load())
         .collect::<Result<_>>()?;
     let n_pool = agents.len();
-    let root = Rng::derive_seed(s.seed, tag);
-    let mut pick = Rng::stream(root, 0, Purpose::EPISODE);
+    let mut rating = Incremental::new(pool.ratings.clone(), s, tag)?;
     let mut out = Vec::with_capacity(policies.len());
-    let mut prev = soccerlab_core::rating::elo::BASE;
-    for (i, (steps, spec)) in policies.iter().enumerate() {
+    for (steps, spec) in policies {
         agents.truncate(n_pool);
         agents.push(spec.load()?);
-        let me = n_pool;
-        let jobs: Vec<Job> = (0..s.games)
-            .map(|g| {
-                let opp = pick.below(n_pool as u32) as usize;
-                let seed = episode_seed(Rng::derive_seed(root, i as u64 + 1), g as u64);
-                (me, opp, g % 2 == 0, seed)
-            })
-            .collect();
+        let jobs = rating.jobs();
         let scores = play_all(env_config(s), &agents, &jobs, s.threads)?;
-        let mut ratings = pool.ratings.clone();
-        ratings.push(prev);
-        let mut elo = Elo::new(&mut ratings, K, Some(0));
-        let mut points = 0.0f32;
-        for (&(a, b, _, _), &score) in jobs.iter().zip(&scores) {
-            elo.game(a, b, score).map_err(|e| anyhow!("{e}"))?;
-            points += score.value();
-        }
-        prev = ratings[me];
-        pool.ratings.copy_from_slice(&ratings[..n_pool]);
-        out.push(Rated {
-            steps: *steps,
-            rating: prev,
-            score: points / s.games.max(1) as f32,
-        });
+        out.push(rating.apply(*steps, &jobs, &scores)?);
     }
+    pool.ratings.copy_from_slice(&rating.pool);
     Ok(out)
 }
 

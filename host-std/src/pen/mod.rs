@@ -10,6 +10,7 @@
 pub mod agents;
 pub mod drills;
 pub mod elo;
+pub mod league;
 pub mod play;
 pub mod policy;
 pub mod remote;

@@ -16,7 +16,7 @@
 //! parameters the shape needs, every one finite.
 
 use super::agents::Agent;
-use super::train::RunState;
+use super::train::{RunConfig, RunState};
 use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use soccerlab_core::policy::dist::Heads;
@@ -60,10 +60,16 @@ pub struct PolicyFile {
 impl PolicyFile {
     /// The learner of a run as it stands.
     pub fn of_run(s: &RunState) -> PolicyFile {
-        let (kind, hidden) = match s.config.policy {
-            super::train::PolicyKind::Mlp => ("mlp", s.config.hidden.clone()),
+        PolicyFile::of_params(&s.config, s.params.clone(), s.steps)
+    }
+
+    /// The policy file of a network of a run of `config` (the learner or a league
+    /// snapshot) after `steps` training steps.
+    pub fn of_params(config: &RunConfig, params: Vec<f32>, steps: u64) -> PolicyFile {
+        let (kind, hidden) = match config.policy {
+            super::train::PolicyKind::Mlp => ("mlp", config.hidden.clone()),
             super::train::PolicyKind::Feudal => {
-                let f = &s.config.feudal;
+                let f = &config.feudal;
                 (
                     "feudal",
                     vec![f.hidden, f.goal, f.horizon, f.window_mean as u16],
@@ -73,11 +79,11 @@ impl PolicyFile {
         PolicyFile {
             kind: kind.into(),
             hidden,
-            params: s.params.clone(),
-            steps: s.steps,
-            seed: s.config.seed,
-            preset: s.config.preset.clone(),
-            reward: s.config.reward.clone(),
+            params,
+            steps,
+            seed: config.seed,
+            preset: config.preset.clone(),
+            reward: config.reward.clone(),
         }
     }
 
@@ -189,6 +195,13 @@ impl PolicyFile {
     /// Writes the file atomically.
     pub fn save(&self, path: &Path) -> Result<()> {
         crate::checkpoint::save(path, KIND, self)
+    }
+
+    /// Reads and checks a policy file's bytes (`name` names them in errors).
+    pub fn decode(bytes: &[u8], name: &str) -> Result<PolicyFile> {
+        let p: PolicyFile = crate::checkpoint::decode(bytes, KIND, name)?;
+        p.validate(name)?;
+        Ok(p)
     }
 
     /// Reads and checks a policy file.

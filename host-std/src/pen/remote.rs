@@ -315,6 +315,10 @@ pub struct Plan {
     pub update: u64,
     /// Each worker's opponent, in worker order.
     pub choices: Vec<Choice>,
+    /// Whether the league is the run's own ([`begin_update`]): `finish_update` then records
+    /// the games and takes the snapshot. A plan of [`begin_update_with`] leaves both to
+    /// the process holding the league ([`super::league`]).
+    pub league_here: bool,
 }
 
 impl Plan {
@@ -345,6 +349,45 @@ pub fn begin_update(state: &mut RunState) -> Result<Plan> {
     Ok(Plan {
         update: state.updates,
         choices: train::plan_opponents(state, &r),
+        league_here: true,
+    })
+}
+
+/// Starts the next update of `state` with opponents drawn elsewhere: by the league taken
+/// out of the run ([`super::league::LeagueState::take`]), which also records the games
+/// and takes the snapshots after [`finish_update`] (`LeagueMut::finish_update`). Refused
+/// when the run is complete, is not one this driver runs, or `choices` is not one
+/// opponent per worker within the pool's capacity.
+pub fn begin_update_with(state: &RunState, choices: Vec<Choice>) -> Result<Plan> {
+    state.validate()?;
+    check_supported(&state.config)?;
+    if state.done() {
+        bail!(
+            "the run is complete ({} of {} steps); nothing to update",
+            state.steps,
+            state.config.steps
+        );
+    }
+    if choices.len() != state.config.workers as usize {
+        bail!(
+            "{} opponents for a run of {} workers (one per worker, in worker order)",
+            choices.len(),
+            state.config.workers
+        );
+    }
+    if let Some(k) = choices.iter().find_map(|c| match *c {
+        Choice::Slot(k) if k >= state.config.pool as usize => Some(k),
+        _ => None,
+    }) {
+        bail!(
+            "an opponent in slot {k}, but the run's pool holds at most {}",
+            state.config.pool
+        );
+    }
+    Ok(Plan {
+        update: state.updates,
+        choices,
+        league_here: false,
     })
 }
 
@@ -520,7 +563,16 @@ pub fn finish_update(
         .iter()
         .flat_map(|r| r.next.arenas.iter().cloned())
         .collect();
-    let result = train::finish_update(state, &r, &plan.choices, learned, &tallies, threads, obs);
+    let result = train::finish_update(
+        state,
+        &r,
+        &plan.choices,
+        learned,
+        &tallies,
+        threads,
+        plan.league_here,
+        obs,
+    );
     if result.is_err() && state.updates == plan.update {
         state.copies = copies_before;
     }
@@ -608,6 +660,60 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The split driver with the league out of the run, as a league actor holds it:
+    /// opponents drawn, games recorded and snapshots taken by the league, apart.
+    fn split_with_league_apart(config: &RunConfig) -> RunState {
+        use crate::pen::league::LeagueState;
+        let mut state = RunState::new(config).unwrap();
+        let mut league =
+            LeagueState::decode(&LeagueState::take(&mut state).unwrap().encode().unwrap()).unwrap();
+        let r = league.check(config).unwrap();
+        let mut workers: Vec<Worker> = (0..config.workers)
+            .map(|w| Worker::new(config, w).unwrap())
+            .collect();
+        while !state.done() {
+            let choices = league.as_mut().plan(config, &r);
+            let plan = begin_update_with(&state, choices.clone()).unwrap();
+            let rollouts: Vec<Rollout> = workers
+                .iter_mut()
+                .zip(&choices)
+                .map(|(w, &c)| {
+                    let opp = league.opponent(c, &state.params);
+                    w.collect(state.updates, &state.params, opp).unwrap()
+                })
+                .collect();
+            finish_update(&mut state, &plan, &rollouts, 1, &mut Silent).unwrap();
+            let tallies: Vec<Tally> = rollouts.iter().map(|r| r.tally).collect();
+            league
+                .as_mut()
+                .finish_update(config, &r, &choices, &tallies, state.steps, &state.params)
+                .unwrap();
+        }
+        league.put(&mut state).unwrap();
+        state
+    }
+
+    #[test]
+    fn a_league_held_apart_gives_the_single_process_run_bit_for_bit() {
+        for league in [LeagueKind::Recent, LeagueKind::Pfsp] {
+            let config = tiny(league);
+            let mut whole = RunState::new(&config).unwrap();
+            train::drive(&mut whole, 1, None, &mut Silent).unwrap();
+            let apart = split_with_league_apart(&config);
+            assert!(apart.pool.len > 0, "{league:?}: snapshots were taken");
+            assert_eq!(
+                checkpoint::encode(train::KIND, &apart).unwrap(),
+                checkpoint::encode(train::KIND, &whole).unwrap(),
+                "{league:?}: the whole run state, checkpoint bytes"
+            );
+        }
+        let state = RunState::new(&tiny(LeagueKind::Recent)).unwrap();
+        let e = begin_update_with(&state, vec![Choice::Empty; 2]).unwrap_err();
+        assert!(e.to_string().contains("2 opponents"), "{e}");
+        let e = begin_update_with(&state, vec![Choice::Slot(3); 3]).unwrap_err();
+        assert!(e.to_string().contains("slot 3"), "{e}");
     }
 
     #[test]

@@ -17,6 +17,7 @@
 //! snapshot joins the pool → every `eval_every` updates an evaluation → every
 //! `checkpoint_every` updates the caller is handed the state to save.
 
+use super::league::{self, LeagueMut};
 use crate::clip;
 use crate::exec::Threads;
 use anyhow::{Result, anyhow, bail};
@@ -32,8 +33,7 @@ use soccerlab_core::policy::feudal;
 use soccerlab_core::policy::mlp::{self, Shape};
 use soccerlab_core::policy::net::{Mode, Net};
 use soccerlab_core::policy::pen::Bot;
-use soccerlab_core::rating::Score;
-use soccerlab_core::rating::league::{Choice, Entry, League, Sampling};
+use soccerlab_core::rating::league::{Choice, Entry, Sampling};
 use soccerlab_core::rng::{Purpose, Rng};
 use soccerlab_core::train::pen::feudal as tpf;
 use soccerlab_core::train::pen::{self as tp, Arena, Opponent, Sides, Tally};
@@ -765,11 +765,6 @@ impl RunState {
         for w in 0..config.workers {
             copies.extend(worker_arenas(config, &r, w)?);
         }
-        let cap = if r.sampling.is_some() {
-            config.pool as usize
-        } else {
-            0
-        };
         Ok(RunState {
             config: config.clone(),
             params,
@@ -779,12 +774,7 @@ impl RunState {
             shuffle: Rng::stream(config.seed, 0, Purpose::EXPLORE),
             league_rng: Rng::stream(config.seed, 1, Purpose::EXPLORE),
             copies,
-            pool: Pool {
-                entries: vec![Entry::default(); cap],
-                len: 0,
-                head: 0,
-                snapshots: Vec::new(),
-            },
+            pool: league::empty_pool(config, &r),
             updates: 0,
             steps: 0,
             rows: Vec::new(),
@@ -830,18 +820,7 @@ impl RunState {
         {
             bail!("the checkpoint holds an impossible (all-zero) random stream");
         }
-        let cap = if r.sampling.is_some() {
-            self.config.pool as usize
-        } else {
-            0
-        };
-        let p = &self.pool;
-        let held_ok = p.entries.len() == cap
-            && p.len <= cap
-            && p.snapshots.len() == p.len
-            && p.snapshots.iter().all(|s| s.len() == n)
-            && (cap == 0 || p.head < cap)
-            && (p.len == cap || p.head == p.len);
+        let held_ok = league::pool_fits(&self.pool, &self.config, &r, n);
         if !held_ok {
             bail!("the checkpoint's league pool does not fit its configuration");
         }
@@ -1154,7 +1133,7 @@ pub fn drive(
             adam: adam_state,
             row: stats,
         };
-        finish_update(state, &r, &choices, learned, &tallies, threads, obs)?;
+        finish_update(state, &r, &choices, learned, &tallies, threads, true, obs)?;
         done_here += 1;
     }
     Ok(t0.elapsed())
@@ -1174,15 +1153,16 @@ pub(crate) struct Learned {
 /// Every worker's opponent of the next update, drawn in worker order from the league's
 /// stream (the baseline bot without a league).
 pub(crate) fn plan_opponents(state: &mut RunState, r: &Resolved) -> Vec<Choice> {
-    (0..state.config.workers)
-        .map(|_| draw_opponent(state, r))
-        .collect()
+    let cfg = state.config.clone();
+    LeagueMut::of_run(state).plan(&cfg, r)
 }
 
 /// The rest of an update after the learner: the new parameters (refused when not
-/// finite), the metrics row from the workers' tallies, league results and snapshots, the
-/// evaluation when due and the observer's hooks. The single-process driver ([`drive`]) and
-/// the distributed one ([`super::remote`]) both end every update here.
+/// finite), the metrics row from the workers' tallies, league results and snapshots (when
+/// `league_here`: the run holds its league, [`super::league`]), the evaluation when due and
+/// the observer's hooks. The single-process driver ([`drive`]) and the distributed one
+/// ([`super::remote`]) both end every update here.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn finish_update(
     state: &mut RunState,
     r: &Resolved,
@@ -1190,6 +1170,7 @@ pub(crate) fn finish_update(
     learned: Learned,
     tallies: &[Tally],
     threads: usize,
+    league_here: bool,
     obs: &mut dyn Observer,
 ) -> Result<()> {
     let cfg = state.config.clone();
@@ -1226,13 +1207,6 @@ pub(crate) fn finish_update(
         for t in tallies {
             tally.add(t);
         }
-        // League results: every finished game against a snapshot, wins then draws then
-        // losses of each worker, in worker order.
-        for (choice, t) in choices.iter().zip(tallies) {
-            if let Choice::Slot(k) = *choice {
-                record(state, r, k, t);
-            }
-        }
         state.updates += 1;
         state.steps += cfg.samples();
         let games = tally.games();
@@ -1257,8 +1231,15 @@ pub(crate) fn finish_update(
             opponents: counts,
             ..stats
         });
-        // 4. Snapshots into the league.
-        maybe_snapshot(state, r, cfg.samples());
+        // 4. The league: every finished game against a snapshot, then the snapshot when one
+        // is due (unless the league is held elsewhere, which does the same there).
+        if league_here {
+            let mut league = LeagueMut {
+                pool: &mut state.pool,
+                rng: &mut state.league_rng,
+            };
+            league.finish_update(&cfg, r, choices, tallies, state.steps, &state.params)?;
+        }
         // 5. Evaluation.
         let eval_due =
             (cfg.eval_every > 0 && state.updates.is_multiple_of(cfg.eval_every)) || state.done();
@@ -1326,75 +1307,6 @@ pub fn write_tables(dir: &std::path::Path, s: &RunState) -> Result<()> {
     crate::fsutil::write_text(&dir.join("evals.csv"), &e)
 }
 
-/// Draws the opponent of the next rollout or game from the league (or the bot).
-fn draw_opponent(state: &mut RunState, r: &Resolved) -> Choice {
-    let mut entries = state.pool.entries.clone();
-    match r.sampling.and_then(|s| {
-        League::restore(
-            &mut entries,
-            state.pool.len,
-            state.pool.head,
-            state.config.window,
-            s,
-        )
-    }) {
-        Some(l) => l.sample(&mut state.league_rng),
-        None => Choice::Empty,
-    }
-}
-
-/// Records one game against the snapshot in `slot`.
-fn record(state: &mut RunState, r: &Resolved, slot: usize, t: &Tally) {
-    let Some(s) = r.sampling else { return };
-    let mut entries = std::mem::take(&mut state.pool.entries);
-    if let Some(mut l) = League::restore(
-        &mut entries,
-        state.pool.len,
-        state.pool.head,
-        state.config.window,
-        s,
-    ) {
-        for (n, score) in [
-            (t.wins[0] + t.wins[1], Score::Win),
-            (t.draws[0] + t.draws[1], Score::Draw),
-            (t.losses[0] + t.losses[1], Score::Loss),
-        ] {
-            for _ in 0..n {
-                l.record(slot, score);
-            }
-        }
-    }
-    state.pool.entries = entries;
-}
-
-/// Adds a snapshot of the learner to the league when one is due after `samples` more steps.
-fn maybe_snapshot(state: &mut RunState, r: &Resolved, samples: u64) {
-    let Some(s) = r.sampling else { return };
-    let every = state.config.snapshot_every;
-    let before = state.steps - samples;
-    if state.steps / every <= before / every {
-        return;
-    }
-    let mut entries = std::mem::take(&mut state.pool.entries);
-    if let Some(mut l) = League::restore(
-        &mut entries,
-        state.pool.len,
-        state.pool.head,
-        state.config.window,
-        s,
-    ) && let Some((slot, _)) = l.push(state.steps)
-    {
-        if slot < state.pool.snapshots.len() {
-            state.pool.snapshots[slot] = state.params.clone();
-        } else {
-            state.pool.snapshots.push(state.params.clone());
-        }
-        state.pool.len = l.len();
-        state.pool.head = l.head();
-    }
-    state.pool.entries = entries;
-}
-
 /// REINFORCE (module docs of [`Algo::Reinforce`]): game after game on the run's arenas in
 /// turn, one update after each.
 fn drive_reinforce(
@@ -1428,7 +1340,7 @@ fn drive_reinforce(
     let t0 = Instant::now();
     let mut done_here = 0u64;
     while !state.done() && max_updates.is_none_or(|m| done_here < m) {
-        let choice = draw_opponent(state, r);
+        let choice = LeagueMut::of_run(state).draw(&cfg, r);
         let k = (state.updates % state.copies.len() as u64) as usize;
         let mut tally = Tally::default();
         let n = {
@@ -1457,7 +1369,7 @@ fn drive_reinforce(
             })?
         };
         if let Choice::Slot(s) = choice {
-            record(state, r, s, &tally);
+            LeagueMut::of_run(state).record(&cfg, r, s, &tally);
         }
         let stats = {
             let adam = Adam::resume(
@@ -1514,7 +1426,11 @@ fn drive_reinforce(
             lr: rcfg.lr,
             ..Row::default()
         });
-        maybe_snapshot(state, r, n as u64);
+        let mut league = LeagueMut {
+            pool: &mut state.pool,
+            rng: &mut state.league_rng,
+        };
+        league.maybe_snapshot(&cfg, r, state.steps - n as u64, state.steps, &state.params);
         // Evaluations and checkpoints every `eval_every` / `checkpoint_every` games.
         let due =
             (cfg.eval_every > 0 && state.updates.is_multiple_of(cfg.eval_every)) || state.done();
