@@ -209,3 +209,37 @@ def test_the_league_actor_rates_snapshots_as_pen_elo_rates_saved_policies(local_
         slray.Driver(config, actors=1, rating={"gmaes": 3})
     with pytest.raises(ValueError, match="alien"):
         slray.Driver(config, actors=1, rating={"pool": ["atul", "alien"]})
+
+
+def test_elo_runs_on_ray_gives_pen_elo_s_tables(local_ray, tmp_path):
+    # Two runs' saved policies rated incrementally (pen elo's order, the pool moving from run
+    # to run), every game a Ray task: pen elo's pool.csv and ratings.csv, number for number.
+    import subprocess
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    cli = root / "target" / "release" / "soccerlab"
+    if not cli.exists():
+        subprocess.run(["cargo", "build", "--release", "-q", "-p", "soccerlab-cli"], cwd=root,
+                       check=True)
+    runs = []
+    for seed in [1, 2]:
+        out = tmp_path / f"run{seed}"
+        subprocess.run(
+            [str(cli), "pen", "train", "--out", str(out), "--steps", "1536", "--workers", "2",
+             "--copies", "4", "--horizon", "8", "--hidden", "16,16", "--minibatch", "32",
+             "--epochs", "1", "--eval-games", "0", "--save-every", "512", "--seed", str(seed),
+             "--quiet"], check=True, capture_output=True)
+        runs.append(str(out))
+    subprocess.run([str(cli), "pen", "elo", *runs, "--out", str(tmp_path / "elo"),
+                    "--pool-games", "4", "--games", "5", "--cap", "150", "--seed", "2",
+                    "--threads", "1"], check=True, capture_output=True)
+    got = slray.elo_runs(runs, pool_games=4, games=5, cap=150, seed=2, tasks=3)
+    pool = [line.split(",") for line in (tmp_path / "elo" / "pool.csv").read_text().splitlines()[1:]]
+    assert [[n, f"{r:.1f}"] for n, r in got["pool"].items()] == pool
+    rows = [line.split(",") for line in (tmp_path / "elo" / "ratings.csv").read_text().splitlines()[1:]]
+    mine = [[run, str(p["steps"]), f"{p['rating']:.1f}", f"{p['score']:.3f}"]
+            for run, rated in zip(runs, got["runs"]) for p in rated]
+    assert mine == rows and len(rows) == 6
+    with pytest.raises(ValueError, match="no saved policies|does not exist"):
+        slray.elo_runs([str(tmp_path)])

@@ -127,6 +127,40 @@ def test_pitch_sweep_trials_are_the_clis_run_folders(local_ray, pitch_inputs, tm
     print(f"pitch sweep test: {time.perf_counter() - t0:.1f} s")
 
 
+def test_an_interrupted_pitch_sweep_resumes(local_ray, pitch_inputs, tmp_path):
+    # Trial ddqn-s1 complete, ddqn-s2 killed after its first checkpoint: the resumed sweep
+    # keeps the first, continues the second with `pitch train --resume`, and ends with the
+    # bytes of the trial run by hand without interruption.
+    out = tmp_path / "sweep"
+    args = dict(algos=["ddqn"], steps=1500, extra_args=["--config", pitch_inputs["cfg"]],
+                eval_args=EVAL, cli=cli())
+    slray.pitch_sweep(pitch_inputs["demos"], str(out), seeds=[1], **args)
+    done = (out / "ddqn-s1" / "qnet.slq").stat().st_mtime_ns
+    cmd = slray.pitch_trial_args(cli(), pitch_inputs["demos"], str(out / "ddqn-s2"), "ddqn", 2,
+                                 1500, extra_args=["--config", pitch_inputs["cfg"]])
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while time.time() < deadline and not (out / "ddqn-s2" / "state.slrun").exists():
+        time.sleep(0.01)
+    p.kill()
+    p.wait()
+    assert (out / "ddqn-s2" / "state.slrun").exists()
+    with pytest.raises(ValueError, match="resume=True"):
+        slray.pitch_sweep(pitch_inputs["demos"], str(out), seeds=[1, 2], **args)
+    with pytest.raises(ValueError, match="exclude"):
+        slray.pitch_sweep(pitch_inputs["demos"], str(out), seeds=[1, 2], force=True,
+                          resume=True, **args)
+    res = slray.pitch_sweep(pitch_inputs["demos"], str(out), seeds=[1, 2], resume=True, **args)
+    assert res["resumed"] == {"ddqn-s1": "complete", "ddqn-s2": "partial"}
+    assert (out / "ddqn-s1" / "qnet.slq").stat().st_mtime_ns == done
+    direct = tmp_path / "direct"
+    subprocess.run(slray.pitch_trial_args(cli(), pitch_inputs["demos"], str(direct), "ddqn", 2,
+                                          1500, extra_args=["--config", pitch_inputs["cfg"]]),
+                   check=True, capture_output=True)
+    assert (out / "ddqn-s2" / "qnet.slq").read_bytes() == (direct / "qnet.slq").read_bytes()
+    assert [r["seed"] for r in res["rows"]] == [1, 2]
+
+
 def test_pitch_sweep_names_a_failed_trial(local_ray, pitch_inputs, tmp_path):
     # --weight-norm is refused by `pitch train --algo ddqn`: the trial fails, its stderr shows.
     with pytest.raises(RuntimeError, match=r"(?s)trial ddqn-s3.*weight-norm is for --algo ddqn-irl"):

@@ -62,8 +62,8 @@ from ._core import (
 )
 
 __all__ = [
-    "Driver", "EloTable", "LeagueActor", "RolloutActor", "assign_workers", "elo_pool", "find_cli",
-    "pitch_sweep", "pitch_trial_args", "sweep", "train", "trial_name",
+    "Driver", "EloTable", "LeagueActor", "RolloutActor", "assign_workers", "elo_pool", "elo_runs",
+    "find_cli", "pitch_sweep", "pitch_trial_args", "run_policies", "sweep", "train", "trial_name",
 ]
 
 
@@ -770,6 +770,9 @@ def _pitch_trial(params: dict) -> None:
 
     spec = params["__trials__"][f"{params['algo']}-s{params['seed']}"]
     t0 = time.perf_counter()
+    if spec["args"] is None:  # complete already (a resumed sweep)
+        tune.report({"folder": spec["folder"], "seconds": 0.0})
+        return
     p = subprocess.run(spec["args"], capture_output=True, text=True)
     if p.returncode != 0:
         raise RuntimeError(
@@ -777,6 +780,22 @@ def _pitch_trial(params: dict) -> None:
             f"stderr (tail):\n{_tail(p.stderr)}"
         )
     tune.report({"folder": spec["folder"], "seconds": time.perf_counter() - t0})
+
+
+def _pitch_trial_state(folder: str) -> str | None:
+    """A trial folder's state for a resumed sweep: ``"complete"`` (``progress.json`` at its
+    target steps), ``"partial"`` (a checkpoint to continue), or ``None`` (nothing to
+    continue: the trial starts again)."""
+    import os
+
+    try:
+        with open(os.path.join(folder, "progress.json")) as f:
+            p = json.load(f)
+        if p["steps"] >= p["target_steps"] and os.path.exists(os.path.join(folder, "qnet.slq")):
+            return "complete"
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    return "partial" if os.path.exists(os.path.join(folder, "state.slrun")) else None
 
 
 def pitch_sweep(
@@ -793,6 +812,7 @@ def pitch_sweep(
     cli: str | None = None,
     cpus_per_trial: float = 1,
     force: bool = False,
+    resume: bool = False,
 ) -> dict:
     """Ray Tune over the pitch's methods (``ddqn``, ``ddqn-irl``, ``dqaas``) × ``seeds``,
     then ``soccerlab pitch eval`` of all of them, one ``--agent`` per seed.
@@ -813,7 +833,11 @@ def pitch_sweep(
     the paper's λ₂ = 1 on the *summed* squares flattens the network (see the README's pitch
     section). ``extra_args`` go to every ``pitch train`` (e.g. ``["--config", "cfg.json"]``),
     ``eval_args`` to ``pitch eval`` (e.g. ``["--repeats", "2", "--no-baselines"]``).
-    ``force`` replaces existing trial folders (without it they are refused). Everything is
+    ``force`` replaces existing trial folders (without it they are refused); ``resume``
+    continues an interrupted sweep instead: a complete trial (its ``progress.json`` at its
+    target steps) is kept, one with a checkpoint continues with ``pitch train --resume`` (bit
+    for bit, the CLI's promise; its arguments must match), one without is started again, and
+    the evaluation and summary are redone over all trials. Everything is
     checked before the first trial starts (ValueError); a failed trial raises RuntimeError
     naming it, with the CLI's stderr.
 
@@ -821,8 +845,8 @@ def pitch_sweep(
     a trial: position and action KL [all], goals per episode, shooting distance, episodes),
     ``out/summary.md`` (per method: mean ± s.d. over seeds) and ``out/summary.svg`` (every
     trial's training goals per episode against steps); Tune's records go to
-    ``out/_tune``. Returns ``{"eval": <eval.json>, "rows": [<a dict a trial>]}``. Ray must be
-    initialised."""
+    ``out/_tune``. Returns ``{"eval": <eval.json>, "rows": [<a dict a trial>], "resumed":
+    {trial: "complete" | "partial" | None}}``. Ray must be initialised."""
     import os
     import subprocess
 
@@ -880,6 +904,8 @@ def pitch_sweep(
             weights[s] = os.path.abspath(w)
     if not isinstance(cpus_per_trial, (int, float)) or cpus_per_trial <= 0:
         raise ValueError(f"cpus_per_trial must be positive, got {cpus_per_trial!r}")
+    if force and resume:
+        raise ValueError("force and resume exclude each other: replace the trials or continue them")
     exe = find_cli(cli)
     out = os.path.abspath(out)
     trials = {}
@@ -887,15 +913,22 @@ def pitch_sweep(
         for s in seeds:
             name = f"{algo}-s{s}"
             folder = os.path.join(out, name)
-            if os.path.exists(folder) and not force:
-                raise ValueError(f"{folder} exists: pass force=True to replace the trial's run")
-            trials[name] = {
-                "name": name,
-                "folder": folder,
-                "args": pitch_trial_args(exe, demos, folder, algo, s, steps,
-                                         weights=weights.get(s), l2_mean=l2_mean,
-                                         extra_args=extra_args, force=force),
-            }
+            exists = os.path.exists(folder)
+            if exists and not (force or resume):
+                raise ValueError(
+                    f"{folder} exists: pass resume=True to continue the sweep or force=True to "
+                    "replace the trial's run"
+                )
+            state = _pitch_trial_state(folder) if exists and resume else None
+            args = None if state == "complete" else pitch_trial_args(
+                exe, demos, folder, algo, s, steps, weights=weights.get(s), l2_mean=l2_mean,
+                extra_args=extra_args, force=force or (exists and state is None))
+            if state == "partial":
+                # The checkpoint holds the trial's configuration: `--resume` takes only what
+                # names the run (it refuses --config, --weights and disagreeing flags).
+                args = [exe, "pitch", "train", "--algo", algo, "--demos", demos, "--out",
+                        folder, "--steps", str(steps), "--seed", str(s), "--resume"]
+            trials[name] = {"name": name, "folder": folder, "args": args, "resumed": state}
     os.makedirs(out, exist_ok=True)
 
     tuner = tune.Tuner(
@@ -934,7 +967,8 @@ def pitch_sweep(
     rows = _pitch_rows(ev, algos, seeds, trials)
     _write_pitch_summary(out, rows)
     _write_pitch_plot(out, rows)
-    return {"eval": ev, "rows": rows}
+    return {"eval": ev, "rows": rows,
+            "resumed": {name: t["resumed"] for name, t in trials.items()}}
 
 
 _PITCH_SUMMARY = ["position_kl", "action_kl", "goals_per_episode", "shooting_distance"]
@@ -1082,3 +1116,75 @@ def elo_pool(
         done, pending = ray.wait(pending, num_returns=1)
         ray.get(table.put.remote(refs[done[0]], ray.get(done[0])))
     return ray.get(table.rate.remote(len(refs)))
+
+
+def run_policies(folder: str) -> list[tuple[int, bytes]]:
+    """A ``pen train`` run folder's saved policies (``policies/step-N.slpol``) in training
+    order, as ``(steps, file bytes)``."""
+    import os
+    import re
+
+    pdir = os.path.join(folder, "policies")
+    if not os.path.isdir(pdir):
+        raise ValueError(f"{pdir} does not exist (is {folder} a pen train run folder?)")
+    out = []
+    for name in os.listdir(pdir):
+        m = re.fullmatch(r"step-(\d+)\.slpol", name)
+        if m:
+            with open(os.path.join(pdir, name), "rb") as f:
+                out.append((int(m.group(1)), f.read()))
+    if not out:
+        raise ValueError(f"{pdir} holds no saved policies (step-N.slpol)")
+    return sorted(out, key=lambda p: p[0])
+
+
+def elo_runs(
+    runs: list[str],
+    *,
+    pool: list[str] | None = None,
+    pool_games: int = 100,
+    games: int = 100,
+    seed: int = 1,
+    preset: str = "default",
+    cap: int = 500,
+    tasks: int = 4,
+) -> dict:
+    """``soccerlab pen elo RUN...`` on Ray: the pool's round robin (``pool``, default atul,
+    random, dummy; the first pinned at 1,500), then every run's saved policies rated
+    incrementally against it, run after run (the k-th with ``pen elo``'s tag 0xE10 + k). All
+    games are Ray tasks started at once (a game depends only on its job); the results are
+    applied in ``pen elo``'s order in this process. Returns ``pool`` (name: rating after the
+    round robin) and ``runs`` (per run, ``steps``, ``rating``, ``score`` per policy): the
+    numbers of ``pen elo``'s ``pool.csv`` and ``ratings.csv`` (tested). The policies travel
+    as bytes, so the tasks need no shared file system."""
+    if not ray.is_initialized():
+        raise ValueError("Ray is not initialised: call ray.init(...) first")
+    r = _rating_settings(dict(pool=pool or ["atul", "random", "dummy"], pool_games=pool_games,
+                              games=games, seed=seed, preset=preset, cap=cap, tasks=tasks))
+    policies = [run_policies(folder) for folder in runs]
+    names = list(r["pool"])
+    pool_jobs = pen_elo_jobs(len(names), pool_games, seed)
+    pool_refs = _submit_games(names, pool_jobs, preset, cap, tasks)
+    # Every policy's games drawn and started now; applied below in order.
+    work = []
+    for k, pols in enumerate(policies):
+        inc = PenEloIncremental([0.0] * len(names), games, seed, 0xE10 + k)
+        for steps, file in pols:
+            jobs = inc.jobs()
+            work.append((k, steps, jobs, _submit_games(names + [file], jobs, preset, cap, tasks)))
+    scores = [v for part in ray.get(pool_refs) for v in part]
+    ratings = pen_elo_apply(len(names), pool_jobs, scores)
+    out = {"pool": dict(zip(names, ratings)), "runs": [[] for _ in runs]}
+    now, current, inc = ratings, None, None
+    for k, steps, jobs, refs in work:
+        if k != current:
+            # A run starts from the pool's ratings as the runs before it left them, as in
+            # `pen elo`; its games were drawn above with the same seed and tag.
+            if inc is not None:
+                now = inc.pool
+            current, inc = k, PenEloIncremental(now, games, seed, 0xE10 + k)
+        if inc.jobs() != jobs:
+            raise RuntimeError("a policy's games were drawn differently twice (a bug)")
+        rating, score = inc.apply(steps, jobs, [v for part in ray.get(refs) for v in part])
+        out["runs"][k].append({"steps": steps, "rating": rating, "score": score})
+    return out
