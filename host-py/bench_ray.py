@@ -3,6 +3,9 @@ processes, against the same logical workers stepped in this process without Ray,
 crosses the network per update.
 
     python host-py/bench_ray.py --updates 8            (needs ray: pip install 'soccerlab[ray]')
+    python host-py/bench_ray.py --address HEAD:6379    (an existing cluster: the actors ask
+                                                         for one CPU each, so with one-CPU
+                                                         nodes each lands on its own node)
 
 The run is ``pen train``'s default shape (8 logical workers x 16 copies x 16 steps = 2,048
 samples an update, a 12-128-128-7 network) against atul. "Rollout" time is from the weights'
@@ -48,19 +51,25 @@ def in_process(cfg):
 def with_ray(cfg, actors):
     import soccerlab.ray as slray
 
+    import ray
+
     d = slray.Driver(cfg, actors=actors, actor_options={"num_cpus": 1})
     try:
         d.ready()
+        nodes = set(ray.get([x.node.remote() for x in d.actors]))
         run = d.train()
     finally:
         d.shutdown()
-    return run, d.rollout_seconds, d.learn_seconds
+    return run, d.rollout_seconds, d.learn_seconds, len(nodes)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--updates", type=int, default=8)
     ap.add_argument("--hidden", default="128,128")
+    ap.add_argument("--address", default=None,
+                    help="an existing Ray cluster (default: a local ray.init with 2 CPUs)")
+    ap.add_argument("--actors", default="1,2", help="actor counts to time, comma-separated")
     a = ap.parse_args()
     hidden = [int(x) for x in a.hidden.split(",")]
     cfg = config(a.updates, hidden)
@@ -82,12 +91,18 @@ def main():
           f"learner {learn / a.updates * 1000:.0f} ms/update")
     import ray
 
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    if a.address:
+        ray.init(address=a.address, _node_ip_address=a.address.split(":")[0], log_to_driver=False)
+        nodes = sum(1 for n in ray.nodes() if n["Alive"])
+        print(f"cluster at {a.address}: {nodes} nodes, {ray.cluster_resources().get('CPU', 0):g} CPUs")
+    else:
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
-        for actors in [1, 2]:
-            r, ro, le = with_ray(cfg, actors)
+        for actors in [int(x) for x in a.actors.split(",")]:
+            r, ro, le, nodes = with_ray(cfg, actors)
             same = r.policy_bytes() == ref
-            print(f"ray, {actors} actor process(es): rollouts {samples / ro:,.0f} steps/s, "
+            where = f" on {nodes} node(s)"
+            print(f"ray, {actors} actor process(es){where}: rollouts {samples / ro:,.0f} steps/s, "
                   f"learner {le / a.updates * 1000:.0f} ms/update, same weights: {same}")
     finally:
         ray.shutdown()
