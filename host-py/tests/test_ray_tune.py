@@ -57,6 +57,9 @@ def test_sweep_trials_are_run_folders_with_the_bits_of_a_lone_run(local_ray, tmp
     assert "| paper | 1,2 |" in md[2]
     svg = (out / "summary.svg").read_text()
     assert svg.count("<polyline") == 4 and "reward=paper, seed 2" in svg
+    # One evaluation per trial (at the end): one point per line, the win rate in [0, 1].
+    evals = (out / "evals.svg").read_text()
+    assert evals.count("<polyline") == 4 and "greedy win rate" in evals
 
 
 def test_sweep_refuses_bad_grids_before_any_trial(local_ray, tmp_path):

@@ -538,7 +538,8 @@ def sweep(
     ``out/<key=value-...>`` (``config.json``, ``state.slrun``, ``policy.slpol``,
     ``metrics.csv``, ``evals.csv``); Tune's own records go to ``out/_tune``. Writes
     ``out/summary.csv`` (one row a trial), ``out/summary.md`` (per arm: mean ± standard
-    deviation over seeds) and ``out/summary.svg`` (every trial's mean return against steps),
+    deviation over seeds), ``out/summary.svg`` (every trial's mean return against steps) and
+    ``out/evals.svg`` (every trial's greedy win rate against the baseline bot at its evaluations),
     and returns the rows. Ray must be initialised."""
     import os
 
@@ -636,8 +637,9 @@ _COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#
 
 def _write_plot(out: str, keys: list[str], rows: list[dict]) -> None:
     """``summary.svg``: every trial's mean return per update against its steps (from its
-    ``metrics.csv``), one colour per arm, one line per seed. Plain SVG: no plotting
-    library is needed."""
+    ``metrics.csv``), one colour per arm, one line per seed; ``evals.svg``: every trial's
+    greedy win rate against the baseline bot at its evaluations (``evals.csv``), when there
+    are any. Plain SVG: no plotting library is needed."""
     import csv
     import os
 
@@ -649,6 +651,19 @@ def _write_plot(out: str, keys: list[str], rows: list[dict]) -> None:
         series.append((arm, row["seed"], pts))
     _svg_lines(os.path.join(out, "summary.svg"),
                "mean return of finished games per update, by trial", series)
+    # The evaluations against the baseline bot (evals.csv), when the trials had any.
+    evals = []
+    for row, (arm, seed, _) in zip(rows, series):
+        with open(os.path.join(row["folder"], "evals.csv")) as f:
+            pts = [(int(r["steps"]),
+                    (int(r["greedy_wins_red"]) + int(r["greedy_wins_blue"]))
+                    / max(1, 2 * int(r["games_per_side"])))
+                   for r in csv.DictReader(f)]
+        if pts:
+            evals.append((arm, seed, pts))
+    if evals:
+        _svg_lines(os.path.join(out, "evals.svg"),
+                   "greedy win rate against the baseline bot (both sides), by trial", evals)
 
 
 def _svg_lines(path: str, title: str, series: list[tuple[str, Any, list[tuple[int, float]]]]) -> None:
