@@ -4,12 +4,16 @@
 //! - [`PyPenRun`] (`soccerlab.PenRun`): the learner's side, a whole run state (the CLI's
 //!   `state.slrun`). `begin_update()` draws the workers' opponents and hands out the frozen
 //!   weights; `finish_update(rollouts)` merges the workers' rollouts in worker order and runs
-//!   the PPO update; `train()` runs the CLI's single-process driver in place, the reference
-//!   a distributed run is compared with.
+//!   the PPO update (the MLP's, or the feudal policy's over both levels); `train()` runs the
+//!   CLI's single-process driver in place, the reference a distributed run is compared with.
 //! - [`PyPenWorker`] (`soccerlab.PenWorker`): one logical worker, its environment copies
 //!   and their random streams rooted exactly as `pen train` roots them, stepping in Rust
-//!   (the GIL released) and returning its trajectory buffers as NumPy arrays, with its copies'
-//!   state as bytes (the learner keeps them, so a lost worker is rebuilt from them).
+//!   (the GIL released) and returning its trajectory buffers as NumPy arrays (a feudal run's
+//!   goals, slices and manager buffers too), with its copies' state as bytes (their goal
+//!   windows too; the learner keeps them, so a lost worker is rebuilt from them).
+//!
+//! Both policies are split, the MLP and the feudal network; REINFORCE is not (each of its
+//! games needs the previous update's weights, so there are no parallel rollouts to hand out).
 //!
 //! The work is [`soccerlab_std::pen::remote`]; this module converts and checks arguments.
 //! Bad input (a malformed configuration, a rollout of the wrong worker, update or size) is a
@@ -22,7 +26,7 @@ use pyo3::types::{PyBytes, PyDict, PyDictMethods, PyList};
 use soccerlab_core::train::pen::{self as tp, Tally};
 use soccerlab_std::checkpoint;
 use soccerlab_std::pen::policy::{self as pol, PolicyFile};
-use soccerlab_std::pen::remote::{self, Plan, Rollout, Worker, WorkerState};
+use soccerlab_std::pen::remote::{self, Extra, Plan, Rollout, Worker, WorkerState};
 use soccerlab_std::pen::train::{self, RunConfig, RunState, Silent};
 
 fn anyhow_error(e: anyhow::Error) -> PyErr {
@@ -289,7 +293,9 @@ impl PyPenWorker {
     /// `actions` (n, 3) uint32, `logp`, `values`, `rewards`, `terminated`, `truncated`
     /// (uint8), `final_values`, `advantages`, `returns` (n,), `last_values` (copies,)),
     /// with `worker`, `update`, `tally` (the finished games) and `state` (the copies after
-    /// it, bytes).
+    /// it, bytes). A feudal run's rollout also holds `goals` and `slices` (n, G),
+    /// `slice_logp`, `manager_values`, `manager_final_values`, `intrinsic`,
+    /// `manager_advantages`, `manager_returns` (n,) and `manager_last_values` (copies,).
     #[pyo3(signature = (update, params, opponent = None))]
     fn collect<'py>(
         &mut self,
@@ -341,6 +347,20 @@ fn rollout_to_dict(py: Python<'_>, ro: Rollout) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("last_values", rows(py, ro.last_values, 1)?)?;
     d.set_item("advantages", rows(py, ro.advantages, 1)?)?;
     d.set_item("returns", rows(py, ro.returns, 1)?)?;
+    // A feudal run's buffers (an MLP run's are empty and left out).
+    let f = ro.feudal;
+    if !f.slice_logp.is_empty() {
+        let g = f.goals.len() / f.slice_logp.len();
+        d.set_item("goals", rows(py, f.goals, g)?)?;
+        d.set_item("slices", rows(py, f.slices, g)?)?;
+        d.set_item("slice_logp", rows(py, f.slice_logp, 1)?)?;
+        d.set_item("manager_values", rows(py, f.manager_values, 1)?)?;
+        d.set_item("manager_final_values", rows(py, f.manager_final_values, 1)?)?;
+        d.set_item("manager_last_values", rows(py, f.manager_last_values, 1)?)?;
+        d.set_item("intrinsic", rows(py, f.intrinsic, 1)?)?;
+        d.set_item("manager_advantages", rows(py, f.manager_advantages, 1)?)?;
+        d.set_item("manager_returns", rows(py, f.manager_returns, 1)?)?;
+    }
     let t = PyDict::new(py);
     t.set_item("wins", ro.tally.wins.to_vec())?;
     t.set_item("draws", ro.tally.draws.to_vec())?;
@@ -372,6 +392,15 @@ fn array<T: numpy::Element + Copy>(i: usize, d: &Bound<'_, PyDict>, key: &str) -
     let r = a.readonly();
     let _ = r.shape();
     Ok(r.as_array().iter().copied().collect())
+}
+
+/// [`array`], or empty when `key` is absent (a feudal buffer in an MLP run's rollout).
+fn optional_array(i: usize, d: &Bound<'_, PyDict>, key: &str) -> PyResult<Vec<f32>> {
+    if d.contains(key)? {
+        array(i, d, key)
+    } else {
+        Ok(Vec::new())
+    }
 }
 
 fn rollout_from_dict(i: usize, d: &Bound<'_, PyDict>) -> PyResult<Rollout> {
@@ -410,6 +439,17 @@ fn rollout_from_dict(i: usize, d: &Bound<'_, PyDict>) -> PyResult<Rollout> {
         last_values: array(i, d, "last_values")?,
         advantages: array(i, d, "advantages")?,
         returns: array(i, d, "returns")?,
+        feudal: Extra {
+            goals: optional_array(i, d, "goals")?,
+            slices: optional_array(i, d, "slices")?,
+            slice_logp: optional_array(i, d, "slice_logp")?,
+            manager_values: optional_array(i, d, "manager_values")?,
+            manager_final_values: optional_array(i, d, "manager_final_values")?,
+            manager_last_values: optional_array(i, d, "manager_last_values")?,
+            intrinsic: optional_array(i, d, "intrinsic")?,
+            manager_advantages: optional_array(i, d, "manager_advantages")?,
+            manager_returns: optional_array(i, d, "manager_returns")?,
+        },
         tally: t,
         next,
     })

@@ -34,6 +34,11 @@ def tiny(**over):
     return c
 
 
+def tiny_feudal(**over):
+    """``tiny`` with a small feudal network: goals of 4, hidden 16, a window of 5 ticks."""
+    return tiny(policy="feudal", feudal=dict(hidden=16, goal=4, horizon=5), **over)
+
+
 def by_hand(config, restart_every_update=False):
     """The distributed driver's loop in one process: each worker collects with the frozen
     weights, the learner merges in worker order. With restarts, every worker is rebuilt
@@ -122,9 +127,7 @@ def test_bad_input_is_refused_with_value_error_and_changes_nothing():
         PenRun("[1, 2]")
     with pytest.raises(ValueError, match="does not exist"):
         PenWorker(text, 3)
-    with pytest.raises(ValueError, match="MLP policy only"):
-        PenWorker(json.dumps(tiny(policy="feudal")), 0)
-    with pytest.raises(ValueError, match="PPO only"):
+    with pytest.raises(ValueError, match="PPO only.*previous update's weights"):
         PenWorker(json.dumps(tiny(algo="reinforce")), 0)
     run = PenRun(text)
     with pytest.raises(ValueError, match="no update begun"):
@@ -174,3 +177,62 @@ def test_a_split_run_folder_resumes_with_the_cli(tmp_path):
     whole.train()
     assert (folder / "policy.slpol").read_bytes() == whole.policy_bytes()
     assert PenRun.load(str(folder)).done
+
+
+def test_split_feudal_run_matches_the_cli_bit_for_bit(tmp_path):
+    config = tiny_feudal()
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    out = tmp_path / "cli"
+    subprocess.run([cli(), "pen", "train", "--config", str(tmp_path / "config.json"),
+                    "--out", str(out), "--quiet"], check=True, capture_output=True)
+    cli_policy = (out / "policy.slpol").read_bytes()
+    run = by_hand(config)
+    assert run.updates == 4
+    assert run.policy_bytes() == cli_policy
+    # Workers rebuilt from the learner's copy of their state (goal windows included).
+    assert by_hand(config, restart_every_update=True).policy_bytes() == cli_policy
+    run.save(str(tmp_path / "split"))
+    for name in ["state.slrun", "policy.slpol", "metrics.csv", "evals.csv"]:
+        assert (tmp_path / "split" / name).read_bytes() == (out / name).read_bytes(), name
+    rows = json.loads(run.metrics_json())
+    assert all(r["manager_entropy"] != 0.0 for r in rows), rows
+    assert any(r["intrinsic"] != 0.0 for r in rows), rows
+
+
+def test_split_feudal_league_run_matches_the_single_process_driver():
+    config = tiny_feudal(league="recent", pool=3, snapshot_every=144, seed=11)
+    whole = PenRun(json.dumps(config))
+    whole.train()
+    for restart in [False, True]:
+        split = by_hand(config, restart_every_update=restart)
+        assert split.policy_bytes() == whole.policy_bytes(), restart
+        assert json.loads(split.metrics_json()) == json.loads(whole.metrics_json())
+    rows = json.loads(whole.metrics_json())
+    assert any(r["opponents"][0] + r["opponents"][1] > 0 for r in rows[1:]), rows
+
+
+def test_feudal_rollouts_hold_the_manager_buffers_and_mlp_ones_do_not():
+    config = tiny_feudal()
+    text = json.dumps(config)
+    run = PenRun(text)
+    run.begin_update()
+    params = run.params()
+    rs = [PenWorker(text, w).collect(0, params) for w in range(3)]
+    n, copies = config["copies"] * config["horizon"], config["copies"]
+    r = rs[1]
+    assert r["goals"].shape == (n, 4) and r["slices"].shape == (n, 4)
+    for k in ["slice_logp", "manager_values", "manager_final_values", "intrinsic",
+              "manager_advantages", "manager_returns"]:
+        assert r[k].shape == (n,) and r[k].dtype == np.float32 and np.isfinite(r[k]).all(), k
+    assert r["manager_last_values"].shape == (copies,)
+    assert np.any(r["intrinsic"] != 0.0)
+    # A rollout without its manager buffers does not fit a feudal run, and changes nothing.
+    bare = {k: v for k, v in rs[2].items() if k != "manager_returns"}
+    with pytest.raises(ValueError, match="does not fit"):
+        run.finish_update([rs[0], rs[1], bare])
+    assert run.updates == 0
+    run.finish_update(rs)
+    assert run.updates == 1
+    mlp = json.dumps(tiny())
+    m = PenWorker(mlp, 0).collect(0, PenRun(mlp).params())
+    assert "goals" not in m and "manager_values" not in m

@@ -76,6 +76,15 @@ def test_ray_league_run_matches_the_single_process_run(local_ray):
     assert run.policy_bytes() == reference(config)
 
 
+def test_ray_feudal_league_run_matches_the_single_process_run(local_ray):
+    config = tiny(policy="feudal", feudal=dict(hidden=16, goal=4, horizon=5), league="recent",
+                  pool=3, snapshot_every=144, seed=3)
+    run = slray.train(config, actors=2, actor_options={"num_cpus": 0.5})
+    assert run.updates == 4
+    assert run.policy_bytes() == reference(config)
+    assert any(r["manager_entropy"] != 0.0 for r in json.loads(run.metrics_json()))
+
+
 def test_a_killed_actor_is_restarted_and_the_result_does_not_change(local_ray):
     config = tiny(steps=6 * 144, seed=9)
     pids, killed = [], []

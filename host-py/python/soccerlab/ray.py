@@ -18,8 +18,11 @@ their rollouts; the run's result does not change. Ray's own actor restart is not
 would rerun the constructor and start the workers' games over.
 
 ``ray`` is an optional dependency (``pip install 'soccerlab[ray]'``); importing this module
-without it raises ImportError with that hint. Only PPO with the MLP policy is split (the
-feudal policy and REINFORCE run with the CLI); leagues (``recent``, ``pfsp``) are.
+without it raises ImportError with that hint. PPO is split with either policy, the MLP or the
+feudal manager/worker network (its workers' goal windows travel in their state bytes), and
+with leagues (``recent``, ``pfsp``). REINFORCE is not: it plays one game and then updates,
+so every game needs the previous update's weights and there are no parallel rollouts to
+hand out; it runs with the CLI.
 
 Elo on Ray: ``elo_pool`` rates a pool as ``soccerlab pen elo`` rates its baseline pool, with
 the games played as Ray tasks and the Elo table in one actor (``EloTable``) that applies the

@@ -9,7 +9,9 @@
 //! - the **worker** half ([`Worker::collect`]): one logical worker's copies step `horizon`
 //!   times with a frozen copy of the learner's parameters against its opponent, then GAE
 //!   ([`soccerlab_core::train::pen::collect_part`], the very function `update` runs per
-//!   worker). A worker keeps its copies between updates (games run across rollouts), and
+//!   worker; for the feudal policy [`soccerlab_core::train::pen::feudal::collect_part`],
+//!   both GAE passes, and the copies' goal windows). A worker keeps its copies (and their
+//!   goal windows) between updates (games run across rollouts), and
 //!   hands back with every rollout its copies as they stand ([`WorkerState`]): the learner
 //!   keeps them in the run state, so a checkpoint is the same file as the CLI's, and a
 //!   worker lost mid-run is rebuilt from the learner's copy and redoes its rollout with the
@@ -17,22 +19,28 @@
 //! - the **learner** half ([`begin_update`], [`finish_update`]): the opponents are drawn in
 //!   worker order from the league's stream, the workers' rollouts are merged in worker order
 //!   into one buffer and the core's learner runs over it
-//!   ([`soccerlab_core::train::pen::learn`]); metrics, league records, snapshots and
-//!   evaluations follow as in [`super::train::drive`] (the same function ends both).
+//!   ([`soccerlab_core::train::pen::learn`], or the feudal learner
+//!   [`soccerlab_core::train::pen::feudal::learn`] over the merged [`Extra`] buffers too);
+//!   metrics, league records, snapshots and evaluations follow as in
+//!   [`super::train::drive`] (the same function ends both).
 //!
-//! What stays out: REINFORCE and the feudal policy (their updates are not split here; the
-//! CLI runs them), and transport: a [`Rollout`] is plain vectors and a [`WorkerState`] is a
-//! checksummed checkpoint frame (kind [`WORKER_KIND`]), for the host to move as it likes.
+//! Both policies are split: the MLP and the feudal manager/worker network. What stays out:
+//! REINFORCE (it plays one game and then updates, so every game needs the previous update's
+//! weights: there is no batch of parallel rollouts to hand out; the CLI runs it), and
+//! transport: a [`Rollout`] is plain vectors and a [`WorkerState`] is a checksummed
+//! checkpoint frame (kind [`WORKER_KIND`]), for the host to move as it likes.
 
-use super::train::{self, Algo, Learned, Observer, PolicyKind, Resolved, Row, RunConfig, RunState};
+use super::train::{self, Algo, Learned, Observer, Resolved, Row, RunConfig, RunState};
 use crate::checkpoint;
 use crate::exec::Threads;
 use anyhow::{Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use soccerlab_core::learn::adam::{self, Adam};
+use soccerlab_core::learn::feudal as lf;
 use soccerlab_core::learn::ppo;
 use soccerlab_core::policy::dist::Heads;
 use soccerlab_core::rating::league::Choice;
+use soccerlab_core::train::pen::feudal as tpf;
 use soccerlab_core::train::pen::{self as tp, Arena, Opponent, Part, Tally};
 
 /// Kind tag of a worker's state frame ([`WorkerState::encode`]).
@@ -47,6 +55,8 @@ pub struct WorkerState {
     pub update: u64,
     /// The copies, in copy order.
     pub arenas: Vec<Arena>,
+    /// A feudal learner's goal windows of the copies, in copy order (empty for an MLP run).
+    pub memory: Vec<tpf::Memory>,
 }
 
 impl WorkerState {
@@ -71,26 +81,27 @@ impl WorkerState {
             );
         }
         let w = worker as usize;
+        let memory = if state.memory.is_empty() {
+            Vec::new()
+        } else {
+            state.memory[w * per..(w + 1) * per].to_vec()
+        };
         Ok(WorkerState {
             worker,
             update: state.updates,
             arenas: state.copies[w * per..(w + 1) * per].to_vec(),
+            memory,
         })
     }
 }
 
-/// What the split driver supports: PPO with the MLP policy.
+/// What the split driver supports: PPO, with the MLP or the feudal policy.
 fn check_supported(config: &RunConfig) -> Result<Resolved> {
     let r = config.resolve()?;
     if config.algo != Algo::Ppo {
         bail!(
-            "the distributed driver runs PPO only (this run's algorithm is {}; run it with `soccerlab pen train`)",
+            "the distributed driver runs PPO only (this run's algorithm is {}: it plays one game and then updates, so every game needs the previous update's weights and there is no batch of parallel rollouts to distribute; run it with `soccerlab pen train`)",
             config.algo.name()
-        );
-    }
-    if config.policy != PolicyKind::Mlp {
-        bail!(
-            "the distributed driver runs the MLP policy only (the feudal policy's update is not split; run it with `soccerlab pen train`)"
         );
     }
     Ok(r)
@@ -103,6 +114,149 @@ fn settings(config: &RunConfig, r: &Resolved) -> tp::Settings {
         gae: r.gae,
         reward_scale: config.reward_scale,
         copies: config.copies as usize,
+    }
+}
+
+/// A feudal run's settings, as [`train::drive`] builds them (`None` for an MLP run).
+fn feudal_settings(config: &RunConfig, r: &Resolved) -> Option<tpf::Settings> {
+    r.feudal.map(|(shape, ppo)| tpf::Settings {
+        shape,
+        ppo,
+        gae: r.gae,
+        reward_scale: config.reward_scale,
+        copies: config.copies as usize,
+    })
+}
+
+/// Whether `memory` holds the goal windows of `copies` copies of `r`'s network (none for
+/// an MLP run).
+fn memory_fits(r: &Resolved, memory: &[tpf::Memory], copies: usize) -> bool {
+    match &r.feudal {
+        None => memory.is_empty(),
+        Some((fs, _)) => memory.len() == copies && memory.iter().all(|m| m.fits(fs)),
+    }
+}
+
+/// A feudal worker's buffers besides the MLP rollout's ([`tpf::Extra`] as vectors, the
+/// same names); every one is empty for an MLP run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Extra {
+    /// The goal the worker acted on, `samples × G` (`G` the goal dimension).
+    pub goals: Vec<f32>,
+    /// The manager's raw slices, `samples × G`.
+    pub slices: Vec<f32>,
+    /// Their log-densities.
+    pub slice_logp: Vec<f32>,
+    /// The manager's value at each observation.
+    pub manager_values: Vec<f32>,
+    /// The manager's value of the final observation at truncated steps (0 elsewhere).
+    pub manager_final_values: Vec<f32>,
+    /// The manager's value after each copy's last step (`copies` values).
+    pub manager_last_values: Vec<f32>,
+    /// The worker's intrinsic reward of each step (unscaled).
+    pub intrinsic: Vec<f32>,
+    /// The manager's advantages.
+    pub manager_advantages: Vec<f32>,
+    /// The manager's return targets.
+    pub manager_returns: Vec<f32>,
+}
+
+impl Extra {
+    fn zeros(samples: usize, goal: usize, copies: usize) -> Extra {
+        let n = || vec![0.0f32; samples];
+        Extra {
+            goals: vec![0.0; samples * goal],
+            slices: vec![0.0; samples * goal],
+            slice_logp: n(),
+            manager_values: n(),
+            manager_final_values: n(),
+            manager_last_values: vec![0.0; copies],
+            intrinsic: n(),
+            manager_advantages: n(),
+            manager_returns: n(),
+        }
+    }
+
+    fn all(&self) -> [&Vec<f32>; 9] {
+        [
+            &self.goals,
+            &self.slices,
+            &self.slice_logp,
+            &self.manager_values,
+            &self.manager_final_values,
+            &self.manager_last_values,
+            &self.intrinsic,
+            &self.manager_advantages,
+            &self.manager_returns,
+        ]
+    }
+
+    /// Whether it holds `samples` samples of goal dimension `goal` from `copies` copies, or
+    /// (`goal` = `None`, an MLP run) nothing.
+    fn fits(&self, samples: usize, goal: Option<usize>, copies: usize) -> bool {
+        let Some(g) = goal else {
+            return self.all().iter().all(|v| v.is_empty());
+        };
+        self.goals.len() == samples * g
+            && self.slices.len() == samples * g
+            && self.manager_last_values.len() == copies
+            && [
+                &self.slice_logp,
+                &self.manager_values,
+                &self.manager_final_values,
+                &self.intrinsic,
+                &self.manager_advantages,
+                &self.manager_returns,
+            ]
+            .iter()
+            .all(|v| v.len() == samples)
+    }
+
+    /// The workers' buffers one after the other, in worker order (the layout of one
+    /// update's [`tpf::ExtraStorage`]).
+    fn merge(parts: &[&Extra]) -> Extra {
+        let cat = |f: fn(&Extra) -> &Vec<f32>| -> Vec<f32> {
+            parts.iter().flat_map(|e| f(e).iter().copied()).collect()
+        };
+        Extra {
+            goals: cat(|e| &e.goals),
+            slices: cat(|e| &e.slices),
+            slice_logp: cat(|e| &e.slice_logp),
+            manager_values: cat(|e| &e.manager_values),
+            manager_final_values: cat(|e| &e.manager_final_values),
+            manager_last_values: cat(|e| &e.manager_last_values),
+            intrinsic: cat(|e| &e.intrinsic),
+            manager_advantages: cat(|e| &e.manager_advantages),
+            manager_returns: cat(|e| &e.manager_returns),
+        }
+    }
+
+    fn part(&mut self) -> tpf::Extra<'_> {
+        tpf::Extra {
+            goals: &mut self.goals,
+            slices: &mut self.slices,
+            slice_logp: &mut self.slice_logp,
+            manager_values: &mut self.manager_values,
+            manager_final_values: &mut self.manager_final_values,
+            manager_last_values: &mut self.manager_last_values,
+            intrinsic: &mut self.intrinsic,
+            manager_advantages: &mut self.manager_advantages,
+            manager_returns: &mut self.manager_returns,
+        }
+    }
+
+    fn storage(&mut self) -> tpf::ExtraStorage<'_> {
+        tpf::ExtraStorage {
+            goals: &mut self.goals,
+            slices: &mut self.slices,
+            slice_logp: &mut self.slice_logp,
+            manager_values: &mut self.manager_values,
+            manager_final_values: &mut self.manager_final_values,
+            manager_last_values: &mut self.manager_last_values,
+            intrinsic: &mut self.intrinsic,
+            manager_advantages: &mut self.manager_advantages,
+            manager_returns: &mut self.manager_returns,
+        }
     }
 }
 
@@ -135,6 +289,8 @@ pub struct Rollout {
     pub advantages: Vec<f32>,
     /// Value targets.
     pub returns: Vec<f32>,
+    /// The feudal policy's buffers (all empty for an MLP run).
+    pub feudal: Extra,
     /// The games that finished, from the learner's side.
     pub tally: Tally,
     /// The worker's copies after the rollout (ready for the next update).
@@ -145,6 +301,8 @@ pub struct Rollout {
 #[derive(Debug)]
 pub struct Worker {
     settings: tp::Settings,
+    /// A feudal run's settings (the learner's network is then the feudal one).
+    feudal: Option<tpf::Settings>,
     params: usize,
     horizon: usize,
     state: WorkerState,
@@ -164,6 +322,11 @@ impl Worker {
             );
         }
         let arenas = train::worker_arenas(config, &r, worker)?;
+        // Empty goal windows, as `RunState::new` starts every copy's.
+        let memory = match &r.feudal {
+            None => Vec::new(),
+            Some((fs, _)) => vec![tpf::Memory::new(fs); config.copies as usize],
+        };
         Worker::build(
             config,
             &r,
@@ -171,6 +334,7 @@ impl Worker {
                 worker,
                 update: 0,
                 arenas,
+                memory,
             },
         )
     }
@@ -196,16 +360,28 @@ impl Worker {
         if state.arenas.iter().any(|a| !a.is_valid()) {
             bail!("the worker state holds an impossible (all-zero) random stream");
         }
+        if !memory_fits(&r, &state.memory, config.copies as usize) {
+            bail!(
+                "the worker state's goal windows do not fit the run's network ({}) and {} copies",
+                r.network_name(),
+                config.copies
+            );
+        }
         Worker::build(config, &r, state)
     }
 
     fn build(config: &RunConfig, r: &Resolved, state: WorkerState) -> Result<Worker> {
         let per = config.copies as usize;
+        let scratch = match &r.feudal {
+            None => tp::scratch_len(&r.shape, per),
+            Some((fs, _)) => tpf::scratch_len(fs, per),
+        };
         Ok(Worker {
             settings: settings(config, r),
+            feudal: feudal_settings(config, r),
             params: r.param_count(),
             horizon: config.horizon as usize,
-            scratch: vec![0.0; tp::scratch_len(&r.shape, per)],
+            scratch: vec![0.0; scratch],
             state,
         })
     }
@@ -250,6 +426,11 @@ impl Worker {
         let per = self.settings.copies;
         let n = per * self.horizon;
         let mut arenas = self.state.arenas.clone();
+        let mut memory = self.state.memory.clone();
+        let mut feudal = match &self.feudal {
+            None => Extra::default(),
+            Some(fs) => Extra::zeros(n, fs.shape.goal as usize, per),
+        };
         let mut obs = vec![0.0f32; n * tp::OBS];
         let mut actions = vec![0u32; n * tp::HEADS];
         let (mut logp, mut values, mut rewards) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -274,19 +455,33 @@ impl Worker {
                 returns: &mut returns,
                 scratch: &mut self.scratch,
             };
-            let opponent = opponent.map_or(Opponent::Bot, Opponent::Net);
-            tp::collect_part(
-                &self.settings,
-                self.state.worker,
-                params,
-                opponent,
-                &mut arenas,
-                &mut part,
-                &mut tally,
-            )
+            // A network opponent is of the learner's kind (league snapshots, self-play).
+            match &self.feudal {
+                None => tp::collect_part(
+                    &self.settings,
+                    self.state.worker,
+                    params,
+                    opponent.map_or(Opponent::Bot, Opponent::Net),
+                    &mut arenas,
+                    &mut part,
+                    &mut tally,
+                ),
+                Some(fs) => tpf::collect_part(
+                    fs,
+                    self.state.worker,
+                    params,
+                    opponent.map_or(Opponent::Bot, Opponent::Feudal),
+                    &mut arenas,
+                    &mut memory,
+                    &mut part,
+                    &mut feudal.part(),
+                    &mut tally,
+                ),
+            }
             .map_err(|e| anyhow!("{e}"))?;
         }
         self.state.arenas = arenas;
+        self.state.memory = memory;
         self.state.update += 1;
         Ok(Rollout {
             worker: self.state.worker,
@@ -302,6 +497,7 @@ impl Worker {
             last_values,
             advantages,
             returns,
+            feudal,
             tally,
             next: self.state.clone(),
         })
@@ -331,7 +527,7 @@ impl Plan {
 
 /// Starts the next update of `state`: draws every worker's opponent in worker order from
 /// the league's stream, exactly as [`train::drive`] does. Refused when the run is complete
-/// or is not one this driver runs (PPO with the MLP policy).
+/// or is not one this driver runs (PPO with the MLP or the feudal policy).
 pub fn begin_update(state: &mut RunState) -> Result<Plan> {
     let r = state.validate()?;
     check_supported(&state.config)?;
@@ -382,6 +578,7 @@ pub fn finish_update(
     }
     let per = cfg.copies as usize;
     let spw = per * cfg.horizon as usize;
+    let goal = r.feudal.as_ref().map(|(fs, _)| fs.goal as usize);
     for (w, ro) in rollouts.iter().enumerate() {
         if ro.worker as usize != w {
             bail!(
@@ -412,7 +609,8 @@ pub fn finish_update(
             .all(|&l| l == spw)
             && ro.last_values.len() == per
             && ro.next.worker as usize == w
-            && ro.next.arenas.len() == per;
+            && ro.next.arenas.len() == per
+            && ro.feudal.fits(spw, goal, per);
         if !fits {
             bail!(
                 "worker {w}'s rollout does not fit the run ({per} copies × {} steps = {spw} samples)",
@@ -421,6 +619,9 @@ pub fn finish_update(
         }
         if ro.next.arenas.iter().any(|a| !a.is_valid()) {
             bail!("worker {w}'s copies hold an impossible (all-zero) random stream");
+        }
+        if !memory_fits(&r, &ro.next.memory, per) {
+            bail!("worker {w}'s goal windows do not fit the run's network and copies");
         }
     }
     // The merged rollout: worker after worker, as `tp::split_parts` lays out one buffer.
@@ -450,6 +651,8 @@ pub fn finish_update(
         .iter()
         .flat_map(|r| r.truncated.iter().copied())
         .collect();
+    let parts: Vec<&Extra> = rollouts.iter().map(|r| &r.feudal).collect();
+    let mut m_feudal = Extra::merge(&parts);
     let n = m_logp.len();
     let mut indices = vec![0u32; n];
     let mut no_scratch: Vec<f32> = Vec::new();
@@ -472,38 +675,82 @@ pub fn finish_update(
     let mut params = state.params.clone();
     let mut shuffle = state.shuffle.clone();
     let (mut m, mut v) = (state.adam_m.clone(), state.adam_v.clone());
-    let mut work =
-        vec![0.0f32; ppo::workspace_len(&r.shape, cfg.minibatch as usize, r.ppo.chunks as usize)];
+    let mut work = match &r.feudal {
+        None => {
+            vec![
+                0.0f32;
+                ppo::workspace_len(&r.shape, cfg.minibatch as usize, r.ppo.chunks as usize)
+            ]
+        }
+        Some((fs, _)) => vec![0.0f32; lf::workspace_len(fs, cfg.minibatch as usize)],
+    };
     let progress = (state.steps as f64 / cfg.steps as f64) as f32;
     let (row, adam_state) = {
         let adam = Adam::resume(adam::Config::TORCH, state.adam, &mut m, &mut v)
             .map_err(|e| anyhow!("{e}"))?;
-        let mut learner = ppo::Learner::new(r.ppo, r.shape, Heads::PEN, adam, &mut work)
-            .map_err(|e| anyhow!("{e}"))?;
-        let mut runner = Threads::new(threads);
-        let s = tp::learn(
-            &mut learner,
-            &mut params,
-            &mut shuffle,
-            &mut storage,
-            progress,
-            &mut runner,
-        )
-        .map_err(|e| train::Diverged {
-            update: state.updates + 1,
-            reason: e.to_string(),
-        })?;
-        let row = Row {
-            policy_loss: s.policy_loss,
-            value_loss: s.value_loss,
-            entropy: s.entropy,
-            approx_kl: s.approx_kl,
-            clip_fraction: s.clip_fraction,
-            grad_norm: s.grad_norm,
-            lr: s.lr,
-            ..Row::default()
-        };
-        (row, learner.adam().state())
+        match &r.feudal {
+            None => {
+                let mut learner = ppo::Learner::new(r.ppo, r.shape, Heads::PEN, adam, &mut work)
+                    .map_err(|e| anyhow!("{e}"))?;
+                let mut runner = Threads::new(threads);
+                let s = tp::learn(
+                    &mut learner,
+                    &mut params,
+                    &mut shuffle,
+                    &mut storage,
+                    progress,
+                    &mut runner,
+                )
+                .map_err(|e| train::Diverged {
+                    update: state.updates + 1,
+                    reason: e.to_string(),
+                })?;
+                let row = Row {
+                    policy_loss: s.policy_loss,
+                    value_loss: s.value_loss,
+                    entropy: s.entropy,
+                    approx_kl: s.approx_kl,
+                    clip_fraction: s.clip_fraction,
+                    grad_norm: s.grad_norm,
+                    lr: s.lr,
+                    ..Row::default()
+                };
+                (row, learner.adam().state())
+            }
+            Some((fs, fcfg)) => {
+                let mut learner =
+                    lf::Learner::new(*fcfg, *fs, adam, &mut work).map_err(|e| anyhow!("{e}"))?;
+                let s = tpf::learn(
+                    &mut learner,
+                    &mut params,
+                    &mut shuffle,
+                    &mut storage,
+                    &mut m_feudal.storage(),
+                    progress,
+                )
+                .map_err(|e| train::Diverged {
+                    update: state.updates + 1,
+                    reason: e.to_string(),
+                })?;
+                // The row `train::drive` writes for a feudal update.
+                let l = &s.learner;
+                let row = Row {
+                    policy_loss: l.worker.policy,
+                    value_loss: l.worker.value,
+                    entropy: l.worker.entropy,
+                    approx_kl: l.worker.approx_kl + l.manager.approx_kl,
+                    clip_fraction: l.worker.clip_fraction,
+                    grad_norm: l.grad_norm,
+                    lr: l.lr,
+                    manager_policy_loss: l.manager.policy,
+                    manager_value_loss: l.manager.value,
+                    manager_entropy: l.manager.entropy,
+                    intrinsic: s.intrinsic,
+                    ..Row::default()
+                };
+                (row, learner.adam().state())
+            }
+        }
     };
     let tallies: Vec<Tally> = rollouts.iter().map(|r| r.tally).collect();
     let learned = Learned {
@@ -520,9 +767,15 @@ pub fn finish_update(
         .iter()
         .flat_map(|r| r.next.arenas.iter().cloned())
         .collect();
+    let memory_before = std::mem::take(&mut state.memory);
+    state.memory = rollouts
+        .iter()
+        .flat_map(|r| r.next.memory.iter().copied())
+        .collect();
     let result = train::finish_update(state, &r, &plan.choices, learned, &tallies, threads, obs);
     if result.is_err() && state.updates == plan.update {
         state.copies = copies_before;
+        state.memory = memory_before;
     }
     result
 }
@@ -530,7 +783,7 @@ pub fn finish_update(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pen::train::{LeagueKind, Silent};
+    use crate::pen::train::{FeudalConfig, LeagueKind, PolicyKind, Silent};
 
     fn tiny(league: LeagueKind) -> RunConfig {
         RunConfig {
@@ -550,6 +803,23 @@ mod tests {
             reward_scale: 0.01,
             seed: 5,
             ..RunConfig::default()
+        }
+    }
+
+    /// [`tiny`] with the feudal network (small: goals of 4, hidden 16, horizon 5).
+    fn tiny_feudal(league: LeagueKind) -> RunConfig {
+        RunConfig {
+            policy: PolicyKind::Feudal,
+            feudal: FeudalConfig {
+                hidden: 16,
+                goal: 4,
+                horizon: 5,
+                ..FeudalConfig::default()
+            },
+            hidden: RunConfig::default().hidden,
+            train_jitter: 1.0,
+            max_ticks: 60,
+            ..tiny(league)
         }
     }
 
@@ -590,10 +860,26 @@ mod tests {
 
     #[test]
     fn split_workers_give_the_single_process_run_bit_for_bit() {
-        for league in [LeagueKind::None, LeagueKind::Recent, LeagueKind::Pfsp] {
-            let config = tiny(league);
+        let mlp = [LeagueKind::None, LeagueKind::Recent, LeagueKind::Pfsp].map(tiny);
+        let feudal = [LeagueKind::None, LeagueKind::Recent].map(tiny_feudal);
+        for config in mlp.into_iter().chain(feudal) {
+            let league = (config.policy, config.league);
             let mut whole = RunState::new(&config).unwrap();
             train::drive(&mut whole, 2, None, &mut Silent).unwrap();
+            if config.policy == PolicyKind::Feudal {
+                // The feudal learner ran (its manager's columns are filled)...
+                assert!(whole.rows.iter().all(|r| r.manager_entropy != 0.0));
+                assert!(whole.rows.iter().any(|r| r.intrinsic != 0.0));
+            }
+            if config.league != LeagueKind::None {
+                // ...and the league was played, by feudal snapshots for a feudal learner.
+                let vs: u32 = whole
+                    .rows
+                    .iter()
+                    .map(|r| r.opponents[0] + r.opponents[1])
+                    .sum();
+                assert!(vs > 0, "{league:?}: {:?}", whole.rows);
+            }
             for restart in [false, true] {
                 let parts = split(&config, restart);
                 assert_eq!(parts.updates, 4);
@@ -601,6 +887,7 @@ mod tests {
                 assert_eq!(parts.rows, whole.rows, "{league:?}");
                 assert_eq!(parts.evals.len(), whole.evals.len());
                 assert_eq!(parts.pool, whole.pool, "{league:?}");
+                assert_eq!(parts.memory, whole.memory, "{league:?}");
                 assert_eq!(
                     checkpoint::encode(train::KIND, &parts).unwrap(),
                     checkpoint::encode(train::KIND, &whole).unwrap(),
@@ -648,11 +935,72 @@ mod tests {
         );
         finish_update(&mut state, &plan, &[r0, r1, r2], 1, &mut Silent).unwrap();
         assert_eq!(state.updates, 1);
-        let feudal = RunConfig {
-            policy: PolicyKind::Feudal,
+        let reinforce = RunConfig {
+            algo: Algo::Reinforce,
             ..tiny(LeagueKind::None)
         };
-        let e = Worker::new(&feudal, 0).unwrap_err().to_string();
-        assert!(e.contains("MLP policy only"), "{e}");
+        let e = Worker::new(&reinforce, 0).unwrap_err().to_string();
+        assert!(
+            e.contains("PPO only") && e.contains("previous update's weights"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn feudal_rollouts_carry_their_buffers_and_goal_windows_and_bad_ones_are_refused() {
+        let config = tiny_feudal(LeagueKind::None);
+        let mut state = RunState::new(&config).unwrap();
+        let plan = begin_update(&mut state).unwrap();
+        let mut workers: Vec<Worker> = (0..3).map(|w| Worker::new(&config, w).unwrap()).collect();
+        let rs: Vec<Rollout> = workers
+            .iter_mut()
+            .map(|w| w.collect(0, &state.params, None).unwrap())
+            .collect();
+        let n = 2 * 24;
+        let f = &rs[1].feudal;
+        assert_eq!((f.goals.len(), f.slices.len()), (n * 4, n * 4));
+        assert_eq!(f.manager_last_values.len(), 2);
+        assert!(f.intrinsic.iter().any(|x| *x != 0.0));
+        assert_eq!(rs[1].next.memory.len(), 2);
+        assert!(rs[1].next.memory.iter().any(|m| !m.learner.is_empty()));
+        // The state round-trips through its frame with the goal windows.
+        let back = WorkerState::decode(&rs[1].next.encode().unwrap()).unwrap();
+        assert_eq!(back.memory, rs[1].next.memory);
+        // An MLP run's worker states carry no goal windows, and a feudal run refuses them.
+        let mlp = Worker::new(&tiny(LeagueKind::None), 0).unwrap();
+        assert!(mlp.state().memory.is_empty());
+        let e = Worker::resume(&config, mlp.state().clone())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("goal windows"), "{e}");
+        let before = bits(&state);
+        let mut short = rs[2].clone();
+        short.feudal.slice_logp.pop();
+        let e = finish_update(
+            &mut state,
+            &plan,
+            &[rs[0].clone(), rs[1].clone(), short],
+            1,
+            &mut Silent,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("does not fit"), "{e}");
+        let mut forgetful = rs[2].clone();
+        forgetful.next.memory.clear();
+        let e = finish_update(
+            &mut state,
+            &plan,
+            &[rs[0].clone(), rs[1].clone(), forgetful],
+            1,
+            &mut Silent,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("goal windows"), "{e}");
+        assert_eq!(bits(&state), before);
+        finish_update(&mut state, &plan, &rs, 1, &mut Silent).unwrap();
+        assert_eq!(state.updates, 1);
+        assert!(state.rows[0].manager_entropy != 0.0);
+        let memory: Vec<tpf::Memory> = rs.iter().flat_map(|r| r.next.memory.clone()).collect();
+        assert_eq!(state.memory, memory);
     }
 }

@@ -25,6 +25,10 @@
 //! (the run's reward scale multiplies the worker's whole reward, so the reference's ratio of
 //! extrinsic to intrinsic reward stands). [`update`] then takes one
 //! [`learn::feudal::Learner::update`] over the merged rollout.
+//!
+//! As in the parent module, an update is two halves a host may run apart: [`collect_part`]
+//! (one logical worker: its arenas, its memories, its part of the buffers) and [`learn`]
+//! (the learner over the merged buffers); [`update`] runs exactly those.
 
 use super::{
     Arena, HEADS, MAX_JOBS, OBS, Opponent, RolloutError, Storage, Tally, UpdateError, advantages,
@@ -367,23 +371,127 @@ pub struct Stats {
     pub intrinsic: f32,
 }
 
+/// One worker's job in [`update`].
 struct Job<'a> {
+    worker: u32,
     arenas: &'a mut [Arena],
     memory: &'a mut [Memory],
-    rollout: super::Rollout<'a>,
+    part: super::Part<'a>,
     extra: Extra<'a>,
-    advantages: &'a mut [f32],
-    returns: &'a mut [f32],
-    scratch: &'a mut [f32],
     opponent: Opponent<'a>,
     tally: Tally,
     error: Option<UpdateError>,
 }
 
+/// The rollout half of a feudal update for **one** logical worker: its copies (`arenas`,
+/// with their goal windows `memory`) step `horizon` times against `opponent` with the
+/// learner's frozen `params` ([`collect`]), then both GAE passes fill the part's and
+/// `extra`'s advantages and returns ([`advantages_both`]). [`update`] runs exactly this for
+/// every worker, so a host that runs the workers elsewhere and hands their parts to
+/// [`learn`] in worker order gets the same bits as [`update`]. `worker` only names the
+/// worker in errors. The part's scratch must hold [`scratch_len`] values.
+#[allow(clippy::too_many_arguments)]
+pub fn collect_part(
+    settings: &Settings,
+    worker: u32,
+    params: &[f32],
+    opponent: Opponent<'_>,
+    arenas: &mut [Arena],
+    memory: &mut [Memory],
+    part: &mut super::Part<'_>,
+    extra: &mut Extra<'_>,
+    tally: &mut Tally,
+) -> Result<(), UpdateError> {
+    collect(
+        &settings.shape,
+        params,
+        opponent,
+        arenas,
+        memory,
+        &mut part.rollout,
+        extra,
+        part.scratch,
+        tally,
+    )
+    .map_err(|e| UpdateError::Rollout(worker, e))?;
+    advantages_both(
+        &settings.gae,
+        &mut part.rollout,
+        extra,
+        arenas.len(),
+        settings.reward_scale,
+        part.advantages,
+        part.returns,
+    )
+    .map_err(|e| UpdateError::Gae(worker, e))
+}
+
+/// Whether `extra` holds the feudal buffers of `n` samples of goal dimension `g` (its
+/// manager's last values not counted: the learner does not read them).
+fn extra_fits(extra: &ExtraStorage<'_>, n: usize, g: usize) -> bool {
+    extra.goals.len() == n * g
+        && extra.slices.len() == n * g
+        && [
+            extra.slice_logp.len(),
+            extra.manager_values.len(),
+            extra.manager_final_values.len(),
+            extra.intrinsic.len(),
+            extra.manager_advantages.len(),
+            extra.manager_returns.len(),
+        ]
+        .iter()
+        .all(|&l| l == n)
+}
+
+/// The learner half of a feudal update: one [`lf::Learner::update`] of `params` over the
+/// merged rollout in `storage` and `extra` (the workers' parts, worker after worker, as
+/// [`collect_part`] left them; rewards, flags, final and last values and scratch are not
+/// read), and the mean intrinsic reward summed in sample order. [`update`] ends with exactly
+/// this call.
+pub fn learn(
+    learner: &mut lf::Learner<'_>,
+    params: &mut [f32],
+    shuffle: &mut crate::rng::Rng,
+    storage: &mut Storage<'_>,
+    extra: &mut ExtraStorage<'_>,
+    progress: f32,
+) -> Result<Stats, UpdateError> {
+    let n = storage.logp.len();
+    if !extra_fits(extra, n, learner.shape().goal as usize) {
+        return Err(UpdateError::Length);
+    }
+    let mut sum = 0.0f32;
+    for &x in extra.intrinsic.iter() {
+        sum += x;
+    }
+    let rollout = lf::Rollout {
+        obs: storage.obs,
+        actions: storage.actions,
+        logp: storage.logp,
+        values: storage.values,
+        advantages: storage.advantages,
+        returns: storage.returns,
+        goals: extra.goals,
+        slices: extra.slices,
+        slice_logp: extra.slice_logp,
+        manager_values: extra.manager_values,
+        manager_advantages: extra.manager_advantages,
+        manager_returns: extra.manager_returns,
+    };
+    let learner = learner
+        .update(params, &rollout, storage.indices, shuffle, progress)
+        .map_err(UpdateError::Feudal)?;
+    Ok(Stats {
+        learner,
+        intrinsic: sum / n as f32,
+    })
+}
+
 /// One feudal PPO update: [`super::update`] with the feudal network. Every worker (worker
 /// `w` against `opponents[w]`, its arenas and memories `[w * copies..]`) collects its
-/// rollout and both GAE passes as a job on `runner`, then the learner updates `params`
-/// over the merged rollout. The learner's failure is reported as [`UpdateError::Feudal`].
+/// rollout and both GAE passes as a job on `runner` ([`collect_part`]), then the learner
+/// updates `params` over the merged rollout ([`learn`]). The learner's failure is reported
+/// as [`UpdateError::Feudal`].
 #[allow(clippy::too_many_arguments)]
 pub fn update<R: Runner>(
     settings: &Settings,
@@ -413,20 +521,7 @@ pub fn update<R: Runner>(
     let scr = scratch_len(shape, per);
     let n = super::check_storage(storage, workers, per, scr)?;
     let g = shape.goal as usize;
-    let extra_ok = extra.goals.len() == n * g
-        && extra.slices.len() == n * g
-        && [
-            extra.slice_logp.len(),
-            extra.manager_values.len(),
-            extra.manager_final_values.len(),
-            extra.intrinsic.len(),
-            extra.manager_advantages.len(),
-            extra.manager_returns.len(),
-        ]
-        .iter()
-        .all(|&l| l == n)
-        && extra.manager_last_values.len() == workers * per;
-    if !extra_ok {
+    if !extra_fits(extra, n, g) || extra.manager_last_values.len() != workers * per {
         return Err(UpdateError::Length);
     }
     let spw = n / workers;
@@ -445,7 +540,9 @@ pub fn update<R: Runner>(
         let mut ma = extra.manager_advantages.chunks_mut(spw);
         let mut mr = extra.manager_returns.chunks_mut(spw);
         let mut mem = memory.chunks_mut(per);
-        for ((arenas, &opponent), part) in arenas.chunks_mut(per).zip(opponents).zip(parts) {
+        for (w, ((arenas, &opponent), part)) in
+            arenas.chunks_mut(per).zip(opponents).zip(parts).enumerate()
+        {
             let (Some(goals), Some(slices), Some(slice_logp), Some(manager_values)) =
                 (go.next(), sl.next(), sp.next(), mv.next())
             else {
@@ -462,9 +559,10 @@ pub fn update<R: Runner>(
                 return Err(UpdateError::Length);
             };
             let job = Job {
+                worker: w as u32,
                 arenas,
                 memory,
-                rollout: part.rollout,
+                part,
                 extra: Extra {
                     goals,
                     slices,
@@ -476,9 +574,6 @@ pub fn update<R: Runner>(
                     manager_advantages,
                     manager_returns,
                 },
-                advantages: part.advantages,
-                returns: part.returns,
-                scratch: part.scratch,
                 opponent,
                 tally: Tally::default(),
                 error: None,
@@ -487,69 +582,29 @@ pub fn update<R: Runner>(
                 return Err(UpdateError::Length);
             }
         }
-        let scale = settings.reward_scale;
-        let gae_cfg = settings.gae;
         runner.run(&mut jobs, |job: &mut Job<'_>| {
-            if let Err(e) = collect(
-                shape,
+            if let Err(e) = collect_part(
+                settings,
+                job.worker,
                 p,
                 job.opponent,
                 job.arenas,
                 job.memory,
-                &mut job.rollout,
+                &mut job.part,
                 &mut job.extra,
-                job.scratch,
                 &mut job.tally,
             ) {
-                job.error = Some(UpdateError::Rollout(0, e));
-                return;
-            }
-            if let Err(e) = advantages_both(
-                &gae_cfg,
-                &mut job.rollout,
-                &mut job.extra,
-                job.arenas.len(),
-                scale,
-                job.advantages,
-                job.returns,
-            ) {
-                job.error = Some(UpdateError::Gae(0, e));
+                job.error = Some(e);
             }
         });
-        for (w, (job, t)) in jobs.iter().zip(tallies.iter_mut()).enumerate() {
+        for (job, t) in jobs.iter().zip(tallies.iter_mut()) {
             match job.error {
-                Some(UpdateError::Rollout(_, e)) => return Err(UpdateError::Rollout(w as u32, e)),
-                Some(UpdateError::Gae(_, e)) => return Err(UpdateError::Gae(w as u32, e)),
                 Some(e) => return Err(e),
                 None => *t = job.tally,
             }
         }
     }
-    let mut sum = 0.0f32;
-    for &x in extra.intrinsic.iter() {
-        sum += x;
-    }
-    let rollout = lf::Rollout {
-        obs: storage.obs,
-        actions: storage.actions,
-        logp: storage.logp,
-        values: storage.values,
-        advantages: storage.advantages,
-        returns: storage.returns,
-        goals: extra.goals,
-        slices: extra.slices,
-        slice_logp: extra.slice_logp,
-        manager_values: extra.manager_values,
-        manager_advantages: extra.manager_advantages,
-        manager_returns: extra.manager_returns,
-    };
-    let learner = learner
-        .update(params, &rollout, storage.indices, shuffle, progress)
-        .map_err(UpdateError::Feudal)?;
-    Ok(Stats {
-        learner,
-        intrinsic: sum / n as f32,
-    })
+    learn(learner, params, shuffle, storage, extra, progress)
 }
 
 #[cfg(test)]
