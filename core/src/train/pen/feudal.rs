@@ -804,6 +804,211 @@ mod tests {
         v.iter().map(|x| x.to_bits()).collect()
     }
 
+    /// [`run`]'s updates with the two halves apart: every worker collects into buffers of
+    /// its own ([`collect_part`]), the parts are copied worker after worker into one
+    /// storage, and [`learn`] runs over it (what a host with remote workers does).
+    fn run_apart(updates: usize) -> Run {
+        let shape = Shape::new(12, 4, 16, 5).unwrap();
+        let mut params = vec![0.0f32; shape.param_count()];
+        feudal::init(&shape, &mut params, &mut Rng::stream(3, 0, Purpose::INIT)).unwrap();
+        let mut cfg = pen::env::Config::two_player(pen::Preset::Default);
+        cfg.start_jitter = 1.0;
+        cfg.max_ticks = 40;
+        let env = pen::Env::new(cfg).unwrap();
+        let mut arenas: Vec<Arena> = (0..W * C)
+            .map(|k| Arena::new(env.clone(), copy_root(3, k as u64), 0, Bot::Atul))
+            .collect();
+        for w in 0..W {
+            copies_of(
+                &env,
+                3,
+                w as u32,
+                C,
+                Sides::Both,
+                &Bot::Atul,
+                &mut arenas[w * C..],
+            );
+        }
+        let mut memory = vec![Memory::new(&shape); W * C];
+        let n = shape.param_count();
+        let (mut m, mut v) = (vec![0.0; n], vec![0.0; n]);
+        let ppo = crate::learn::ppo::Config {
+            epochs: 2,
+            minibatch: 32,
+            normalize_advantages: true,
+            ..crate::learn::ppo::Config::PEN
+        };
+        let lcfg = lf::Config {
+            ppo,
+            ..lf::Config::PEN
+        };
+        let mut work = vec![0.0; lf::workspace_len(&shape, 32)];
+        let adam = Adam::new(adam::Config::TORCH, &mut m, &mut v).unwrap();
+        let mut learner = lf::Learner::new(lcfg, shape, adam, &mut work).unwrap();
+        let settings = Settings {
+            shape,
+            ppo: lcfg,
+            gae: gae::Config::PEN,
+            reward_scale: 0.01,
+            copies: C,
+        };
+        let mut shuffle = Rng::stream(3, 0, Purpose::EXPLORE);
+        let mut b = bufs(&shape);
+        let mut stats = Vec::new();
+        let g = shape.goal as usize;
+        let spw = C * H;
+        for u in 0..updates {
+            for w in 0..W {
+                // The worker's own buffers, as a remote worker allocates them.
+                let mut f: Vec<Vec<f32>> = [spw * OBS, spw, spw, spw, spw, C, spw, spw]
+                    .iter()
+                    .map(|&l| vec![0.0; l])
+                    .collect();
+                let mut scratch = vec![0.0; scratch_len(&shape, C)];
+                let (mut te, mut tr) = (vec![0u8; spw], vec![0u8; spw]);
+                let mut actions = vec![0u32; spw * HEADS];
+                let mut ex: Vec<Vec<f32>> = [spw * g, spw * g, spw, spw, spw, C, spw, spw, spw]
+                    .iter()
+                    .map(|&l| vec![0.0; l])
+                    .collect();
+                let [obs, logp, values, rewards, fv, lv, adv, ret] = &mut f[..] else {
+                    unreachable!()
+                };
+                let [go, sl, sp, mv, mf, ml, ir, ma, mr] = &mut ex[..] else {
+                    unreachable!()
+                };
+                let mut part = super::super::Part {
+                    rollout: super::super::Rollout {
+                        obs,
+                        actions: &mut actions,
+                        logp,
+                        values,
+                        rewards,
+                        terminated: &mut te,
+                        truncated: &mut tr,
+                        final_values: fv,
+                        last_values: lv,
+                    },
+                    advantages: adv,
+                    returns: ret,
+                    scratch: &mut scratch,
+                };
+                let mut extra = Extra {
+                    goals: go,
+                    slices: sl,
+                    slice_logp: sp,
+                    manager_values: mv,
+                    manager_final_values: mf,
+                    manager_last_values: ml,
+                    intrinsic: ir,
+                    manager_advantages: ma,
+                    manager_returns: mr,
+                };
+                let mut tally = Tally::default();
+                collect_part(
+                    &settings,
+                    w as u32,
+                    &params,
+                    Opponent::Bot,
+                    &mut arenas[w * C..(w + 1) * C],
+                    &mut memory[w * C..(w + 1) * C],
+                    &mut part,
+                    &mut extra,
+                    &mut tally,
+                )
+                .unwrap();
+                // Merged in worker order: worker `w`'s share of every buffer.
+                let widths = [OBS, 1, 1, 1, 1, 0, 1, 1];
+                for (k, width) in widths.iter().enumerate() {
+                    let l = if *width == 0 { C } else { spw * width };
+                    b.f[k][w * l..(w + 1) * l].copy_from_slice(&f[k]);
+                }
+                b.u[0][w * spw..(w + 1) * spw].copy_from_slice(&te);
+                b.u[1][w * spw..(w + 1) * spw].copy_from_slice(&tr);
+                b.actions[w * spw * HEADS..(w + 1) * spw * HEADS].copy_from_slice(&actions);
+                for (k, e) in ex.iter().enumerate() {
+                    let l = e.len();
+                    b.ex[k][w * l..(w + 1) * l].copy_from_slice(e);
+                }
+            }
+            let [obs, logp, values, rewards, fv, lv, adv, ret, scratch] = &mut b.f[..] else {
+                unreachable!()
+            };
+            let [te, tr] = &mut b.u[..] else {
+                unreachable!()
+            };
+            let [go, sl, sp, mv, mf, ml, ir, ma, mr] = &mut b.ex[..] else {
+                unreachable!()
+            };
+            let mut storage = Storage {
+                obs,
+                actions: &mut b.actions,
+                logp,
+                values,
+                rewards,
+                terminated: te,
+                truncated: tr,
+                final_values: fv,
+                last_values: lv,
+                advantages: adv,
+                returns: ret,
+                scratch,
+                indices: &mut b.indices,
+            };
+            let mut extra = ExtraStorage {
+                goals: go,
+                slices: sl,
+                slice_logp: sp,
+                manager_values: mv,
+                manager_final_values: mf,
+                manager_last_values: ml,
+                intrinsic: ir,
+                manager_advantages: ma,
+                manager_returns: mr,
+            };
+            let progress = u as f32 / updates as f32;
+            let s = learn(
+                &mut learner,
+                &mut params,
+                &mut shuffle,
+                &mut storage,
+                &mut extra,
+                progress,
+            )
+            .unwrap();
+            stats.push(s);
+        }
+        Run {
+            params,
+            arenas,
+            memory,
+            bufs: b,
+            stats,
+        }
+    }
+
+    #[test]
+    fn workers_collecting_apart_and_one_learner_give_update_s_bits() {
+        let whole = run(3, None, &mut Sequential);
+        let apart = run_apart(3);
+        assert_eq!(bits(&apart.params), bits(&whole.params));
+        assert_eq!(apart.stats, whole.stats);
+        assert_eq!(apart.memory, whole.memory);
+        // The last update's buffers, every one but the scratch.
+        for k in 0..8 {
+            assert_eq!(bits(&apart.bufs.f[k]), bits(&whole.bufs.f[k]), "buffer {k}");
+        }
+        for k in 0..9 {
+            assert_eq!(
+                bits(&apart.bufs.ex[k]),
+                bits(&whole.bufs.ex[k]),
+                "extra {k}"
+            );
+        }
+        assert_eq!(apart.bufs.u, whole.bufs.u);
+        assert_eq!(apart.bufs.actions, whole.bufs.actions);
+    }
+
     #[test]
     fn the_order_of_the_workers_jobs_changes_no_bit() {
         let a = run(3, None, &mut Sequential);
