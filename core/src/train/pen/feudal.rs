@@ -25,6 +25,10 @@
 //! (the run's reward scale multiplies the worker's whole reward, so the reference's ratio of
 //! extrinsic to intrinsic reward stands). [`update`] then takes one
 //! [`learn::feudal::Learner::update`] over the merged rollout.
+//!
+//! As in the parent module, an update is two halves a host may run apart: [`collect_part`]
+//! (one logical worker: its arenas, its memories, its part of the buffers) and [`learn`]
+//! (the learner over the merged buffers); [`update`] runs exactly those.
 
 use super::{
     Arena, HEADS, MAX_JOBS, OBS, Opponent, RolloutError, Storage, Tally, UpdateError, advantages,
@@ -367,23 +371,127 @@ pub struct Stats {
     pub intrinsic: f32,
 }
 
+/// One worker's job in [`update`].
 struct Job<'a> {
+    worker: u32,
     arenas: &'a mut [Arena],
     memory: &'a mut [Memory],
-    rollout: super::Rollout<'a>,
+    part: super::Part<'a>,
     extra: Extra<'a>,
-    advantages: &'a mut [f32],
-    returns: &'a mut [f32],
-    scratch: &'a mut [f32],
     opponent: Opponent<'a>,
     tally: Tally,
     error: Option<UpdateError>,
 }
 
+/// The rollout half of a feudal update for **one** logical worker: its copies (`arenas`,
+/// with their goal windows `memory`) step `horizon` times against `opponent` with the
+/// learner's frozen `params` ([`collect`]), then both GAE passes fill the part's and
+/// `extra`'s advantages and returns ([`advantages_both`]). [`update`] runs exactly this for
+/// every worker, so a host that runs the workers elsewhere and hands their parts to
+/// [`learn`] in worker order gets the same bits as [`update`]. `worker` only names the
+/// worker in errors. The part's scratch must hold [`scratch_len`] values.
+#[allow(clippy::too_many_arguments)]
+pub fn collect_part(
+    settings: &Settings,
+    worker: u32,
+    params: &[f32],
+    opponent: Opponent<'_>,
+    arenas: &mut [Arena],
+    memory: &mut [Memory],
+    part: &mut super::Part<'_>,
+    extra: &mut Extra<'_>,
+    tally: &mut Tally,
+) -> Result<(), UpdateError> {
+    collect(
+        &settings.shape,
+        params,
+        opponent,
+        arenas,
+        memory,
+        &mut part.rollout,
+        extra,
+        part.scratch,
+        tally,
+    )
+    .map_err(|e| UpdateError::Rollout(worker, e))?;
+    advantages_both(
+        &settings.gae,
+        &mut part.rollout,
+        extra,
+        arenas.len(),
+        settings.reward_scale,
+        part.advantages,
+        part.returns,
+    )
+    .map_err(|e| UpdateError::Gae(worker, e))
+}
+
+/// Whether `extra` holds the feudal buffers of `n` samples of goal dimension `g` (its
+/// manager's last values not counted: the learner does not read them).
+fn extra_fits(extra: &ExtraStorage<'_>, n: usize, g: usize) -> bool {
+    extra.goals.len() == n * g
+        && extra.slices.len() == n * g
+        && [
+            extra.slice_logp.len(),
+            extra.manager_values.len(),
+            extra.manager_final_values.len(),
+            extra.intrinsic.len(),
+            extra.manager_advantages.len(),
+            extra.manager_returns.len(),
+        ]
+        .iter()
+        .all(|&l| l == n)
+}
+
+/// The learner half of a feudal update: one [`lf::Learner::update`] of `params` over the
+/// merged rollout in `storage` and `extra` (the workers' parts, worker after worker, as
+/// [`collect_part`] left them; rewards, flags, final and last values and scratch are not
+/// read), and the mean intrinsic reward summed in sample order. [`update`] ends with exactly
+/// this call.
+pub fn learn(
+    learner: &mut lf::Learner<'_>,
+    params: &mut [f32],
+    shuffle: &mut crate::rng::Rng,
+    storage: &mut Storage<'_>,
+    extra: &mut ExtraStorage<'_>,
+    progress: f32,
+) -> Result<Stats, UpdateError> {
+    let n = storage.logp.len();
+    if !extra_fits(extra, n, learner.shape().goal as usize) {
+        return Err(UpdateError::Length);
+    }
+    let mut sum = 0.0f32;
+    for &x in extra.intrinsic.iter() {
+        sum += x;
+    }
+    let rollout = lf::Rollout {
+        obs: storage.obs,
+        actions: storage.actions,
+        logp: storage.logp,
+        values: storage.values,
+        advantages: storage.advantages,
+        returns: storage.returns,
+        goals: extra.goals,
+        slices: extra.slices,
+        slice_logp: extra.slice_logp,
+        manager_values: extra.manager_values,
+        manager_advantages: extra.manager_advantages,
+        manager_returns: extra.manager_returns,
+    };
+    let learner = learner
+        .update(params, &rollout, storage.indices, shuffle, progress)
+        .map_err(UpdateError::Feudal)?;
+    Ok(Stats {
+        learner,
+        intrinsic: sum / n as f32,
+    })
+}
+
 /// One feudal PPO update: [`super::update`] with the feudal network. Every worker (worker
 /// `w` against `opponents[w]`, its arenas and memories `[w * copies..]`) collects its
-/// rollout and both GAE passes as a job on `runner`, then the learner updates `params`
-/// over the merged rollout. The learner's failure is reported as [`UpdateError::Feudal`].
+/// rollout and both GAE passes as a job on `runner` ([`collect_part`]), then the learner
+/// updates `params` over the merged rollout ([`learn`]). The learner's failure is reported
+/// as [`UpdateError::Feudal`].
 #[allow(clippy::too_many_arguments)]
 pub fn update<R: Runner>(
     settings: &Settings,
@@ -413,20 +521,7 @@ pub fn update<R: Runner>(
     let scr = scratch_len(shape, per);
     let n = super::check_storage(storage, workers, per, scr)?;
     let g = shape.goal as usize;
-    let extra_ok = extra.goals.len() == n * g
-        && extra.slices.len() == n * g
-        && [
-            extra.slice_logp.len(),
-            extra.manager_values.len(),
-            extra.manager_final_values.len(),
-            extra.intrinsic.len(),
-            extra.manager_advantages.len(),
-            extra.manager_returns.len(),
-        ]
-        .iter()
-        .all(|&l| l == n)
-        && extra.manager_last_values.len() == workers * per;
-    if !extra_ok {
+    if !extra_fits(extra, n, g) || extra.manager_last_values.len() != workers * per {
         return Err(UpdateError::Length);
     }
     let spw = n / workers;
@@ -445,7 +540,9 @@ pub fn update<R: Runner>(
         let mut ma = extra.manager_advantages.chunks_mut(spw);
         let mut mr = extra.manager_returns.chunks_mut(spw);
         let mut mem = memory.chunks_mut(per);
-        for ((arenas, &opponent), part) in arenas.chunks_mut(per).zip(opponents).zip(parts) {
+        for (w, ((arenas, &opponent), part)) in
+            arenas.chunks_mut(per).zip(opponents).zip(parts).enumerate()
+        {
             let (Some(goals), Some(slices), Some(slice_logp), Some(manager_values)) =
                 (go.next(), sl.next(), sp.next(), mv.next())
             else {
@@ -462,9 +559,10 @@ pub fn update<R: Runner>(
                 return Err(UpdateError::Length);
             };
             let job = Job {
+                worker: w as u32,
                 arenas,
                 memory,
-                rollout: part.rollout,
+                part,
                 extra: Extra {
                     goals,
                     slices,
@@ -476,9 +574,6 @@ pub fn update<R: Runner>(
                     manager_advantages,
                     manager_returns,
                 },
-                advantages: part.advantages,
-                returns: part.returns,
-                scratch: part.scratch,
                 opponent,
                 tally: Tally::default(),
                 error: None,
@@ -487,69 +582,29 @@ pub fn update<R: Runner>(
                 return Err(UpdateError::Length);
             }
         }
-        let scale = settings.reward_scale;
-        let gae_cfg = settings.gae;
         runner.run(&mut jobs, |job: &mut Job<'_>| {
-            if let Err(e) = collect(
-                shape,
+            if let Err(e) = collect_part(
+                settings,
+                job.worker,
                 p,
                 job.opponent,
                 job.arenas,
                 job.memory,
-                &mut job.rollout,
+                &mut job.part,
                 &mut job.extra,
-                job.scratch,
                 &mut job.tally,
             ) {
-                job.error = Some(UpdateError::Rollout(0, e));
-                return;
-            }
-            if let Err(e) = advantages_both(
-                &gae_cfg,
-                &mut job.rollout,
-                &mut job.extra,
-                job.arenas.len(),
-                scale,
-                job.advantages,
-                job.returns,
-            ) {
-                job.error = Some(UpdateError::Gae(0, e));
+                job.error = Some(e);
             }
         });
-        for (w, (job, t)) in jobs.iter().zip(tallies.iter_mut()).enumerate() {
+        for (job, t) in jobs.iter().zip(tallies.iter_mut()) {
             match job.error {
-                Some(UpdateError::Rollout(_, e)) => return Err(UpdateError::Rollout(w as u32, e)),
-                Some(UpdateError::Gae(_, e)) => return Err(UpdateError::Gae(w as u32, e)),
                 Some(e) => return Err(e),
                 None => *t = job.tally,
             }
         }
     }
-    let mut sum = 0.0f32;
-    for &x in extra.intrinsic.iter() {
-        sum += x;
-    }
-    let rollout = lf::Rollout {
-        obs: storage.obs,
-        actions: storage.actions,
-        logp: storage.logp,
-        values: storage.values,
-        advantages: storage.advantages,
-        returns: storage.returns,
-        goals: extra.goals,
-        slices: extra.slices,
-        slice_logp: extra.slice_logp,
-        manager_values: extra.manager_values,
-        manager_advantages: extra.manager_advantages,
-        manager_returns: extra.manager_returns,
-    };
-    let learner = learner
-        .update(params, &rollout, storage.indices, shuffle, progress)
-        .map_err(UpdateError::Feudal)?;
-    Ok(Stats {
-        learner,
-        intrinsic: sum / n as f32,
-    })
+    learn(learner, params, shuffle, storage, extra, progress)
 }
 
 #[cfg(test)]
@@ -747,6 +802,211 @@ mod tests {
 
     fn bits(v: &[f32]) -> Vec<u32> {
         v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// [`run`]'s updates with the two halves apart: every worker collects into buffers of
+    /// its own ([`collect_part`]), the parts are copied worker after worker into one
+    /// storage, and [`learn`] runs over it (what a host with remote workers does).
+    fn run_apart(updates: usize) -> Run {
+        let shape = Shape::new(12, 4, 16, 5).unwrap();
+        let mut params = vec![0.0f32; shape.param_count()];
+        feudal::init(&shape, &mut params, &mut Rng::stream(3, 0, Purpose::INIT)).unwrap();
+        let mut cfg = pen::env::Config::two_player(pen::Preset::Default);
+        cfg.start_jitter = 1.0;
+        cfg.max_ticks = 40;
+        let env = pen::Env::new(cfg).unwrap();
+        let mut arenas: Vec<Arena> = (0..W * C)
+            .map(|k| Arena::new(env.clone(), copy_root(3, k as u64), 0, Bot::Atul))
+            .collect();
+        for w in 0..W {
+            copies_of(
+                &env,
+                3,
+                w as u32,
+                C,
+                Sides::Both,
+                &Bot::Atul,
+                &mut arenas[w * C..],
+            );
+        }
+        let mut memory = vec![Memory::new(&shape); W * C];
+        let n = shape.param_count();
+        let (mut m, mut v) = (vec![0.0; n], vec![0.0; n]);
+        let ppo = crate::learn::ppo::Config {
+            epochs: 2,
+            minibatch: 32,
+            normalize_advantages: true,
+            ..crate::learn::ppo::Config::PEN
+        };
+        let lcfg = lf::Config {
+            ppo,
+            ..lf::Config::PEN
+        };
+        let mut work = vec![0.0; lf::workspace_len(&shape, 32)];
+        let adam = Adam::new(adam::Config::TORCH, &mut m, &mut v).unwrap();
+        let mut learner = lf::Learner::new(lcfg, shape, adam, &mut work).unwrap();
+        let settings = Settings {
+            shape,
+            ppo: lcfg,
+            gae: gae::Config::PEN,
+            reward_scale: 0.01,
+            copies: C,
+        };
+        let mut shuffle = Rng::stream(3, 0, Purpose::EXPLORE);
+        let mut b = bufs(&shape);
+        let mut stats = Vec::new();
+        let g = shape.goal as usize;
+        let spw = C * H;
+        for u in 0..updates {
+            for w in 0..W {
+                // The worker's own buffers, as a remote worker allocates them.
+                let mut f: Vec<Vec<f32>> = [spw * OBS, spw, spw, spw, spw, C, spw, spw]
+                    .iter()
+                    .map(|&l| vec![0.0; l])
+                    .collect();
+                let mut scratch = vec![0.0; scratch_len(&shape, C)];
+                let (mut te, mut tr) = (vec![0u8; spw], vec![0u8; spw]);
+                let mut actions = vec![0u32; spw * HEADS];
+                let mut ex: Vec<Vec<f32>> = [spw * g, spw * g, spw, spw, spw, C, spw, spw, spw]
+                    .iter()
+                    .map(|&l| vec![0.0; l])
+                    .collect();
+                let [obs, logp, values, rewards, fv, lv, adv, ret] = &mut f[..] else {
+                    unreachable!()
+                };
+                let [go, sl, sp, mv, mf, ml, ir, ma, mr] = &mut ex[..] else {
+                    unreachable!()
+                };
+                let mut part = super::super::Part {
+                    rollout: super::super::Rollout {
+                        obs,
+                        actions: &mut actions,
+                        logp,
+                        values,
+                        rewards,
+                        terminated: &mut te,
+                        truncated: &mut tr,
+                        final_values: fv,
+                        last_values: lv,
+                    },
+                    advantages: adv,
+                    returns: ret,
+                    scratch: &mut scratch,
+                };
+                let mut extra = Extra {
+                    goals: go,
+                    slices: sl,
+                    slice_logp: sp,
+                    manager_values: mv,
+                    manager_final_values: mf,
+                    manager_last_values: ml,
+                    intrinsic: ir,
+                    manager_advantages: ma,
+                    manager_returns: mr,
+                };
+                let mut tally = Tally::default();
+                collect_part(
+                    &settings,
+                    w as u32,
+                    &params,
+                    Opponent::Bot,
+                    &mut arenas[w * C..(w + 1) * C],
+                    &mut memory[w * C..(w + 1) * C],
+                    &mut part,
+                    &mut extra,
+                    &mut tally,
+                )
+                .unwrap();
+                // Merged in worker order: worker `w`'s share of every buffer.
+                let widths = [OBS, 1, 1, 1, 1, 0, 1, 1];
+                for (k, width) in widths.iter().enumerate() {
+                    let l = if *width == 0 { C } else { spw * width };
+                    b.f[k][w * l..(w + 1) * l].copy_from_slice(&f[k]);
+                }
+                b.u[0][w * spw..(w + 1) * spw].copy_from_slice(&te);
+                b.u[1][w * spw..(w + 1) * spw].copy_from_slice(&tr);
+                b.actions[w * spw * HEADS..(w + 1) * spw * HEADS].copy_from_slice(&actions);
+                for (k, e) in ex.iter().enumerate() {
+                    let l = e.len();
+                    b.ex[k][w * l..(w + 1) * l].copy_from_slice(e);
+                }
+            }
+            let [obs, logp, values, rewards, fv, lv, adv, ret, scratch] = &mut b.f[..] else {
+                unreachable!()
+            };
+            let [te, tr] = &mut b.u[..] else {
+                unreachable!()
+            };
+            let [go, sl, sp, mv, mf, ml, ir, ma, mr] = &mut b.ex[..] else {
+                unreachable!()
+            };
+            let mut storage = Storage {
+                obs,
+                actions: &mut b.actions,
+                logp,
+                values,
+                rewards,
+                terminated: te,
+                truncated: tr,
+                final_values: fv,
+                last_values: lv,
+                advantages: adv,
+                returns: ret,
+                scratch,
+                indices: &mut b.indices,
+            };
+            let mut extra = ExtraStorage {
+                goals: go,
+                slices: sl,
+                slice_logp: sp,
+                manager_values: mv,
+                manager_final_values: mf,
+                manager_last_values: ml,
+                intrinsic: ir,
+                manager_advantages: ma,
+                manager_returns: mr,
+            };
+            let progress = u as f32 / updates as f32;
+            let s = learn(
+                &mut learner,
+                &mut params,
+                &mut shuffle,
+                &mut storage,
+                &mut extra,
+                progress,
+            )
+            .unwrap();
+            stats.push(s);
+        }
+        Run {
+            params,
+            arenas,
+            memory,
+            bufs: b,
+            stats,
+        }
+    }
+
+    #[test]
+    fn workers_collecting_apart_and_one_learner_give_update_s_bits() {
+        let whole = run(3, None, &mut Sequential);
+        let apart = run_apart(3);
+        assert_eq!(bits(&apart.params), bits(&whole.params));
+        assert_eq!(apart.stats, whole.stats);
+        assert_eq!(apart.memory, whole.memory);
+        // The last update's buffers, every one but the scratch.
+        for k in 0..8 {
+            assert_eq!(bits(&apart.bufs.f[k]), bits(&whole.bufs.f[k]), "buffer {k}");
+        }
+        for k in 0..9 {
+            assert_eq!(
+                bits(&apart.bufs.ex[k]),
+                bits(&whole.bufs.ex[k]),
+                "extra {k}"
+            );
+        }
+        assert_eq!(apart.bufs.u, whole.bufs.u);
+        assert_eq!(apart.bufs.actions, whole.bufs.actions);
     }
 
     #[test]
