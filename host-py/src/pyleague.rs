@@ -164,6 +164,27 @@ impl PyPenLeague {
         Ok(PyBytes::new(py, &b))
     }
 
+    /// `params` (a network of this run's) as `.slpol` bytes of a policy trained `steps`
+    /// steps: what `policy_bytes` gives for a snapshot, for a network held elsewhere.
+    fn policy_file<'py>(
+        &self,
+        py: Python<'py>,
+        params: PyReadonlyArray1<'_, f32>,
+        steps: u64,
+    ) -> PyResult<Bound<'py, PyBytes>> {
+        let params = params.as_slice().map_err(value_error)?;
+        if params.len() != self.resolved.param_count() {
+            return Err(value_error(format!(
+                "the parameters hold {} values, the run's network {}",
+                params.len(),
+                self.resolved.param_count()
+            )));
+        }
+        let file = PolicyFile::of_params(&self.config, params.to_vec(), steps);
+        let b = checkpoint::encode(pol::KIND, &file).map_err(anyhow_error)?;
+        Ok(PyBytes::new(py, &b))
+    }
+
     /// The league's part of the end of an update: the games of every worker against its
     /// snapshot recorded in worker order (`choices` from `plan()`, `tallies` the rollouts'
     /// `"tally"` dicts, one per worker), then the snapshot of `params` (the learner after

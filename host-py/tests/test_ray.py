@@ -173,7 +173,9 @@ def test_elo_pool_on_ray_gives_pen_elo_s_pool_ratings(local_ray, tmp_path):
         soccerlab.pen_elo_apply(4, jobs[:1], [0.7])
 
 
-def test_the_league_actor_rates_snapshots_as_pen_elo_rates_saved_policies(local_ray, tmp_path):
+@pytest.mark.parametrize("kill", [False, True])
+def test_the_league_actor_rates_snapshots_as_pen_elo_rates_saved_policies(local_ray, tmp_path,
+                                                                          kill):
     # A league run on Ray with its pool and Elo table in the league actor: the run is the
     # CLI's (its policy and state bytes), and the snapshots' ratings, from rating games run
     # as Ray tasks while training went on, are `pen elo`'s for the policies `pen train
@@ -199,7 +201,16 @@ def test_the_league_actor_rates_snapshots_as_pen_elo_rates_saved_policies(local_
     want_pool = [line.split(",")[1] for line in
                  (tmp_path / "elo" / "pool.csv").read_text().splitlines()[1:]]
     rating = dict(pool_games=4, games=6, cap=200, seed=3, tasks=2)
-    d = slray.Driver(config, actors=2, actor_options={"num_cpus": 0.5}, rating=rating)
+
+    def kill_league(driver, update):
+        # With kill: the league actor dies while update 2's rollouts are out, after a copy
+        # of the league at update 1 (a sync every 2 updates) and two snapshots.
+        if kill and update == 2:
+            ray.kill(driver.league, no_restart=True)
+
+    d = slray.Driver(config, actors=2, actor_options={"num_cpus": 0.5}, rating=rating,
+                     on_submitted=kill_league)
+    d.league_sync_every = 2
     try:
         assert d.run.league_away
         d.train(out=str(tmp_path / "ray"))
@@ -207,6 +218,7 @@ def test_the_league_actor_rates_snapshots_as_pen_elo_rates_saved_policies(local_
     finally:
         d.shutdown()
     assert not d.run.league_away
+    assert d.league_restarts == (1 if kill else 0)
     for name in ["state.slrun", "policy.slpol"]:
         assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
     got = [[str(s["steps"]), f"{s['rating']:.1f}", f"{s['score']:.3f}"] for s in table["snapshots"]]

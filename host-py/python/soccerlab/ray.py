@@ -27,9 +27,10 @@ without it raises ImportError with that hint. PPO is split with either policy, t
 feudal manager/worker network (its workers' goal windows travel in their state bytes), and
 with leagues (``recent``, ``pfsp``). REINFORCE is not: it plays one game and then updates,
 so every game needs the previous update's weights and there are no parallel rollouts to
-hand out; it runs with the CLI. A lost
-league actor is not replaced (its pool is the run's state since the last save): the driver
-stops with an error, and the run continues from its last saved folder.
+hand out; it runs with the CLI. A lost league actor is replaced too: the driver keeps a copy
+of the league's state every ``league_sync_every`` updates and the updates since (their
+choices, tallies and weights' references), and a new actor replays them in order; the
+snapshots' objects are the driver's, so rollouts in flight do not lose them.
 
 Elo on Ray: ``elo_pool`` rates a pool as ``soccerlab pen elo`` rates its baseline pool, with
 the games played as Ray tasks and the Elo table in one actor (``EloTable``) that applies the
@@ -165,11 +166,15 @@ class LeagueActorImpl:
     ``games`` (100 per snapshot), ``seed`` (1), ``cap`` (500), ``preset`` (``"default"``),
     ``tag`` (0xE10, ``pen elo``'s first run), ``tasks`` (2: Ray tasks per batch of games).
     The pool's round robin starts at once; a snapshot's games start when it enters, and the
-    results are applied in snapshot order (each rating starts from the previous one's)."""
+    results are applied in snapshot order (each rating starts from the previous one's).
 
-    def __init__(self, config: str, state: bytes, rating: Mapping[str, Any] | None = None):
+    The snapshots' parameters are objects the driver owns (the learner's weights, put once
+    per update), so the rollout actors read them whatever becomes of this actor; the actor
+    holds the league's state, which its driver can rebuild (``Driver``)."""
+
+    def __init__(self, config: str, state: bytes, rating: Mapping[str, Any] | None = None,
+                 rerate: list | None = None):
         self.league = PenLeague(config, state)
-        self.refs = {k: ray.put(self.league.snapshot(k)) for k in range(self.league.len)}
         self.rating = None
         if rating is not None:
             r = _rating_settings(rating)
@@ -182,35 +187,33 @@ class LeagueActorImpl:
             # (steps, jobs, refs) of the snapshots whose results are not applied yet.
             self.pending: list[tuple[int, list, list]] = []
             self.rated: list[dict] = []
+            # A replacement actor first rates again the snapshots its league state no longer
+            # shows (taken before it), in order: (steps, [parameters' reference]).
+            for steps, box in rerate or []:
+                self._rate(steps, self.league.policy_file(ray.get(box[0]), steps))
 
-    def plan(self) -> tuple[list, list]:
-        """Every worker's opponent of the next update (``None``, ``"self"`` or a slot) and,
-        for snapshots, the object-store reference of its parameters (else ``None``)."""
-        choices = self.league.plan()
-        return choices, [self.refs[c] if isinstance(c, int) else None for c in choices]
+    def plan(self) -> list:
+        """Every worker's opponent of the next update: ``None``, ``"self"`` or a slot."""
+        return self.league.plan()
 
     def finish_update(self, choices: list, tallies: list[dict], steps: int, box: list):
         """The update's games recorded and the snapshot taken when due; ``box`` holds the
         reference of the learner's new parameters (in a list, so that Ray hands over the
-        reference: the snapshot is that object, not a copy). Returns the snapshot's slot."""
-        ref = box[0]
-        slot = self.league.finish_update(choices, tallies, steps, ray.get(ref))
-        if slot is not None:
-            self.refs[slot] = ref
-            if self.rating is not None:
-                self._rate(slot)
+        reference, owned by the driver). Returns the snapshot's slot."""
+        slot = self.league.finish_update(choices, tallies, steps, ray.get(box[0]))
+        if slot is not None and self.rating is not None:
+            self._rate(self.league.snapshot_steps(slot), self.league.policy_bytes(slot))
         return slot
 
-    def _rate(self, slot: int) -> None:
+    def _rate(self, steps: int, policy: bytes) -> None:
         r = self.rating
         if self.incremental is None:
             scores = [v for part in ray.get(self.pool_refs) for v in part]
             self.pool_ratings = pen_elo_apply(len(r["pool"]), self.pool_jobs, scores)
             self.incremental = PenEloIncremental(self.pool_ratings, r["games"], r["seed"], r["tag"])
         jobs = self.incremental.jobs()
-        specs = list(r["pool"]) + [self.league.policy_bytes(slot)]
-        refs = _submit_games(specs, jobs, r["preset"], r["cap"], r["tasks"])
-        self.pending.append((self.league.snapshot_steps(slot), jobs, refs))
+        refs = _submit_games(list(r["pool"]) + [policy], jobs, r["preset"], r["cap"], r["tasks"])
+        self.pending.append((steps, jobs, refs))
         self._apply(wait=False)
 
     def _apply(self, wait: bool) -> None:
@@ -262,7 +265,10 @@ class Driver:
     A run with a league keeps it in a ``LeagueActor`` (started with ``league_options``, by
     default ``{"num_cpus": 0}``: it mostly waits); ``rating`` (see ``LeagueActorImpl``)
     rates its snapshots there, and ``ratings()`` returns the table. ``self.run`` holds the
-    league again after ``train`` and ``save``.
+    league again after ``train`` and ``save``. A dead league actor is replaced by one rebuilt
+    from the driver's last copy of the league and the updates since (``league_restarts``
+    counts them); with ``rating`` the new actor rates every snapshot again, so the table is
+    the same.
     """
 
     def __init__(
@@ -295,17 +301,38 @@ class Driver:
         self.rollout_seconds = 0.0
         self.learn_seconds = 0.0
         self.league = None
+        # Whether the run's league is held by a league actor (self.league, None while a
+        # dead one awaits its replacement).
+        self._league_held = False
+        self.league_restarts = 0
+        # Updates between two copies of the league's state in the driver (the base a lost
+        # league actor is rebuilt from).
+        self.league_sync_every = 16
         # The object holding the learner's current parameters, when one was put already.
         self._params_ref = None
         if rating is not None:
             rating = _rating_settings(rating)
         if PenLeague(self.config).capacity > 0:
             state = self.run.take_league()
+            self._rating = rating
+            self._league_options = dict(league_options or {"num_cpus": 0})
+            # The league's state at the last copy, the updates since (choices, tallies, steps,
+            # the new weights' reference), the snapshots before it (for rating again), the
+            # choices of the update in progress, and the snapshots' objects by slot.
+            self._league_base = state
+            self._journal: list[tuple[list, list, int, Any]] = []
+            self._rated_before: list[tuple[int, list]] = []
+            # With rating: every snapshot this driver took, (steps, [reference]).
+            self._snapshots: list[tuple[int, list]] = []
+            self._planned: list | None = None
+            held = PenLeague(self.config, state)
+            self._snapshot_refs = {k: ray.put(held.snapshot(k)) for k in range(held.len)}
+            self._league_held = True
             try:
-                self.league = LeagueActor.options(**dict(league_options or {"num_cpus": 0})).remote(
-                    self.config, state, rating)
+                self.league = self._new_league([])
                 ray.get(self.league.state.remote())
             except Exception:
+                self._league_held = False
                 self.run.put_league(state)
                 raise
         elif rating is not None:
@@ -321,25 +348,53 @@ class Driver:
         and returns their process ids; timing that should leave start-up out starts after."""
         return ray.get([a.pid.remote() for a in self.actors])
 
-    def _league_call(self, ref):
-        try:
-            return ray.get(ref)
-        except ray.exceptions.RayActorError as e:
-            raise RuntimeError(
-                "the league actor died: its pool is lost since the run was last saved; continue "
-                "from the last saved run folder (Driver(run=PenRun.load(folder)))"
-            ) from e
+    def _new_league(self, rerate: list):
+        return LeagueActor.options(**self._league_options).remote(
+            self.config, self._league_base, self._rating, rerate)
+
+    def _league_do(self, method: str, *args):
+        """Calls the league actor; a dead one is replaced (at most ``max_restarts`` times a
+        call) by one rebuilt from the last copy of the league and the updates since, drawn
+        and recorded again in order: the same league, bit for bit, and with ``rating`` the
+        same Elo table (every snapshot rated again)."""
+        failures = 0
+        while True:
+            try:
+                if self.league is None:
+                    self._rebuild_league()
+                return ray.get(getattr(self.league, method).remote(*args))
+            except ray.exceptions.RayActorError as e:
+                failures += 1
+                self.league = None
+                if failures > self.max_restarts:
+                    raise RuntimeError(
+                        f"the league actor died {failures} times in one call; giving up (the "
+                        "last saved run folder continues the run)"
+                    ) from e
+
+    def _rebuild_league(self) -> None:
+        self.league_restarts += 1
+        league = self._new_league(self._rated_before)
+        for choices, tallies, steps, ref in self._journal:
+            if ray.get(league.plan.remote()) != choices:
+                raise RuntimeError("the rebuilt league drew other opponents (a bug)")
+            ray.get(league.finish_update.remote(choices, tallies, steps, [ref]))
+        if self._planned is not None and ray.get(league.plan.remote()) != self._planned:
+            raise RuntimeError("the rebuilt league drew other opponents (a bug)")
+        self.league = league
 
     def _opponents(self, update: int):
         """The update's opponents as object references (``None`` for the bot) and the
         learner's parameters' reference; the league's choices with a league actor."""
-        if self.league is not None:
+        if self._league_held:
             if not self.run.league_away:
                 self.run.take_league()  # the actor holds the same league (see save)
-            choices, snaps = self._league_call(self.league.plan.remote())
+            choices = self._league_do("plan")
+            self._planned = choices
             self.run.begin_update(choices)
             params = self._params_ref if self._params_ref is not None else ray.put(self.run.params())
-            refs = {w: params if c == "self" else snaps[w] for w, c in enumerate(choices)}
+            refs = {w: params if c == "self" else None if c is None else self._snapshot_refs[c]
+                    for w, c in enumerate(choices)}
             return params, refs, choices
         opponents = self.run.begin_update()
         weights = self.run.params()
@@ -396,19 +451,33 @@ class Driver:
         t1 = time.perf_counter()
         self.run.finish_update(rollouts, threads=self.threads)
         self._params_ref = None
-        if self.league is not None:
+        if self._league_held:
             self._params_ref = ray.put(self.run.params())
             tallies = [r["tally"] for r in rollouts]
-            self._league_call(self.league.finish_update.remote(
-                choices, tallies, self.run.steps, [self._params_ref]))
+            steps = self.run.steps
+            slot = self._league_do("finish_update", choices, tallies, steps, [self._params_ref])
+            self._planned = None
+            if slot is not None:
+                self._snapshot_refs[slot] = self._params_ref
+                if self._rating is not None:
+                    self._snapshots.append((steps, [self._params_ref]))
+            self._journal.append((choices, tallies, steps, self._params_ref))
+            if len(self._journal) >= self.league_sync_every:
+                self._sync_league()
         self.rollout_seconds += t1 - t0
         self.learn_seconds += time.perf_counter() - t1
+
+    def _sync_league(self) -> None:
+        """A fresh copy of the league's state in the driver: the base of a rebuild."""
+        self._league_base = self._league_do("state")
+        self._journal = []
+        self._rated_before = list(self._snapshots)
 
     def _league_home(self) -> None:
         """Puts the league actor's league into ``self.run`` (the actor keeps its own copy;
         the next update takes the run's out again)."""
-        if self.league is not None and self.run.league_away:
-            self.run.put_league(self._league_call(self.league.state.remote()))
+        if self.run.league_away:
+            self.run.put_league(self._league_do("state"))
 
     def save(self, out: str) -> None:
         """Writes the run folder (``config.json``, ``state.slrun``, ``policy.slpol``,
@@ -420,9 +489,9 @@ class Driver:
     def ratings(self) -> dict:
         """The league actor's Elo table (``LeagueActorImpl.ratings``), once every rating
         game is in."""
-        if self.league is None:
+        if not self._league_held:
             raise ValueError("this run has no league, so no ratings")
-        return self._league_call(self.league.ratings.remote())
+        return self._league_do("ratings")
 
     def train(self, max_updates: int | None = None, out: str | None = None) -> PenRun:
         """Updates until the run is done (or ``max_updates`` more); with ``out``, writes the
@@ -439,12 +508,13 @@ class Driver:
     def shutdown(self) -> None:
         """Ends the rollout actors and the league actor (the run keeps its league when the
         actor still answers)."""
-        if self.league is not None:
+        if self._league_held:
             try:
                 self._league_home()
             except RuntimeError:
                 pass
-            ray.kill(self.league)
+            if self.league is not None:
+                ray.kill(self.league)
             self.league = None
         for actor in self.actors:
             ray.kill(actor)
