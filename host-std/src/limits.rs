@@ -92,8 +92,52 @@ pub fn json_object_text<T: serde::de::DeserializeOwned>(
         );
     }
     // Decoded from the text again (not from `value`), so that errors keep their line and
-    // column.
-    serde_json::from_str(text).map_err(invalid)
+    // column, from which the key is named (serde's type errors name the type, not the key).
+    serde_json::from_str(text).map_err(|e| {
+        let msg = e.to_string();
+        let refused_value = ["invalid type", "invalid value", "invalid length"]
+            .iter()
+            .any(|p| msg.starts_with(p));
+        match key_before(text, e.line(), e.column()).filter(|_| refused_value) {
+            Some(k) => anyhow::anyhow!(
+                "{name} is not a valid {what}: the value of {:?} is refused: {}",
+                crate::clip(&k),
+                clip_quoted(&msg)
+            ),
+            None => invalid(e),
+        }
+    })
+}
+
+/// The last object key (`"key":`) that starts before 1-based `line` and `column` of `text`:
+/// the key whose value a decoding error at that place refused. A small scanner of JSON's
+/// strings (escapes included), so that a quote or colon inside a string is not read as one.
+fn key_before(text: &str, line: usize, column: usize) -> Option<String> {
+    let start = text
+        .split_inclusive('\n')
+        .take(line.saturating_sub(1))
+        .map(str::len)
+        .sum::<usize>();
+    let end = (start + column).min(text.len());
+    let bytes = &text.as_bytes()[..end];
+    let (mut i, mut last_string, mut key) = (0, None, None);
+    while i < bytes.len() {
+        match bytes[i] {
+            b'"' => {
+                let open = i + 1;
+                i += 1;
+                while i < bytes.len() && bytes[i] != b'"' {
+                    i += if bytes[i] == b'\\' { 2 } else { 1 };
+                }
+                last_string = text.get(open..i.min(bytes.len())).map(str::to_string);
+            }
+            b':' => key = last_string.take().or(key),
+            b' ' | b'\t' | b'\r' | b'\n' => {}
+            _ => last_string = None,
+        }
+        i += 1;
+    }
+    key
 }
 
 /// `message` with every `` `quoted` `` part (how serde quotes a key or a value it refuses)
@@ -160,6 +204,25 @@ mod tests {
         assert!(e.len() < 400 && e.contains("(1000000 bytes)"), "{e}");
         std::fs::write(&p, "{\"b\": 3}").unwrap();
         assert_eq!(json_object::<C>(&p, "thing").unwrap().b, Some(3));
+        // A refused value is named by its key, also after strings holding quotes and colons.
+        for (text, key) in [
+            ("{\"b\": \"many\"}", "\"b\""),
+            ("{\"a\": \"x:\\\"y\\\":\",\n  \"b\": -1}", "\"b\""),
+            ("{\"a\": 5}", "\"a\""),
+        ] {
+            std::fs::write(&p, text).unwrap();
+            let e = json_object::<C>(&p, "thing").unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("the value of {key} is refused")),
+                "{text}: {e}"
+            );
+        }
+        std::fs::write(&p, "{\"c\": 1}").unwrap();
+        let e = json_object::<C>(&p, "thing").unwrap_err().to_string();
+        assert!(
+            e.contains("unknown field") && !e.contains("the value of"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&d).unwrap();
     }
 }

@@ -138,18 +138,20 @@ RolloutActor = ray.remote(max_restarts=0, max_task_retries=0)(RolloutActorImpl)
 def _rating_settings(rating: Mapping[str, Any]) -> dict:
     """A league actor's rating settings with their defaults (``LeagueActorImpl``), checked:
     unknown keys, a pool of fewer than two players or an unknown agent are errors."""
-    known = {"pool", "pool_games", "games", "seed", "cap", "preset", "tag", "tasks"}
+    known = {"pool", "pool_games", "games", "seed", "cap", "preset", "tag", "tasks", "cpus"}
     unknown = sorted(set(rating) - known)
     if unknown:
         raise ValueError(f"unknown rating settings {unknown} (known: {sorted(known)})")
     r = dict(pool=["atul", "random", "dummy"], pool_games=100, games=100, seed=1, cap=500,
-             preset="default", tag=0xE10, tasks=2)
+             preset="default", tag=0xE10, tasks=2, cpus=0)
     r.update(rating)
     if len(r["pool"]) < 2:
         raise ValueError("the rating pool needs at least two players")
     for key in ["pool_games", "games", "cap", "tasks"]:
         if not isinstance(r[key], int) or r[key] < 1:
             raise ValueError(f"rating {key} must be a positive integer, got {r[key]!r}")
+    if not isinstance(r["cpus"], (int, float)) or r["cpus"] < 0:
+        raise ValueError(f"rating cpus must be a number >= 0, got {r['cpus']!r}")
     # Every agent is loaded once here, before any game starts.
     pen_elo_play(r["pool"], [], preset=r["preset"], cap=r["cap"])
     return r
@@ -164,7 +166,9 @@ class LeagueActorImpl:
     to the run's ``snapshot_every`` saves the same policies): ``pool`` (agent names, default
     ``["atul", "random", "dummy"]``, the first pinned at 1,500), ``pool_games`` (100),
     ``games`` (100 per snapshot), ``seed`` (1), ``cap`` (500), ``preset`` (``"default"``),
-    ``tag`` (0xE10, ``pen elo``'s first run), ``tasks`` (2: Ray tasks per batch of games).
+    ``tag`` (0xE10, ``pen elo``'s first run), ``tasks`` (2: Ray tasks per batch of games),
+    ``cpus`` (0: the CPUs each rating task reserves; with 0 they run beside rollout actors that
+    hold every CPU, which would otherwise keep them waiting until the run ends).
     The pool's round robin starts at once; a snapshot's games start when it enters, and the
     results are applied in snapshot order (each rating starts from the previous one's).
 
@@ -181,8 +185,13 @@ class LeagueActorImpl:
             jobs = pen_elo_jobs(len(r["pool"]), r["pool_games"], r["seed"])
             self.rating = r
             self.pool_jobs = jobs
-            self.pool_refs = _submit_games(r["pool"], jobs, r["preset"], r["cap"], r["tasks"])
+            self.pool_refs = _submit_games(r["pool"], jobs, r["preset"], r["cap"], r["tasks"],
+                                           r["cpus"])
             self.pool_ratings: list[float] | None = None
+            # Games are drawn by one object (they depend on the pool's size only) and rated by
+            # another, made once the round robin is in (the ratings start from its result):
+            # the actor never waits for games while the run goes on.
+            self.draw = PenEloIncremental([0.0] * len(r["pool"]), r["games"], r["seed"], r["tag"])
             self.incremental: PenEloIncremental | None = None
             # (steps, jobs, refs) of the snapshots whose results are not applied yet.
             self.pending: list[tuple[int, list, list]] = []
@@ -207,23 +216,35 @@ class LeagueActorImpl:
 
     def _rate(self, steps: int, policy: bytes) -> None:
         r = self.rating
-        if self.incremental is None:
-            scores = [v for part in ray.get(self.pool_refs) for v in part]
-            self.pool_ratings = pen_elo_apply(len(r["pool"]), self.pool_jobs, scores)
-            self.incremental = PenEloIncremental(self.pool_ratings, r["games"], r["seed"], r["tag"])
-        jobs = self.incremental.jobs()
-        refs = _submit_games(list(r["pool"]) + [policy], jobs, r["preset"], r["cap"], r["tasks"])
+        jobs = self.draw.jobs()
+        refs = _submit_games(list(r["pool"]) + [policy], jobs, r["preset"], r["cap"], r["tasks"],
+                             r["cpus"])
         self.pending.append((steps, jobs, refs))
         self._apply(wait=False)
 
+    def _pool_in(self, wait: bool) -> bool:
+        """Whether the round robin's ratings are in (waiting for them with ``wait``)."""
+        if self.pool_ratings is None:
+            if not wait:
+                ready, _ = ray.wait(self.pool_refs, num_returns=len(self.pool_refs), timeout=0)
+                if len(ready) < len(self.pool_refs):
+                    return False
+            scores = [v for part in ray.get(self.pool_refs) for v in part]
+            r = self.rating
+            self.pool_ratings = pen_elo_apply(len(r["pool"]), self.pool_jobs, scores)
+            self.incremental = PenEloIncremental(self.pool_ratings, r["games"], r["seed"], r["tag"])
+        return True
+
     def _apply(self, wait: bool) -> None:
-        while self.pending:
+        while self.pending and self._pool_in(wait):
             steps, jobs, refs = self.pending[0]
             if not wait:
                 ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
                 if len(ready) < len(refs):
                     return
             scores = [v for part in ray.get(refs) for v in part]
+            if self.incremental.jobs() != jobs:
+                raise RuntimeError("a snapshot's games were drawn differently twice (a bug)")
             rating, score = self.incremental.apply(steps, jobs, scores)
             self.rated.append({"steps": steps, "rating": rating, "score": score})
             self.pending.pop(0)
@@ -234,12 +255,10 @@ class LeagueActorImpl:
         ``snapshots`` (``steps``, ``rating``, ``score`` per snapshot, in order)."""
         if self.rating is None:
             raise ValueError("the league was started without rating")
+        self._pool_in(wait=True)
         self._apply(wait=True)
         names = list(self.rating["pool"])
-        if self.pool_ratings is None:
-            scores = [v for part in ray.get(self.pool_refs) for v in part]
-            self.pool_ratings = pen_elo_apply(len(names), self.pool_jobs, scores)
-        now = self.incremental.pool if self.incremental is not None else self.pool_ratings
+        now = self.incremental.pool
         return {"pool": dict(zip(names, self.pool_ratings)), "pool_now": dict(zip(names, now)),
                 "snapshots": list(self.rated)}
 
@@ -493,13 +512,34 @@ class Driver:
             raise ValueError("this run has no league, so no ratings")
         return self._league_do("ratings")
 
-    def train(self, max_updates: int | None = None, out: str | None = None) -> PenRun:
+    def train(self, max_updates: int | None = None, out: str | None = None,
+              progress: bool = False) -> PenRun:
         """Updates until the run is done (or ``max_updates`` more); with ``out``, writes the
-        run folder at the end (``save``). The returned run holds its league."""
+        run folder at the end (``save``). The returned run holds its league. With
+        ``progress``, a line on stderr every 10 seconds and at the end: steps, rate, the
+        split between rollouts and learner, the last evaluation."""
+        import sys
+
         n = 0
+        t0 = last = time.perf_counter()
+        steps0 = self.run.steps
+        total = json.loads(self.config)["steps"]
         while not self.run.done and (max_updates is None or n < max_updates):
             self.step()
             n += 1
+            now = time.perf_counter()
+            if progress and (now - last >= 10 or self.run.done):
+                last = now
+                evals = json.loads(self.run.evals_json())
+                ev = "-"
+                if evals:
+                    e = evals[-1]
+                    g = max(1, e["per_side"])
+                    ev = f"{100 * e['greedy'][0] / g:.0f}%/{100 * e['greedy'][1] / g:.0f}%"
+                print(f"update {self.run.updates}: {self.run.steps:,} of {total:,} steps, "
+                      f"{(self.run.steps - steps0) / (now - t0):,.0f} steps/s (rollouts "
+                      f"{self.rollout_seconds:.1f} s, learner {self.learn_seconds:.1f} s), greedy "
+                      f"red/blue {ev}", file=sys.stderr, flush=True)
         if out is not None:
             self.save(out)
         self._league_home()
@@ -1140,13 +1180,15 @@ def _elo_games(specs: list, jobs: list, preset: str, cap: int) -> list[float]:
     return pen_elo_play(specs, jobs, preset=preset, cap=cap)
 
 
-def _submit_games(specs: list, jobs: list, preset: str, cap: int, tasks: int) -> list:
-    """``jobs`` cut into at most ``tasks`` slices in order, each a ``_elo_games`` task; the
-    tasks' references in slice order."""
+def _submit_games(specs: list, jobs: list, preset: str, cap: int, tasks: int,
+                  cpus: float = 1) -> list:
+    """``jobs`` cut into at most ``tasks`` slices in order, each a ``_elo_games`` task asking
+    for ``cpus`` CPUs; the tasks' references in slice order."""
     if not isinstance(tasks, int) or tasks < 1:
         raise ValueError(f"tasks must be a positive integer, got {tasks!r}")
     size = max(1, -(-len(jobs) // tasks))
-    return [_elo_games.remote(specs, jobs[i : i + size], preset, cap)
+    task = _elo_games.options(num_cpus=cpus)
+    return [task.remote(specs, jobs[i : i + size], preset, cap)
             for i in range(0, len(jobs), size)]
 
 
@@ -1276,3 +1318,156 @@ def elo_runs(
         rating, score = inc.apply(steps, jobs, [v for part in ray.get(refs) for v in part])
         out["runs"][k].append({"steps": steps, "rating": rating, "score": score})
     return out
+
+
+# --- Command line: python -m soccerlab.ray ------------------------------------------------
+
+
+def _grid_value(text: str) -> Any:
+    try:
+        return json.loads(text)
+    except ValueError:
+        return text
+
+
+def _write_elo_tables(out: str, pool: dict, runs: list[str], rated: list[list[dict]]) -> None:
+    """``pool.csv`` and ``ratings.csv`` as ``soccerlab pen elo`` writes them."""
+    import os
+
+    os.makedirs(out, exist_ok=True)
+    pool_csv = "player,rating\n" + "".join(f"{n},{r:.1f}\n" for n, r in pool.items())
+    ratings = "run,steps,rating,score\n" + "".join(
+        f"{run},{p['steps']},{p['rating']:.1f},{p['score']:.3f}\n"
+        for run, rs in zip(runs, rated) for p in rs)
+    for name, text in [("pool.csv", pool_csv), ("ratings.csv", ratings)]:
+        tmp = os.path.join(out, f".{name}.tmp")
+        with open(tmp, "w") as f:
+            f.write(text)
+        os.replace(tmp, os.path.join(out, name))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m soccerlab.ray train|sweep|elo ...``: the Ray driver from the shell."""
+    import argparse
+    import os
+    import sys
+
+    ap = argparse.ArgumentParser(
+        prog="python -m soccerlab.ray",
+        description="Pen Football on a Ray cluster, bit-identical to soccerlab pen train.")
+    ap.add_argument("--address", default=None,
+                    help="an existing Ray cluster (HEAD:6379 or auto; default: a local Ray)")
+    sub = ap.add_subparsers(dest="command", required=True)
+    t = sub.add_parser("train", help="a PPO run with its logical workers on Ray actors")
+    src = t.add_mutually_exclusive_group(required=True)
+    src.add_argument("--config", help="pen train's JSON configuration (config.json)")
+    src.add_argument("--resume", metavar="DIR", help="continue the run folder DIR (into --out)")
+    t.add_argument("--out", required=True, help="run folder to write")
+    t.add_argument("--actors", type=int, default=2, help="rollout actors (default 2)")
+    t.add_argument("--threads", type=int, default=1, help="learner threads (bits do not change)")
+    t.add_argument("--rating-games", type=int, default=0,
+                   help="with a league: rate every snapshot in this many games (pen elo's way)")
+    t.add_argument("--rating-pool-games", type=int, default=100,
+                   help="games per pair of the rating pool's round robin (default 100)")
+    t.add_argument("--force", action="store_true", help="replace an existing --out")
+    t.add_argument("--quiet", action="store_true", help="no progress lines")
+    sw = sub.add_parser("sweep", help="Ray Tune over pen train configurations and seeds")
+    sw.add_argument("--base", help="pen train's JSON configuration under every trial")
+    sw.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2",
+                    help="a configuration key and its values (repeatable; values are JSON or text)")
+    sw.add_argument("--seeds", default="1,2,3", help="comma-separated seeds (default 1,2,3)")
+    sw.add_argument("--out", required=True, help="sweep folder (trials, summary.csv/md/svg)")
+    sw.add_argument("--cpus-per-trial", type=float, default=1)
+    el = sub.add_parser("elo", help="soccerlab pen elo with its games as Ray tasks")
+    el.add_argument("runs", nargs="+", help="pen train run folders (their policies/)")
+    el.add_argument("--out", required=True, help="folder for pool.csv and ratings.csv")
+    el.add_argument("--pool", action="append", default=[],
+                    help="extra pool players besides atul, random, dummy (net:FILE, sample:FILE)")
+    el.add_argument("--games", type=int, default=100)
+    el.add_argument("--pool-games", type=int, default=100)
+    el.add_argument("--cap", type=int, default=500)
+    el.add_argument("--preset", default="default")
+    el.add_argument("--seed", type=int, default=1)
+    el.add_argument("--tasks", type=int, default=4, help="Ray tasks per batch of games")
+    a = ap.parse_args(argv)
+
+    def fail(msg: str) -> int:
+        print(f"error: {msg}", file=sys.stderr)
+        return 2
+
+    # Everything the shell gave is checked before Ray starts.
+    try:
+        if a.command == "train":
+            if os.path.exists(a.out) and not a.force and (
+                    a.resume is None or os.path.abspath(a.out) != os.path.abspath(a.resume)):
+                return fail(f"{a.out} exists: pass --force to replace it, or --resume it")
+            if a.config:
+                with open(a.config) as f:
+                    kwargs: dict = {"config": f.read()}
+                PenRun(kwargs["config"])  # a bad configuration is refused here, by name
+            else:
+                kwargs = {"run": PenRun.load(a.resume)}
+                if kwargs["run"].done:
+                    return fail(f"{a.resume} is already complete ({kwargs['run'].steps:,} "
+                                "steps); nothing to resume")
+        elif a.command == "sweep":
+            base = {}
+            if a.base:
+                with open(a.base) as f:
+                    base = json.load(f)
+            grid = {}
+            for g in a.grid:
+                key, sep, values = g.partition("=")
+                if not sep or not key or not values:
+                    return fail(f"--grid {g!r}: write KEY=V1,V2 (e.g. league=recent,pfsp)")
+                grid[key] = [_grid_value(v) for v in values.split(",")]
+            seeds = [int(x) for x in a.seeds.split(",")]
+        else:
+            for run in a.runs:
+                run_policies(run)
+    except (ValueError, OSError) as e:
+        return fail(str(e))
+    try:
+        if a.address:
+            ray.init(address=a.address, log_to_driver=False)
+        else:
+            ray.init(log_to_driver=False, include_dashboard=False)
+        if a.command == "train":
+            rating = None
+            if a.rating_games:
+                rating = {"games": a.rating_games, "pool_games": a.rating_pool_games}
+            d = Driver(**kwargs, actors=a.actors, threads=a.threads, rating=rating)
+            try:
+                d.train(out=a.out, progress=not a.quiet)
+                if rating is not None:
+                    table = d.ratings()
+                    _write_elo_tables(a.out, table["pool"], [a.out], [table["snapshots"]])
+            finally:
+                d.shutdown()
+            print(f"wrote {a.out} ({d.run.steps:,} steps, {d.run.updates} updates, "
+                  f"{d.restarts} rollout actor(s) and {d.league_restarts} league actor(s) "
+                  "replaced)")
+        elif a.command == "sweep":
+            rows = sweep(base, grid, a.out, seeds=seeds, cpus_per_trial=a.cpus_per_trial)
+            print(f"wrote {a.out}: {len(rows)} trials, summary.csv, summary.md, summary.svg")
+        else:
+            got = elo_runs(a.runs, pool=["atul", "random", "dummy", *a.pool],
+                           pool_games=a.pool_games, games=a.games, seed=a.seed,
+                           preset=a.preset, cap=a.cap, tasks=a.tasks)
+            _write_elo_tables(a.out, got["pool"], a.runs, got["runs"])
+            print(f"wrote {a.out}/pool.csv and {a.out}/ratings.csv")
+    except (ValueError, OSError, RuntimeError) as e:
+        return fail(str(e))
+    finally:
+        if ray.is_initialized():
+            ray.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    # The package's module, not this __main__ copy: its actors pickle by reference.
+    from soccerlab.ray import main as _main
+
+    sys.exit(_main())
