@@ -293,8 +293,8 @@ mod tests {
                 let g = g[i] as f64;
                 m[i] = b1 * m[i] + (1.0 - b1) * g;
                 v[i] = b2 * v[i] + (1.0 - b2) * g * g;
-                let mh = m[i] / (1.0 - b1.powi(t));
-                let vh = v[i] / (1.0 - b2.powi(t));
+                let mh = m[i] / (1.0 - libm::pow(b1, t as f64));
+                let vh = v[i] / (1.0 - libm::pow(b2, t as f64));
                 p[i] -= lr * mh / (libm::sqrt(vh) + eps);
             }
         }
@@ -320,7 +320,7 @@ mod tests {
             assert!((*a as f64 - b).abs() < 1e-5, "{a} vs {b}");
         }
         assert_eq!(opt.state().step, 50);
-        assert!((opt.state().beta2_t - 0.999f64.powi(50)).abs() < 1e-15);
+        assert!((opt.state().beta2_t - libm::pow(0.999, 50.0)).abs() < 1e-15);
     }
 
     #[test]

@@ -145,7 +145,7 @@ fn loss_f64(
                 continue;
             }
             let row = &q[i * a_n..(i + 1) * a_n];
-            let lse = row.iter().map(|v| v.exp()).sum::<f64>().ln();
+            let lse = libm::log(row.iter().map(|&v| libm::exp(v)).sum::<f64>());
             ce += lse - row[expert[i] as usize];
         }
         total += lambda * ce / b as f64;
@@ -315,7 +315,7 @@ fn the_dqaas_terms_match_finite_differences() {
     // The cross-entropy on its own, against the definition.
     let q = [0.3f32, -1.2, 2.0, 0.5];
     let ce = dqaas::cross_entropy(&q, 1) as f64;
-    let lse = q.iter().map(|&v| (v as f64).exp()).sum::<f64>().ln();
+    let lse = libm::log(q.iter().map(|&v| libm::exp(v as f64)).sum::<f64>());
     assert!((ce - (lse + 1.2)).abs() < 1e-6);
     assert_eq!(
         Supervision::new(0.1, 4, &[4]).err(),
@@ -355,7 +355,7 @@ fn extra_terms_compose_and_dtw_supplies_the_expert_actions() {
         Err(dqaas::AlignError::Length)
     );
     // (A, B) adds both terms' gradients and values; a closure is a term too.
-    let q: Vec<f32> = (0..20).map(|i| (i as f32 * 0.37).sin()).collect();
+    let q: Vec<f32> = (0..20).map(|i| libm::sinf(i as f32 * 0.37)).collect();
     let mut alone = vec![0.0f32; 20];
     let la = Supervision::new(0.5, 4, &expert)
         .unwrap()
@@ -547,7 +547,7 @@ fn ddqn_with_per_and_n_step_returns_solves_a_chain() {
     }
     for s in 0..5 {
         mlp::forward_one(&shape, &net.params, &one_hot(s), &mut q).unwrap();
-        let best = gamma.powi(4 - s as i32);
+        let best = libm::powf(gamma, (4 - s) as f32);
         assert_eq!(greedy(&q), 1, "state {s}: Q = {q:?}");
         assert!(
             (q[1] - best).abs() < 0.15,

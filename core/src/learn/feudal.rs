@@ -1015,7 +1015,8 @@ mod tests {
         if on {
             let n = v.len() as f64;
             let mean = v.iter().sum::<f64>() / n;
-            let std = (v.iter().map(|a| (a - mean) * (a - mean)).sum::<f64>() / (n - 1.0)).sqrt();
+            let std =
+                libm::sqrt(v.iter().map(|a| (a - mean) * (a - mean)).sum::<f64>() / (n - 1.0));
             for a in v.iter_mut() {
                 *a = (*a - mean) / (std + 1e-8);
             }
@@ -1054,22 +1055,25 @@ mod tests {
             let mut logp = 0.0;
             for h in 0..HEADS {
                 let z = &logits[2 * h..2 * h + 2];
-                let lse = z.iter().map(|v| v.exp()).sum::<f64>().ln();
+                let lse = libm::log(z.iter().map(|&v| libm::exp(v)).sum::<f64>());
                 logp += z[d.actions[s * HEADS + h] as usize] - lse;
-                ent -= z.iter().map(|v| (v - lse).exp() * (v - lse)).sum::<f64>();
+                ent -= z
+                    .iter()
+                    .map(|v| libm::exp(v - lse) * (v - lse))
+                    .sum::<f64>();
             }
-            pi += surrogate(adv[s], (logp - d.logp[s] as f64).exp());
+            pi += surrogate(adv[s], libm::exp(logp - d.logp[s] as f64));
             let v_w = row.worker[row.worker.len() - 1];
             vl += value(v_w, d.values[s] as f64, d.returns[s] as f64);
             let mut m_logp = 0.0;
             for (j, &ls) in log_std.iter().enumerate() {
-                let sigma = ls.exp();
+                let sigma = libm::exp(ls);
                 let dz = d.slices[s * g + j] as f64 - row.mu[j];
                 m_logp += -dz * dz / (2.0 * sigma * sigma)
                     - ls
-                    - 0.5 * (2.0 * core::f64::consts::PI).ln();
+                    - 0.5 * libm::log(2.0 * core::f64::consts::PI);
             }
-            m_pi += surrogate(m_adv[s], (m_logp - d.slice_logp[s] as f64).exp());
+            m_pi += surrogate(m_adv[s], libm::exp(m_logp - d.slice_logp[s] as f64));
             m_vl += value(
                 row.manager_value,
                 d.manager_values[s] as f64,
@@ -1078,7 +1082,7 @@ mod tests {
         }
         let m_ent: f64 = log_std
             .iter()
-            .map(|l| 0.5 + 0.5 * (2.0 * core::f64::consts::PI).ln() + l)
+            .map(|l| 0.5 + 0.5 * libm::log(2.0 * core::f64::consts::PI) + l)
             .sum();
         let nf = n as f64;
         pi / nf + c.vf_coef as f64 * vl / nf - c.ent_coef as f64 * ent / nf

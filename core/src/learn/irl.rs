@@ -427,7 +427,7 @@ mod tests {
         assert_eq!(p.step(&[0.0, 2.0]).unwrap(), Status::Running);
         assert_eq!(p.mu_bar(), &[0.6, 0.8]);
         assert!((p.w()[0] - 0.4).abs() < 1e-7 && (p.w()[1] - 0.2).abs() < 1e-7);
-        assert!((p.t() - 0.2f32.sqrt()).abs() < 1e-7);
+        assert!((p.t() - libm::sqrtf(0.2)).abs() < 1e-7);
         assert_eq!(p.iteration(), 3);
         // The history: slot j holds μ(j), μ̄(j), w(j+1), t(j+1).
         let h = p.history();
@@ -498,7 +498,7 @@ mod tests {
         let i = p.iteration() as usize;
         for j in 0..i {
             let w = &p.history().w[j * 4..(j + 1) * 4];
-            let t = w.iter().map(|v| (*v as f64).powi(2)).sum::<f64>().sqrt();
+            let t = libm::sqrt(w.iter().map(|&v| v as f64 * v as f64).sum::<f64>());
             assert!((p.history().t[j] as f64 - t).abs() < 1e-6);
         }
         assert_eq!(p.step(&[0.0; 4]), Err(Error::Finished(Status::Converged)));

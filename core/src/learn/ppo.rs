@@ -1074,7 +1074,7 @@ mod tests {
         if cfg.normalize_advantages {
             let mean = adv.iter().sum::<f64>() / n as f64;
             let var = adv.iter().map(|a| (a - mean) * (a - mean)).sum::<f64>() / (n - 1) as f64;
-            let std = var.sqrt();
+            let std = libm::sqrt(var);
             for a in adv.iter_mut() {
                 *a = (*a - mean) / (std + 1e-8);
             }
@@ -1093,11 +1093,14 @@ mod tests {
             for (h, &size) in heads.sizes().iter().enumerate() {
                 let g = &x[at..at + size as usize];
                 at += size as usize;
-                let lse = g.iter().map(|v| v.exp()).sum::<f64>().ln();
+                let lse = libm::log(g.iter().map(|&v| libm::exp(v)).sum::<f64>());
                 logp += g[d.actions[s * heads.count() + h] as usize] - lse;
-                ent -= g.iter().map(|v| (v - lse).exp() * (v - lse)).sum::<f64>();
+                ent -= g
+                    .iter()
+                    .map(|v| libm::exp(v - lse) * (v - lse))
+                    .sum::<f64>();
             }
-            let ratio = (logp - d.logp[s] as f64).exp();
+            let ratio = libm::exp(logp - d.logp[s] as f64);
             let a = adv[s];
             pi += (-a * ratio).max(-a * ratio.clamp(1.0 - eps, 1.0 + eps));
             let v = x[heads.logits()];

@@ -652,7 +652,7 @@ mod tests {
                 let out = acts.last().unwrap();
                 for h in 0..2 {
                     let g = &out[h * 2..h * 2 + 2];
-                    let lse = g.iter().map(|v| v.exp()).sum::<f64>().ln();
+                    let lse = libm::log(g.iter().map(|&v| libm::exp(v)).sum::<f64>());
                     sum += (g[actions[k * 2 + h] as usize] - lse) * g64[k];
                 }
             }

@@ -894,7 +894,7 @@ mod tests {
         let n = (batches * 8) as f64;
         for (i, &c) in counts.iter().enumerate() {
             let p = (i + 1) as f64 / 55.0;
-            let sigma = (n * p * (1.0 - p)).sqrt();
+            let sigma = libm::sqrt(n * p * (1.0 - p));
             assert!(
                 (c as f64 - n * p).abs() < 8.0 * sigma,
                 "slot {i}: {c} draws, {:.0} expected",
@@ -951,11 +951,11 @@ mod tests {
         // The literal formula in f64: P(i) = p_i / Σp, w = (N·P(i))^−β / max_j w_j.
         let p: Vec<f64> = td
             .iter()
-            .map(|d| (d.abs() as f64 + 0.01f32 as f64).powf(0.6f32 as f64))
+            .map(|d| libm::pow(d.abs() as f64 + 0.01f32 as f64, 0.6f32 as f64))
             .collect();
         let total: f64 = p.iter().sum();
         let beta = 0.7f64;
-        let w_of = |pi: f64| (5.0 * pi / total).powf(-beta);
+        let w_of = |pi: f64| libm::pow(5.0 * pi / total, -beta);
         let max_w = p.iter().map(|&pi| w_of(pi)).fold(0.0, f64::max);
         let mut rng = Rng::from_seed(3);
         let (mut ix, mut w) = ([0u32; 64], [0.0f32; 64]);

@@ -535,14 +535,17 @@ mod tests {
         let h = Heads::new(&[3, 2], false).unwrap();
         let x = [0.3f32, -1.2, 2.0, 0.7, 0.1];
         let lp = |g: &[f32], a: usize| -> f64 {
-            let s: f64 = g.iter().map(|&v| (v as f64).exp()).sum();
-            g[a] as f64 - s.ln()
+            let s: f64 = g.iter().map(|&v| libm::exp(v as f64)).sum();
+            g[a] as f64 - libm::log(s)
         };
         let want = lp(&x[..3], 2) + lp(&x[3..], 0);
         let got = h.log_prob(&x, &[2, 0]).unwrap();
         assert!((got as f64 - want).abs() < 1e-6);
-        let ent =
-            |g: &[f32]| -> f64 { -(0..g.len()).map(|a| lp(g, a).exp() * lp(g, a)).sum::<f64>() };
+        let ent = |g: &[f32]| -> f64 {
+            -(0..g.len())
+                .map(|a| libm::exp(lp(g, a)) * lp(g, a))
+                .sum::<f64>()
+        };
         let want = ent(&x[..3]) + ent(&x[3..]);
         assert!((h.entropy(&x).unwrap() as f64 - want).abs() < 1e-6);
     }
@@ -564,8 +567,11 @@ mod tests {
             for (hd, &s) in h.sizes().iter().enumerate() {
                 let g = &x[at..at + s as usize];
                 at += s as usize;
-                let lse = g.iter().map(|v| v.exp()).sum::<f64>().ln();
-                let ent: f64 = -g.iter().map(|v| (v - lse).exp() * (v - lse)).sum::<f64>();
+                let lse = libm::log(g.iter().map(|&v| libm::exp(v)).sum::<f64>());
+                let ent: f64 = -g
+                    .iter()
+                    .map(|v| libm::exp(v - lse) * (v - lse))
+                    .sum::<f64>();
                 total += cl as f64 * (g[a[hd] as usize] - lse) + ce as f64 * ent;
             }
             total

@@ -1885,7 +1885,11 @@ pub(crate) mod tests {
         let mut e = vec![0.0f32; n];
         standard_normals(&mut rng, &mut e);
         let mean = e.iter().map(|&v| v as f64).sum::<f64>() / n as f64;
-        let var = e.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / n as f64;
+        let var = e
+            .iter()
+            .map(|&v| (v as f64 - mean) * (v as f64 - mean))
+            .sum::<f64>()
+            / n as f64;
         assert!(
             mean.abs() < 0.01 && (var - 1.0).abs() < 0.01,
             "{mean} {var}"
