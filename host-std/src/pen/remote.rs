@@ -718,15 +718,7 @@ pub fn finish_update(
     let mut params = state.params.clone();
     let mut shuffle = state.shuffle.clone();
     let (mut m, mut v) = (state.adam_m.clone(), state.adam_v.clone());
-    let mut work = match &r.feudal {
-        None => {
-            vec![
-                0.0f32;
-                ppo::workspace_len(&r.shape, cfg.minibatch as usize, r.ppo.chunks as usize)
-            ]
-        }
-        Some((fs, _)) => vec![0.0f32; lf::workspace_len(fs, cfg.minibatch as usize)],
-    };
+    let mut work = train::learner_workspace(&cfg, &r);
     let progress = (state.steps as f64 / cfg.steps as f64) as f32;
     let (row, adam_state) = {
         let adam = Adam::resume(adam::Config::TORCH, state.adam, &mut m, &mut v)
@@ -748,16 +740,7 @@ pub fn finish_update(
                     update: state.updates + 1,
                     reason: e.to_string(),
                 })?;
-                let row = Row {
-                    policy_loss: s.policy_loss,
-                    value_loss: s.value_loss,
-                    entropy: s.entropy,
-                    approx_kl: s.approx_kl,
-                    clip_fraction: s.clip_fraction,
-                    grad_norm: s.grad_norm,
-                    lr: s.lr,
-                    ..Row::default()
-                };
+                let row = Row::of_ppo(&s);
                 (row, learner.adam().state())
             }
             Some((fs, fcfg)) => {
@@ -775,22 +758,7 @@ pub fn finish_update(
                     update: state.updates + 1,
                     reason: e.to_string(),
                 })?;
-                // The row `train::drive` writes for a feudal update.
-                let l = &s.learner;
-                let row = Row {
-                    policy_loss: l.worker.policy,
-                    value_loss: l.worker.value,
-                    entropy: l.worker.entropy,
-                    approx_kl: l.worker.approx_kl + l.manager.approx_kl,
-                    clip_fraction: l.worker.clip_fraction,
-                    grad_norm: l.grad_norm,
-                    lr: l.lr,
-                    manager_policy_loss: l.manager.policy,
-                    manager_value_loss: l.manager.value,
-                    manager_entropy: l.manager.entropy,
-                    intrinsic: s.intrinsic,
-                    ..Row::default()
-                };
+                let row = Row::of_feudal(&s);
                 (row, learner.adam().state())
             }
         }

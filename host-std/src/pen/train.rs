@@ -671,6 +671,54 @@ pub struct Row {
     pub intrinsic: f32,
 }
 
+impl Row {
+    /// The learner's columns of a PPO update's row (the rest is the update's, filled by
+    /// [`finish_update`]).
+    pub(crate) fn of_ppo(s: &ppo::Stats) -> Row {
+        Row {
+            policy_loss: s.policy_loss,
+            value_loss: s.value_loss,
+            entropy: s.entropy,
+            approx_kl: s.approx_kl,
+            clip_fraction: s.clip_fraction,
+            grad_norm: s.grad_norm,
+            lr: s.lr,
+            ..Row::default()
+        }
+    }
+
+    /// The learner's columns of a feudal update's row: the worker level's losses, both
+    /// levels' KL summed, the manager's losses and the mean intrinsic reward.
+    pub(crate) fn of_feudal(s: &tpf::Stats) -> Row {
+        let l = &s.learner;
+        Row {
+            policy_loss: l.worker.policy,
+            value_loss: l.worker.value,
+            entropy: l.worker.entropy,
+            approx_kl: l.worker.approx_kl + l.manager.approx_kl,
+            clip_fraction: l.worker.clip_fraction,
+            grad_norm: l.grad_norm,
+            lr: l.lr,
+            manager_policy_loss: l.manager.policy,
+            manager_value_loss: l.manager.value,
+            manager_entropy: l.manager.entropy,
+            intrinsic: s.intrinsic,
+            ..Row::default()
+        }
+    }
+}
+
+/// The PPO learner's workspace of a run: the MLP's or the feudal network's.
+pub(crate) fn learner_workspace(cfg: &RunConfig, r: &Resolved) -> Vec<f32> {
+    match &r.feudal {
+        None => vec![
+            0.0f32;
+            ppo::workspace_len(&r.shape, cfg.minibatch as usize, r.ppo.chunks as usize)
+        ],
+        Some((fs, _)) => vec![0.0f32; lf::workspace_len(fs, cfg.minibatch as usize)],
+    }
+}
+
 /// An evaluation against the baseline bot.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Eval {
@@ -997,12 +1045,7 @@ pub fn drive(
     let cfg = state.config.clone();
     let shape = r.shape;
     let mut buf = Buffers::new(&cfg, &r);
-    let mut work = match &r.feudal {
-        None => {
-            vec![0.0f32; ppo::workspace_len(&shape, cfg.minibatch as usize, r.ppo.chunks as usize)]
-        }
-        Some((fs, _)) => vec![0.0f32; lf::workspace_len(fs, cfg.minibatch as usize)],
-    };
+    let mut work = learner_workspace(&cfg, &r);
     let t0 = Instant::now();
     let settings = tp::Settings {
         shape,
@@ -1066,16 +1109,7 @@ pub fn drive(
                         &mut runner,
                     )
                     .map_err(diverged)?;
-                    let row = Row {
-                        policy_loss: s.policy_loss,
-                        value_loss: s.value_loss,
-                        entropy: s.entropy,
-                        approx_kl: s.approx_kl,
-                        clip_fraction: s.clip_fraction,
-                        grad_norm: s.grad_norm,
-                        lr: s.lr,
-                        ..Row::default()
-                    };
+                    let row = Row::of_ppo(&s);
                     (row, learner.adam().state())
                 }
                 Some((fs, fcfg)) => {
@@ -1106,21 +1140,7 @@ pub fn drive(
                         &mut runner,
                     )
                     .map_err(diverged)?;
-                    let l = &s.learner;
-                    let row = Row {
-                        policy_loss: l.worker.policy,
-                        value_loss: l.worker.value,
-                        entropy: l.worker.entropy,
-                        approx_kl: l.worker.approx_kl + l.manager.approx_kl,
-                        clip_fraction: l.worker.clip_fraction,
-                        grad_norm: l.grad_norm,
-                        lr: l.lr,
-                        manager_policy_loss: l.manager.policy,
-                        manager_value_loss: l.manager.value,
-                        manager_entropy: l.manager.entropy,
-                        intrinsic: s.intrinsic,
-                        ..Row::default()
-                    };
+                    let row = Row::of_feudal(&s);
                     (row, learner.adam().state())
                 }
             }
