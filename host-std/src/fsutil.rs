@@ -14,43 +14,81 @@ use std::sync::atomic::{AtomicU64, Ordering};
 ///
 /// Every file the CLI writes (figures, reports, checkpoints, CSV, JSON) goes through here.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic_all(&[(path, bytes)])
+}
+
+/// Writes several files, each as [`write_atomic`] does, so that they change together as far
+/// as a file system allows: every file is written in full and flushed under a temporary name
+/// first, and only then are they renamed over their targets, in order. A failure while
+/// writing leaves every target as it was (the temporary files are removed); a crash can
+/// only fall between two renames, never in a file. For sets that belong together (a web
+/// page's HTML, script and WebAssembly) where replacing the whole folder is not wanted.
+pub fn write_atomic_all(files: &[(&Path, &[u8])]) -> Result<()> {
     static SEQ: AtomicU64 = AtomicU64::new(0);
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} has no file name", path.display()))?;
-    remove_stale_temporaries(dir, name);
-    let mut tmp_name = name.to_os_string();
-    tmp_name.push(format!(
-        ".{}-{}.tmp",
-        std::process::id(),
-        SEQ.fetch_add(1, Ordering::Relaxed)
-    ));
-    let tmp = dir.join(tmp_name);
+    let mut temps: Vec<PathBuf> = Vec::with_capacity(files.len());
     let written = (|| -> Result<()> {
-        let mut f =
-            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        f.write_all(bytes)
-            .with_context(|| format!("writing {}", tmp.display()))?;
-        f.sync_all()
-            .with_context(|| format!("flushing {}", tmp.display()))?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+        for &(path, bytes) in files {
+            let dir = parent_dir(path);
+            let name = path
+                .file_name()
+                .with_context(|| format!("{} has no file name", path.display()))?;
+            remove_stale_temporaries(dir, name);
+            let mut tmp_name = name.to_os_string();
+            tmp_name.push(format!(
+                ".{}-{}.tmp",
+                std::process::id(),
+                SEQ.fetch_add(1, Ordering::Relaxed)
+            ));
+            let tmp = dir.join(tmp_name);
+            temps.push(tmp.clone());
+            (|| -> Result<()> {
+                let mut f = std::fs::File::create(&tmp)
+                    .with_context(|| format!("creating {}", tmp.display()))?;
+                f.write_all(bytes)
+                    .with_context(|| format!("writing {}", tmp.display()))?;
+                f.sync_all()
+                    .with_context(|| format!("flushing {}", tmp.display()))
+            })()
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        Ok(())
     })();
     if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e.context(format!("cannot write {}", path.display())));
+        for t in &temps {
+            let _ = std::fs::remove_file(t);
+        }
+        return Err(e);
+    }
+    for (k, (&(path, _), tmp)) in files.iter().zip(&temps).enumerate() {
+        if let Err(e) = std::fs::rename(tmp, path) {
+            for t in &temps[k..] {
+                let _ = std::fs::remove_file(t);
+            }
+            return Err(anyhow::Error::from(e)
+                .context(format!("renaming {} to {}", tmp.display(), path.display()))
+                .context(format!("cannot write {}", path.display())));
+        }
     }
     // Best effort: where a folder cannot be opened or flushed (not every platform allows
-    // it), the rename has still happened.
-    if let Ok(d) = std::fs::File::open(dir) {
-        let _ = d.sync_all();
+    // it), the renames have still happened.
+    let mut synced: Vec<&Path> = Vec::new();
+    for &(path, _) in files {
+        let dir = parent_dir(path);
+        if !synced.contains(&dir) {
+            if let Ok(d) = std::fs::File::open(dir) {
+                let _ = d.sync_all();
+            }
+            synced.push(dir);
+        }
     }
     Ok(())
+}
+
+/// The folder a file is written in (`.` for a bare name).
+fn parent_dir(path: &Path) -> &Path {
+    path.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
 }
 
 /// Writes a text file atomically.
@@ -612,6 +650,28 @@ fn remove_stale_temporaries(dir: &Path, name: &std::ffi::OsStr) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_set_written_together_changes_all_or_nothing() {
+        let d = std::env::temp_dir().join(format!("soccerlab-fsutil-all-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let (a, b) = (d.join("a.html"), d.join("b.wasm"));
+        write_atomic_all(&[(&a, b"old a"), (&b, b"old b")]).unwrap();
+        // The second file cannot be written (its folder is missing): neither changes.
+        let missing = d.join("no-such-folder").join("c.js");
+        let e = write_atomic_all(&[(&a, b"new a"), (&missing, b"c")]).unwrap_err();
+        assert!(format!("{e:#}").contains("cannot write"), "{e:#}");
+        assert_eq!(std::fs::read(&a).unwrap(), b"old a");
+        let names: Vec<_> = std::fs::read_dir(&d)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name())
+            .collect();
+        assert_eq!(names.len(), 2, "no temporary file is left: {names:?}");
+        write_atomic_all(&[(&a, b"new a"), (&b, b"new b")]).unwrap();
+        assert_eq!(std::fs::read(&b).unwrap(), b"new b");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
 
     fn scratch(tag: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!(

@@ -92,17 +92,24 @@ pub fn agent_bytes(path: Option<&Path>) -> Result<(Vec<u8>, String)> {
 }
 
 /// Writes the page into `dir` under the one output rule ([`fsutil::Outputs`]): a folder that
-/// already holds files is refused unless `force` (then the page's four files are replaced and
-/// nothing else in it is touched), and `agent` (the policy read) can never be overwritten.
+/// already holds files is refused unless `force` (then the page's four files are replaced
+/// together, [`fsutil::write_atomic_all`], and nothing else in it is touched), and `agent`
+/// (the policy read) can never be overwritten.
 pub fn write(dir: &Path, files: &[File], agent: Option<&Path>, force: bool) -> Result<()> {
     let mut outputs = fsutil::Outputs::new(force);
     if let Some(a) = agent {
         outputs.input(a);
     }
     let mut out = outputs.run_dir("--out", dir, None)?;
-    for f in files {
-        fsutil::write_atomic(&dir.join(f.name), &f.bytes)?;
-    }
+    // The four files change together (all written, then renamed), so that a kill never
+    // leaves a page whose script and WebAssembly are of different builds.
+    let paths: Vec<PathBuf> = files.iter().map(|f| dir.join(f.name)).collect();
+    let set: Vec<(&Path, &[u8])> = paths
+        .iter()
+        .zip(files)
+        .map(|(p, f)| (p.as_path(), f.bytes.as_slice()))
+        .collect();
+    fsutil::write_atomic_all(&set)?;
     out.keep();
     Ok(())
 }
