@@ -63,6 +63,48 @@ def with_ray(cfg, actors):
     return run, d.rollout_seconds, d.learn_seconds, len(nodes)
 
 
+def overhead(cfg, calls=21):
+    """Where one update's rollout time goes with one actor: the round trip of an actor call
+    carrying the weights' reference, the whole collect call, and the part of it spent in the
+    actor (the median of ``calls`` calls each)."""
+    import ray
+
+    text = json.dumps(cfg)
+
+    @ray.remote(num_cpus=1)
+    class Probe:
+        def __init__(self):
+            self.workers = [PenWorker(text, w) for w in range(cfg["workers"])]
+            self.update = 0
+
+        def noop(self, params):
+            return 0
+
+        def collect(self, params):
+            t = time.perf_counter()
+            out = [w.collect(self.update, params, None) for w in self.workers]
+            self.update += 1
+            return out, time.perf_counter() - t
+
+    probe = Probe.remote()
+    params = ray.put(PenRun(text).params())
+    ray.get(probe.noop.remote(params))
+    noop, whole, inside = [], [], []
+    for _ in range(calls):
+        t = time.perf_counter()
+        ray.get(probe.noop.remote(params))
+        noop.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        _, inner = ray.get(probe.collect.remote(params))
+        whole.append(time.perf_counter() - t)
+        inside.append(inner)
+    ray.kill(probe)
+    med = lambda v: sorted(v)[len(v) // 2] * 1000  # noqa: E731
+    print(f"one actor call: round trip {med(noop):.2f} ms; collecting the {cfg['workers']} "
+          f"workers {med(whole):.2f} ms, {med(inside):.2f} ms of it in the actor (medians of "
+          f"{calls})")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--updates", type=int, default=8)
@@ -98,6 +140,7 @@ def main():
     else:
         ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
+        overhead(cfg)
         for actors in [int(x) for x in a.actors.split(",")]:
             r, ro, le, nodes = with_ray(cfg, actors)
             same = r.policy_bytes() == ref

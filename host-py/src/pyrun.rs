@@ -3,7 +3,8 @@
 //!
 //! - [`PyPenRun`] (`soccerlab.PenRun`): the learner's side, a whole run state (the CLI's
 //!   `state.slrun`). `begin_update()` draws the workers' opponents and hands out the frozen
-//!   weights; `finish_update(rollouts)` merges the workers' rollouts in worker order and runs
+//!   weights (or, with the league taken out, `take_league()`, takes the `PenLeague`'s
+//!   choices); `finish_update(rollouts)` merges the workers' rollouts in worker order and runs
 //!   the PPO update (the MLP's, or the feudal policy's over both levels); `train()` runs the
 //!   CLI's single-process driver in place, the reference a distributed run is compared with.
 //! - [`PyPenWorker`] (`soccerlab.PenWorker`): one logical worker, its environment copies

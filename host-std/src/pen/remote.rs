@@ -17,7 +17,8 @@
 //!   worker lost mid-run is rebuilt from the learner's copy and redoes its rollout with the
 //!   same bits.
 //! - the **learner** half ([`begin_update`], [`finish_update`]): the opponents are drawn in
-//!   worker order from the league's stream, the workers' rollouts are merged in worker order
+//!   worker order from the league's stream (or elsewhere, by the league taken out of the
+//!   run, [`super::league`]: [`begin_update_with`]), the workers' rollouts are merged in worker order
 //!   into one buffer and the core's learner runs over it
 //!   ([`soccerlab_core::train::pen::learn`], or the feudal learner
 //!   [`soccerlab_core::train::pen::feudal::learn`] over the merged [`Extra`] buffers too);
