@@ -161,6 +161,31 @@ def test_an_interrupted_pitch_sweep_resumes(local_ray, pitch_inputs, tmp_path):
     assert [r["seed"] for r in res["rows"]] == [1, 2]
 
 
+def test_the_shell_command_runs_a_pitch_sweep(pitch_inputs, tmp_path):
+    # python -m soccerlab.ray pitch-sweep in a process of its own (its own local Ray): the
+    # trial is the CLI's run folder, byte for byte.
+    import sys
+
+    out = tmp_path / "sweep"
+    r = subprocess.run(
+        [sys.executable, "-m", "soccerlab.ray", "pitch-sweep", "--demos", pitch_inputs["demos"],
+         "--out", str(out), "--algos", "dqaas", "--seeds", "2", "--steps", "300", "--config",
+         pitch_inputs["cfg"], "--cli", cli(), *[f"--eval-arg={x}" for x in EVAL]],
+        capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "1 trials" in r.stdout
+    direct = tmp_path / "direct"
+    subprocess.run(slray.pitch_trial_args(cli(), pitch_inputs["demos"], str(direct), "dqaas", 2,
+                                          300, extra_args=["--config", pitch_inputs["cfg"]]),
+                   check=True, capture_output=True)
+    assert (out / "dqaas-s2" / "qnet.slq").read_bytes() == (direct / "qnet.slq").read_bytes()
+    assert (out / "eval" / "eval.json").exists() and (out / "summary.md").exists()
+    r = subprocess.run([sys.executable, "-m", "soccerlab.ray", "pitch-sweep", "--demos",
+                        pitch_inputs["demos"], "--out", str(out), "--irl-weights", "one"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "SEED=FILE" in r.stderr
+
+
 def test_pitch_sweep_names_a_failed_trial(local_ray, pitch_inputs, tmp_path):
     # --weight-norm is refused by `pitch train --algo ddqn`: the trial fails, its stderr shows.
     with pytest.raises(RuntimeError, match=r"(?s)trial ddqn-s3.*weight-norm is for --algo ddqn-irl"):

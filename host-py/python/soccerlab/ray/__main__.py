@@ -1,4 +1,4 @@
-"""``python -m soccerlab.ray train|sweep|elo``: the Ray driver from the shell."""
+"""``python -m soccerlab.ray train|sweep|pitch-sweep|elo``: the Ray driver from the shell."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import ray
 from .._core import PenRun
 from ._driver import Driver
 from ._elo import elo_runs, run_policies
+from ._pitch import pitch_sweep
 from ._sweep import sweep
 
 
@@ -37,14 +38,16 @@ def _write_elo_tables(out: str, pool: dict, runs: list[str], rated: list[list[di
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m soccerlab.ray train|sweep|elo ...``: the Ray driver from the shell."""
+    """``python -m soccerlab.ray train|sweep|pitch-sweep|elo ...``: the Ray driver from the
+    shell; returns the exit status (2 for refused input)."""
     import argparse
     import os
     import sys
 
     ap = argparse.ArgumentParser(
         prog="python -m soccerlab.ray",
-        description="Pen Football on a Ray cluster, bit-identical to soccerlab pen train.")
+        description="soccerlab on a Ray cluster: Pen Football runs bit-identical to soccerlab "
+                    "pen train, Tune sweeps of Pen and of the pitch's methods, Elo ratings.")
     ap.add_argument("--address", default=None,
                     help="an existing Ray cluster (HEAD:6379 or auto; default: a local Ray)")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -79,6 +82,27 @@ def main(argv: list[str] | None = None) -> int:
     el.add_argument("--preset", default="default")
     el.add_argument("--seed", type=int, default=1)
     el.add_argument("--tasks", type=int, default=4, help="Ray tasks per batch of games")
+    ps = sub.add_parser("pitch-sweep",
+                        help="Ray Tune over the pitch's DDQN, DDQN_IRL and DQAAS, then pitch eval")
+    ps.add_argument("--demos", required=True, help="demos.sldm of soccerlab pitch demos")
+    ps.add_argument("--out", required=True, help="sweep folder (trials, eval, summaries)")
+    ps.add_argument("--algos", default="ddqn,ddqn-irl,dqaas",
+                    help="comma-separated methods (default ddqn,ddqn-irl,dqaas)")
+    ps.add_argument("--seeds", default="1,2,3", help="comma-separated seeds (default 1,2,3)")
+    ps.add_argument("--steps", type=int, default=20_000, help="steps per trial (default 20,000)")
+    ps.add_argument("--irl-weights", action="append", default=[], metavar="SEED=FILE",
+                    help="ddqn-irl's weights.json (or pitch irl folder) for a seed (repeatable)")
+    ps.add_argument("--config", help="pitch train's JSON configuration for every trial")
+    ps.add_argument("--paper-l2", action="store_true",
+                    help="DQAAS with the paper's summed L2 (default: the mean, see the README)")
+    ps.add_argument("--eval-arg", action="append", default=[], metavar="ARG",
+                    help="an argument for pitch eval (repeatable, e.g. --eval-arg=--repeats "
+                         "--eval-arg=2)")
+    ps.add_argument("--cpus-per-trial", type=float, default=1)
+    ps.add_argument("--cli", help="the soccerlab binary (default: $SOCCERLAB_CLI, PATH, the build)")
+    mode = ps.add_mutually_exclusive_group()
+    mode.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
+    mode.add_argument("--force", action="store_true", help="replace existing trials")
     a = ap.parse_args(argv)
 
     def fail(msg: str) -> int:
@@ -112,6 +136,16 @@ def main(argv: list[str] | None = None) -> int:
                     return fail(f"--grid {g!r}: write KEY=V1,V2 (e.g. league=recent,pfsp)")
                 grid[key] = [_grid_value(v) for v in values.split(",")]
             seeds = [int(x) for x in a.seeds.split(",")]
+        elif a.command == "pitch-sweep":
+            algos = a.algos.split(",")
+            seeds = [int(x) for x in a.seeds.split(",")]
+            weights = {}
+            for w in a.irl_weights:
+                seed, sep, path = w.partition("=")
+                if not sep or not path:
+                    return fail(f"--irl-weights {w!r}: write SEED=FILE (e.g. 1=runs/irl-s1)")
+                weights[int(seed)] = path
+            extra = ["--config", a.config] if a.config else []
         else:
             for run in a.runs:
                 run_policies(run)
@@ -140,6 +174,13 @@ def main(argv: list[str] | None = None) -> int:
         elif a.command == "sweep":
             rows = sweep(base, grid, a.out, seeds=seeds, cpus_per_trial=a.cpus_per_trial)
             print(f"wrote {a.out}: {len(rows)} trials, summary.csv, summary.md, summary.svg")
+        elif a.command == "pitch-sweep":
+            res = pitch_sweep(a.demos, a.out, algos=algos, seeds=seeds, steps=a.steps,
+                              irl_weights=weights or None, l2_mean=not a.paper_l2,
+                              extra_args=extra, eval_args=a.eval_arg, cli=a.cli,
+                              cpus_per_trial=a.cpus_per_trial, force=a.force, resume=a.resume)
+            print(f"wrote {a.out}: {len(res['rows'])} trials, eval/, summary.csv, summary.md, "
+                  "summary.svg")
         else:
             got = elo_runs(a.runs, pool=["atul", "random", "dummy", *a.pool],
                            pool_games=a.pool_games, games=a.games, seed=a.seed,
