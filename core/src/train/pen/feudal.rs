@@ -674,15 +674,64 @@ mod tests {
         }
     }
 
-    struct Run {
+    impl Bufs {
+        /// The buffers as one update's storage and feudal storage.
+        fn views(&mut self) -> (Storage<'_>, ExtraStorage<'_>) {
+            let [obs, logp, values, rewards, fv, lv, adv, ret, scratch] = &mut self.f[..] else {
+                unreachable!()
+            };
+            let [te, tr] = &mut self.u[..] else {
+                unreachable!()
+            };
+            let [go, sl, sp, mv, mf, ml, ir, ma, mr] = &mut self.ex[..] else {
+                unreachable!()
+            };
+            let storage = Storage {
+                obs,
+                actions: &mut self.actions,
+                logp,
+                values,
+                rewards,
+                terminated: te,
+                truncated: tr,
+                final_values: fv,
+                last_values: lv,
+                advantages: adv,
+                returns: ret,
+                scratch,
+                indices: &mut self.indices,
+            };
+            let extra = ExtraStorage {
+                goals: go,
+                slices: sl,
+                slice_logp: sp,
+                manager_values: mv,
+                manager_final_values: mf,
+                manager_last_values: ml,
+                intrinsic: ir,
+                manager_advantages: ma,
+                manager_returns: mr,
+            };
+            (storage, extra)
+        }
+    }
+
+    /// What every test run starts from: the network, the arenas rooted by the seed rule,
+    /// empty goal windows, the learner's settings and its moments' storage.
+    struct Setup {
+        shape: Shape,
         params: Vec<f32>,
         arenas: Vec<Arena>,
         memory: Vec<Memory>,
-        bufs: Bufs,
-        stats: Vec<Stats>,
+        m: Vec<f32>,
+        v: Vec<f32>,
+        work: Vec<f32>,
+        lcfg: lf::Config,
+        settings: Settings,
+        shuffle: Rng,
     }
 
-    fn run<R: Runner>(updates: usize, opp: Option<&[f32]>, runner: &mut R) -> Run {
+    fn setup() -> Setup {
         let shape = Shape::new(12, 4, 16, 5).unwrap();
         let mut params = vec![0.0f32; shape.param_count()];
         feudal::init(&shape, &mut params, &mut Rng::stream(3, 0, Purpose::INIT)).unwrap();
@@ -704,9 +753,9 @@ mod tests {
                 &mut arenas[w * C..],
             );
         }
-        let mut memory = vec![Memory::new(&shape); W * C];
+        let memory = vec![Memory::new(&shape); W * C];
         let n = shape.param_count();
-        let (mut m, mut v) = (vec![0.0; n], vec![0.0; n]);
+        let (m, v) = (vec![0.0; n], vec![0.0; n]);
         let ppo = crate::learn::ppo::Config {
             epochs: 2,
             minibatch: 32,
@@ -717,9 +766,7 @@ mod tests {
             ppo,
             ..lf::Config::PEN
         };
-        let mut work = vec![0.0; lf::workspace_len(&shape, 32)];
-        let adam = Adam::new(adam::Config::TORCH, &mut m, &mut v).unwrap();
-        let mut learner = lf::Learner::new(lcfg, shape, adam, &mut work).unwrap();
+        let work = vec![0.0; lf::workspace_len(&shape, 32)];
         let settings = Settings {
             shape,
             ppo: lcfg,
@@ -727,45 +774,48 @@ mod tests {
             reward_scale: 0.01,
             copies: C,
         };
-        let mut shuffle = Rng::stream(3, 0, Purpose::EXPLORE);
+        let shuffle = Rng::stream(3, 0, Purpose::EXPLORE);
+        Setup {
+            shape,
+            params,
+            arenas,
+            memory,
+            m,
+            v,
+            work,
+            lcfg,
+            settings,
+            shuffle,
+        }
+    }
+
+    struct Run {
+        params: Vec<f32>,
+        arenas: Vec<Arena>,
+        memory: Vec<Memory>,
+        bufs: Bufs,
+        stats: Vec<Stats>,
+    }
+
+    fn run<R: Runner>(updates: usize, opp: Option<&[f32]>, runner: &mut R) -> Run {
+        let Setup {
+            shape,
+            mut params,
+            mut arenas,
+            mut memory,
+            mut m,
+            mut v,
+            mut work,
+            lcfg,
+            settings,
+            mut shuffle,
+        } = setup();
+        let adam = Adam::new(adam::Config::TORCH, &mut m, &mut v).unwrap();
+        let mut learner = lf::Learner::new(lcfg, shape, adam, &mut work).unwrap();
         let mut b = bufs(&shape);
         let mut stats = Vec::new();
         for u in 0..updates {
-            let [obs, logp, values, rewards, fv, lv, adv, ret, scratch] = &mut b.f[..] else {
-                unreachable!()
-            };
-            let [te, tr] = &mut b.u[..] else {
-                unreachable!()
-            };
-            let [go, sl, sp, mv, mf, ml, ir, ma, mr] = &mut b.ex[..] else {
-                unreachable!()
-            };
-            let mut storage = Storage {
-                obs,
-                actions: &mut b.actions,
-                logp,
-                values,
-                rewards,
-                terminated: te,
-                truncated: tr,
-                final_values: fv,
-                last_values: lv,
-                advantages: adv,
-                returns: ret,
-                scratch,
-                indices: &mut b.indices,
-            };
-            let mut extra = ExtraStorage {
-                goals: go,
-                slices: sl,
-                slice_logp: sp,
-                manager_values: mv,
-                manager_final_values: mf,
-                manager_last_values: ml,
-                intrinsic: ir,
-                manager_advantages: ma,
-                manager_returns: mr,
-            };
+            let (mut storage, mut extra) = b.views();
             let frozen = opp.map(|p| p.to_vec());
             let opponents: Vec<Opponent<'_>> = (0..W)
                 .map(|w| match &frozen {
@@ -808,51 +858,20 @@ mod tests {
     /// its own ([`collect_part`]), the parts are copied worker after worker into one
     /// storage, and [`learn`] runs over it (what a host with remote workers does).
     fn run_apart(updates: usize) -> Run {
-        let shape = Shape::new(12, 4, 16, 5).unwrap();
-        let mut params = vec![0.0f32; shape.param_count()];
-        feudal::init(&shape, &mut params, &mut Rng::stream(3, 0, Purpose::INIT)).unwrap();
-        let mut cfg = pen::env::Config::two_player(pen::Preset::Default);
-        cfg.start_jitter = 1.0;
-        cfg.max_ticks = 40;
-        let env = pen::Env::new(cfg).unwrap();
-        let mut arenas: Vec<Arena> = (0..W * C)
-            .map(|k| Arena::new(env.clone(), copy_root(3, k as u64), 0, Bot::Atul))
-            .collect();
-        for w in 0..W {
-            copies_of(
-                &env,
-                3,
-                w as u32,
-                C,
-                Sides::Both,
-                &Bot::Atul,
-                &mut arenas[w * C..],
-            );
-        }
-        let mut memory = vec![Memory::new(&shape); W * C];
-        let n = shape.param_count();
-        let (mut m, mut v) = (vec![0.0; n], vec![0.0; n]);
-        let ppo = crate::learn::ppo::Config {
-            epochs: 2,
-            minibatch: 32,
-            normalize_advantages: true,
-            ..crate::learn::ppo::Config::PEN
-        };
-        let lcfg = lf::Config {
-            ppo,
-            ..lf::Config::PEN
-        };
-        let mut work = vec![0.0; lf::workspace_len(&shape, 32)];
+        let Setup {
+            shape,
+            mut params,
+            mut arenas,
+            mut memory,
+            mut m,
+            mut v,
+            mut work,
+            lcfg,
+            settings,
+            mut shuffle,
+        } = setup();
         let adam = Adam::new(adam::Config::TORCH, &mut m, &mut v).unwrap();
         let mut learner = lf::Learner::new(lcfg, shape, adam, &mut work).unwrap();
-        let settings = Settings {
-            shape,
-            ppo: lcfg,
-            gae: gae::Config::PEN,
-            reward_scale: 0.01,
-            copies: C,
-        };
-        let mut shuffle = Rng::stream(3, 0, Purpose::EXPLORE);
         let mut b = bufs(&shape);
         let mut stats = Vec::new();
         let g = shape.goal as usize;
@@ -931,41 +950,7 @@ mod tests {
                     b.ex[k][w * l..(w + 1) * l].copy_from_slice(e);
                 }
             }
-            let [obs, logp, values, rewards, fv, lv, adv, ret, scratch] = &mut b.f[..] else {
-                unreachable!()
-            };
-            let [te, tr] = &mut b.u[..] else {
-                unreachable!()
-            };
-            let [go, sl, sp, mv, mf, ml, ir, ma, mr] = &mut b.ex[..] else {
-                unreachable!()
-            };
-            let mut storage = Storage {
-                obs,
-                actions: &mut b.actions,
-                logp,
-                values,
-                rewards,
-                terminated: te,
-                truncated: tr,
-                final_values: fv,
-                last_values: lv,
-                advantages: adv,
-                returns: ret,
-                scratch,
-                indices: &mut b.indices,
-            };
-            let mut extra = ExtraStorage {
-                goals: go,
-                slices: sl,
-                slice_logp: sp,
-                manager_values: mv,
-                manager_final_values: mf,
-                manager_last_values: ml,
-                intrinsic: ir,
-                manager_advantages: ma,
-                manager_returns: mr,
-            };
+            let (mut storage, mut extra) = b.views();
             let progress = u as f32 / updates as f32;
             let s = learn(
                 &mut learner,

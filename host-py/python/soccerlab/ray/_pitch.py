@@ -8,7 +8,7 @@ from collections.abc import Mapping
 
 import ray
 
-from ._sweep import _svg_lines
+from ._sweep import _mean_sd, _svg_lines
 
 
 PITCH_ALGOS = ("ddqn", "ddqn-irl", "dqaas")
@@ -315,7 +315,6 @@ def _pitch_rows(ev: dict, algos: list[str], seeds: list[int], trials: dict) -> l
 def _write_pitch_summary(out: str, rows: list[dict]) -> None:
     import csv
     import os
-    import statistics
 
     cols = ["method", "algo", "seed", "folder"] + _PITCH_SUMMARY + ["episodes"]
     with open(os.path.join(out, "summary.csv"), "w", newline="") as f:
@@ -323,14 +322,6 @@ def _write_pitch_summary(out: str, rows: list[dict]) -> None:
         w.writeheader()
         for row in rows:
             w.writerow({k: ("" if row[k] is None else row[k]) for k in cols})
-
-    def cell(vals: list) -> str:
-        vals = [v for v in vals if v is not None]
-        if not vals:
-            return "—"
-        if len(vals) == 1:
-            return f"{vals[0]:.3f}"
-        return f"{statistics.mean(vals):.3f} ± {statistics.stdev(vals):.3f}"
 
     heads = ["position KL (all)", "action KL (all)", "goals per episode", "shooting distance (m)"]
     lines = ["| method | seeds | " + " | ".join(heads) + " |", "|" + "---|" * (2 + len(heads))]
@@ -341,7 +332,7 @@ def _write_pitch_summary(out: str, rows: list[dict]) -> None:
         seeds = ",".join(str(m["seed"]) for m in members)
         lines.append(
             f"| {method} | {seeds} | "
-            + " | ".join(cell([m[k] for m in members]) for k in _PITCH_SUMMARY) + " |"
+            + " | ".join(_mean_sd([m[k] for m in members]) for k in _PITCH_SUMMARY) + " |"
         )
     with open(os.path.join(out, "summary.md"), "w") as f:
         f.write("\n".join(lines) + "\n")

@@ -138,10 +138,22 @@ _SUMMARY = [
 ]
 
 
+def _mean_sd(vals: list) -> str:
+    """A summary cell: mean ± sample standard deviation over the seeds' values (one value as
+    it is; ``—`` for none)."""
+    import statistics
+
+    vals = [v for v in vals if v is not None]
+    if not vals:
+        return "—"
+    if len(vals) == 1:
+        return f"{vals[0]:.3f}"
+    return f"{statistics.mean(vals):.3f} ± {statistics.stdev(vals):.3f}"
+
+
 def _write_summary(out: str, keys: list[str], rows: list[dict]) -> None:
     import csv
     import os
-    import statistics
 
     cols = keys + ["seed"] + _SUMMARY
     with open(os.path.join(out, "summary.csv"), "w", newline="") as f:
@@ -154,14 +166,6 @@ def _write_summary(out: str, keys: list[str], rows: list[dict]) -> None:
         arms.setdefault(tuple(str(row[k]) for k in keys), []).append(row)
     figures = [k for k in _SUMMARY if k not in ("folder", "updates", "steps")]
 
-    def cell(vals: list) -> str:
-        vals = [v for v in vals if v is not None]
-        if not vals:
-            return "—"
-        if len(vals) == 1:
-            return f"{vals[0]:.3f}"
-        return f"{statistics.mean(vals):.3f} ± {statistics.stdev(vals):.3f}"
-
     lines = [
         "| " + " | ".join(keys + ["seeds"] + figures) + " |",
         "|" + "---|" * (len(keys) + 1 + len(figures)),
@@ -169,7 +173,7 @@ def _write_summary(out: str, keys: list[str], rows: list[dict]) -> None:
     for arm, members in arms.items():
         seeds = ",".join(str(m["seed"]) for m in members)
         lines.append(
-            "| " + " | ".join(list(arm) + [seeds] + [cell([m.get(k) for m in members]) for k in figures]) + " |"
+            "| " + " | ".join(list(arm) + [seeds] + [_mean_sd([m.get(k) for m in members]) for k in figures]) + " |"
         )
     with open(os.path.join(out, "summary.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
